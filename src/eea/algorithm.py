@@ -1,0 +1,266 @@
+"""The estimation-exploration algorithm (SPEC §5, §7, §8): two searches and the cycle.
+
+No I/O here: the cycle yields one `PassRecord` per pass and reports progress through an
+optional callback; the caller decides what to store and show.
+
+Randomness: pass p's exploration and estimation each draw from their own generator,
+``SeedSequence(seed, spawn_key=(p, phase))``, so results depend on the seed only (not on
+threads, batch sizes or how many passes were asked for).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from eea.config import Config
+from eea.controller import N_WEIGHTS
+from eea.ga import GeneticAlgorithm
+from eea.metrics import forward_distance, rolling_mean_fitness
+from eea.robot import Robot
+from eea.rollout import Engine, RolloutResult
+from eea.simparams import N_GENES, SimParams
+from eea.target import Recording, Target
+
+EXPLORATION, ESTIMATION = 0, 1
+
+
+@dataclass(frozen=True)
+class Progress:
+    """One generation done (for progress displays).
+
+    Attributes:
+        pass_index: the pass, from 1.
+        phase: ``"exploration"`` or ``"estimation"``.
+        generation: the generation just evaluated, from 1.
+        generations: generations in the phase.
+        best_fitness: the best fitness so far in the phase.
+    """
+
+    pass_index: int
+    phase: str
+    generation: int
+    generations: int
+    best_fitness: float
+
+
+ProgressFn = Callable[[Progress], None]
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """The outcome of one GA pass.
+
+    Attributes:
+        genome: the best genome.
+        fitness: its fitness.
+        evaluations: genomes evaluated.
+        rollouts: rollouts run (estimation runs one per tried controller per genome).
+        unstable: evaluations whose physics went unstable (given the worst fitness).
+    """
+
+    genome: np.ndarray
+    fitness: float
+    evaluations: int
+    rollouts: int
+    unstable: int
+
+
+def pass_rng(seed: int, pass_index: int, phase: int) -> np.random.Generator:
+    """The generator of one phase of one pass."""
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(pass_index, phase)))
+
+
+def _search(
+    ga: GeneticAlgorithm,
+    evaluate: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
+    rollouts_per_eval: int,
+    report: Callable[[int, float], None],
+) -> SearchResult:
+    unstable = 0
+    while not ga.done:
+        genomes = ga.ask()
+        fitness, bad = evaluate(genomes)
+        unstable += int(bad.sum())
+        record = ga.tell(np.where(bad, -np.inf, fitness))
+        report(record.generation, record.best_fitness)
+    return SearchResult(
+        ga.best_genome, ga.best_fitness, ga.evaluations, ga.evaluations * rollouts_per_eval, unstable
+    )
+
+
+def explore(
+    config: Config,
+    robot: Robot,
+    engine: Engine,
+    simulator: SimParams,
+    rng: np.random.Generator,
+    report: Callable[[int, float], None] = lambda g, f: None,
+) -> SearchResult:
+    """Evolve a controller that walks far in one simulator (SPEC §5).
+
+    Args:
+        config: the configuration.
+        robot: the robot.
+        engine: the rollout engine.
+        simulator: the simulator to explore in, batch 1.
+        rng: the phase's generator.
+        report: called with (generation, best fitness) after each generation.
+
+    Returns:
+        The best controller genome (68,) and its forward distance (m).
+    """
+    exp = config.exploration
+    ga = GeneticAlgorithm(config.ga, N_WEIGHTS, exp.population, exp.generations, rng)
+
+    def evaluate(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        result = engine.rollout(robot, simulator.tile(len(genomes)), genomes, exp.steps)
+        return forward_distance(result.com), result.unstable
+
+    return _search(ga, evaluate, 1, report)
+
+
+def estimate(
+    config: Config,
+    robot: Robot,
+    engine: Engine,
+    recordings: list[Recording],
+    rng: np.random.Generator,
+    seed_genome: np.ndarray | None = None,
+    report: Callable[[int, float], None] = lambda g, f: None,
+) -> SearchResult:
+    """Evolve simulator modifications that reproduce every recording (SPEC §7).
+
+    Each candidate runs every tried controller for only ``header`` steps: nothing later
+    enters the rolling mean metric.
+
+    Args:
+        config: the configuration.
+        robot: the robot.
+        engine: the rollout engine.
+        recordings: the target trials so far (c of them).
+        rng: the phase's generator.
+        seed_genome: (17,) the previous pass's best, placed once in the initial population.
+        report: called with (generation, best fitness) after each generation.
+
+    Returns:
+        The best estimation genome (17,) and its rolling mean fitness.
+    """
+    est = config.estimation
+    space = est.space
+    controllers = np.stack([r.controller for r in recordings])  # (c, 68)
+    actual = np.stack([r.sensors[: est.header] for r in recordings])  # (c, h, 8)
+    c = len(recordings)
+    ga = GeneticAlgorithm(
+        config.ga, N_GENES, est.population, est.generations, rng, seeds=seed_genome
+    )
+
+    def evaluate(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        k = len(genomes)
+        params = space.simulators(robot, genomes).repeat(c)  # candidate-major: (k * c)
+        result = engine.rollout(robot, params, np.tile(controllers, (k, 1)), est.header)
+        observed = result.sensors.reshape(k, c, est.header, -1)
+        fitness = rolling_mean_fitness(actual, observed, est.header, est.window)
+        return fitness, result.unstable.reshape(k, c).any(axis=1)
+
+    return _search(ga, evaluate, c, report)
+
+
+@dataclass(frozen=True)
+class PassRecord:
+    """Everything one pass produced (SPEC §8).
+
+    Attributes:
+        index: the pass, from 1.
+        controller: (68,) C_i, the best controller of this pass's exploration.
+        exploration: that search's outcome (fitness: simulated distance in the GA).
+        simulator: the simulator the exploration used (batch 1).
+        sim: the rollout of C_i in that simulator (its "simulated twin").
+        recording: the target trial of C_i.
+        estimation: this pass's estimation outcome (genome: the new best estimate).
+        increases: (9,) decoded mass increases of the estimate (kg).
+        lags: (8,) decoded lags of the estimate (steps).
+        target_trials: target trials spent so far.
+    """
+
+    index: int
+    controller: np.ndarray
+    exploration: SearchResult
+    simulator: SimParams
+    sim: RolloutResult
+    recording: Recording
+    estimation: SearchResult
+    increases: np.ndarray
+    lags: np.ndarray
+    target_trials: int
+
+    @property
+    def sim_distance(self) -> float:
+        """Forward distance of C_i in the simulator it was evolved in (m)."""
+        return float(forward_distance(self.sim.com[0]))
+
+    @property
+    def target_distance(self) -> float:
+        """Forward distance of C_i on the target (m)."""
+        return self.recording.distance
+
+
+def run_cycle(
+    config: Config,
+    robot: Robot,
+    engine: Engine,
+    target: Target,
+    progress: ProgressFn | None = None,
+) -> Iterator[PassRecord]:
+    """The estimation-exploration cycle: one `PassRecord` per pass, as each finishes.
+
+    Pass i explores in the current simulator (pass 1: the default), tries the best
+    controller once on the target, then estimates a new simulator from every recording
+    so far. Stops after ``passes`` passes, or earlier where an early stop is configured.
+    """
+    seed = config.run.seed
+    space = config.estimation.space
+    simulator = SimParams.default(robot)
+    recordings: list[Recording] = []
+    best_estimate: np.ndarray | None = None
+    best_fitness = -np.inf
+    stalled = 0
+
+    def reporter(p: int, phase: str, generations: int) -> Callable[[int, float], None]:
+        def report(generation: int, best: float) -> None:
+            if progress is not None:
+                progress(Progress(p, phase, generation, generations, best))
+
+        return report
+
+    for p in range(1, config.run.passes + 1):
+        explored = explore(
+            config, robot, engine, simulator, pass_rng(seed, p, EXPLORATION),
+            reporter(p, "exploration", config.exploration.generations),
+        )
+        twin = engine.rollout(robot, simulator, explored.genome[None], config.exploration.steps)
+        recording = target.trial(explored.genome, config.exploration.steps)
+        recordings.append(recording)
+        estimated = estimate(
+            config, robot, engine, recordings, pass_rng(seed, p, ESTIMATION), best_estimate,
+            reporter(p, "estimation", config.estimation.generations),
+        )
+        increases, lags = space.decode(estimated.genome)
+        record = PassRecord(
+            index=p, controller=explored.genome, exploration=explored, simulator=simulator,
+            sim=twin, recording=recording, estimation=estimated, increases=increases[0],
+            lags=lags[0], target_trials=target.trials,
+        )
+        yield record
+        stalled = stalled + 1 if estimated.fitness <= best_fitness else 0
+        best_fitness = max(best_fitness, estimated.fitness)
+        best_estimate = estimated.genome
+        simulator = space.simulators(robot, estimated.genome)
+        tol = config.run.transfer_tolerance
+        gap = abs(record.target_distance - record.sim_distance)
+        if tol > 0 and gap <= tol * abs(record.sim_distance):
+            return
+        if config.run.stall_passes > 0 and stalled >= config.run.stall_passes:
+            return

@@ -1,0 +1,322 @@
+"""The run configuration: one TOML file, five sections, every default from SPEC.
+
+``eea config`` prints the complete default configuration. Unknown sections or keys,
+wrong types and values out of range are refused with a `ConfigError` whose one-line
+message names the field and what is allowed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+import typing
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from eea.errors import ConfigError
+from eea.ga import GASettings, brood_sizes
+from eea.robot import RobotSpec
+from eea.simparams import EstimationSpace
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """The ``[run]`` section.
+
+    Attributes:
+        passes: estimation-exploration cycles (each costs one target trial).
+        seed: the run's only seed.
+        threads: physics threads (0: every core). Results do not depend on it.
+        transfer_tolerance: stop early once |target - sim| <= tolerance * |sim| for the
+            pass's controller (0: never).
+        stall_passes: stop early once the estimation fitness has not improved for this
+            many passes (0: never).
+    """
+
+    passes: int = 20
+    seed: int = 0
+    threads: int = 0
+    transfer_tolerance: float = 0.0
+    stall_passes: int = 0
+
+
+@dataclass(frozen=True)
+class ExplorationSettings:
+    """The ``[exploration]`` section: the controller search.
+
+    Attributes:
+        population: genomes per generation.
+        generations: generations per pass (the initial population is the first).
+        steps: control steps of an evaluation (and of a target trial).
+    """
+
+    population: int = 100
+    generations: int = 30
+    steps: int = 1000
+
+
+@dataclass(frozen=True)
+class EstimationSettings:
+    """The ``[estimation]`` section: the simulator search.
+
+    Attributes:
+        population: genomes per generation.
+        generations: generations per pass.
+        header: initial steps of each series compared by the rolling mean metric.
+        window: width of the rolling window (odd).
+        max_mass_increase: largest mass increase a gene encodes (kg).
+        max_lag: largest sensor lag a gene encodes (steps).
+    """
+
+    population: int = 100
+    generations: int = 30
+    header: int = 20
+    window: int = 5
+    max_mass_increase: float = 3.0
+    max_lag: int = 20
+
+    @property
+    def space(self) -> EstimationSpace:
+        """The genome coding these settings define."""
+        return EstimationSpace(self.max_mass_increase, self.max_lag)
+
+
+@dataclass(frozen=True)
+class Config:
+    """A complete, validated configuration."""
+
+    run: RunSettings = field(default_factory=RunSettings)
+    exploration: ExplorationSettings = field(default_factory=ExplorationSettings)
+    estimation: EstimationSettings = field(default_factory=EstimationSettings)
+    ga: GASettings = field(default_factory=GASettings)
+    robot: RobotSpec = field(default_factory=RobotSpec)
+
+    def replace(self, section: str, **values: Any) -> Config:
+        """A validated copy with some fields of one section changed."""
+        raw = to_dict(self)
+        raw[section].update(values)
+        return from_dict(raw)
+
+
+_SECTIONS: dict[str, type] = {
+    "run": RunSettings,
+    "exploration": ExplorationSettings,
+    "estimation": EstimationSettings,
+    "ga": GASettings,
+    "robot": RobotSpec,
+}
+
+_BIG = 10**9
+# Allowed closed ranges [low, high]; an open end is marked by a strict flag.
+_RANGES: dict[str, dict[str, tuple[float, float, bool]]] = {
+    # name: (low, high, low_is_strict)
+    "run": {
+        "passes": (1, 100_000, False),
+        "seed": (0, 2**63 - 1, False),
+        "threads": (0, 4096, False),
+        "transfer_tolerance": (0, 1, False),
+        "stall_passes": (0, 100_000, False),
+    },
+    "exploration": {
+        "population": (2, 1_000_000, False),
+        "generations": (1, 1_000_000, False),
+        "steps": (1, 10_000_000, False),
+    },
+    "estimation": {
+        "population": (2, 1_000_000, False),
+        "generations": (1, 1_000_000, False),
+        "header": (1, 10_000_000, False),
+        "window": (1, 10_000_000, False),
+        "max_mass_increase": (0, 1000, True),
+        "max_lag": (0, 100_000, False),
+    },
+    "ga": {
+        "survivor_fraction": (0, 1, True),
+        "tournament": (1, _BIG, False),
+        "mutation_rate": (0, 1, False),
+        "nudge": (0, 2, False),
+        "nudge_probability": (0, 1, False),
+        "crossover_fraction": (0, 1, False),
+    },
+    "robot": {
+        "timestep": (0, 0.1, True),
+        "substeps": (1, 1000, False),
+        "torso_half_size": (0, 10, True),
+        "upper_length": (0, 10, True),
+        "lower_length": (0, 10, True),
+        "leg_radius": (0, 1, True),
+        "torso_mass": (0, 10_000, True),
+        "leg_mass": (0, 10_000, True),
+        "kp": (0, 1e7, False),
+        "kv": (0, 1e7, False),
+        "max_torque": (0, 1e7, True),
+        "friction": (0, 100, False),
+    },
+}
+
+
+def _describe_range(low: float, high: float, strict: bool) -> str:
+    return f"{'(' if strict else '['}{low:g}, {high:g}]"
+
+
+def _check_number(where: str, value: Any, kind: type, rng: tuple[float, float, bool]) -> Any:
+    low, high, strict = rng
+    allowed = _describe_range(low, high, strict)
+    if kind is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{where} must be a whole number in {allowed}, got {value!r}")
+    else:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{where} must be a number in {allowed}, got {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise ConfigError(f"{where} must be a finite number in {allowed}, got {value!r}")
+    if value < low or value > high or (strict and value == low):
+        raise ConfigError(f"{where} must be in {allowed}, got {value!r}")
+    return value
+
+
+def _section(name: str, raw: Any) -> Any:
+    cls = _SECTIONS[name]
+    if not isinstance(raw, dict):
+        raise ConfigError(f"config [{name}] must be a table, got {raw!r}")
+    hints = typing.get_type_hints(cls)
+    known = {f.name for f in fields(cls)}
+    for key in raw:
+        if key not in known:
+            raise ConfigError(
+                f"config [{name}] has an unknown key {key!r}; allowed: {', '.join(sorted(known))}"
+            )
+    values = {}
+    for key, value in raw.items():
+        where = f"config [{name}] {key}"
+        kind = hints[key]
+        if typing.get_origin(kind) is tuple:
+            n = len(typing.get_args(kind))
+            if not isinstance(value, (list, tuple)) or len(value) != n:
+                raise ConfigError(f"{where} must be a list of {n} numbers, got {value!r}")
+            values[key] = tuple(
+                _check_number(f"{where}[{i}]", v, float, _RANGES[name][key])
+                for i, v in enumerate(value)
+            )
+        else:
+            values[key] = _check_number(where, value, kind, _RANGES[name][key])
+    return cls(**values)
+
+
+def from_dict(raw: dict[str, Any]) -> Config:
+    """Validate a configuration given as nested dicts (as TOML parses it).
+
+    Missing sections and keys take their defaults.
+
+    Raises:
+        ConfigError: on an unknown section or key, a wrong type or a value out of range.
+    """
+    if not isinstance(raw, dict):
+        raise ConfigError("config must be a table of sections")
+    for key in raw:
+        if key not in _SECTIONS:
+            raise ConfigError(
+                f"config has an unknown section [{key}]; allowed: {', '.join(_SECTIONS)}"
+            )
+    config = Config(**{name: _section(name, raw.get(name, {})) for name in _SECTIONS})
+    _check_consistency(config)
+    return config
+
+
+def _check_consistency(config: Config) -> None:
+    est, exp = config.estimation, config.exploration
+    if est.window % 2 == 0:
+        raise ConfigError(f"config [estimation] window must be odd, got {est.window}")
+    if est.window > est.header:
+        raise ConfigError(
+            f"config [estimation] window must be at most header ({est.header}), got {est.window}"
+        )
+    if est.header > exp.steps:
+        raise ConfigError(
+            f"config [estimation] header must be at most [exploration] steps ({exp.steps}), "
+            f"got {est.header}"
+        )
+    for name, section in (("exploration", exp), ("estimation", est)):
+        try:
+            brood_sizes(config.ga, section.population)
+        except ValueError as err:
+            raise ConfigError(f"config [{name}] population: {err}") from None
+
+
+def load_config(path: str | Path | None = None) -> Config:
+    """Read and validate a TOML configuration file (``None``: the defaults).
+
+    Raises:
+        ConfigError: if the file cannot be read or parsed, or is invalid.
+    """
+    if path is None:
+        return Config()
+    return from_dict(read_toml(path, "config"))
+
+
+def read_toml(path: str | Path, what: str) -> dict[str, Any]:
+    """Parse a TOML file, turning every failure into a one-line `ConfigError`."""
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except OSError as err:
+        raise ConfigError(f"cannot read {what} file {str(path)!r}: {err.strerror}") from None
+    except tomllib.TOMLDecodeError as err:
+        raise ConfigError(f"{what} file {str(path)!r} is not valid TOML: {err}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{what} file {str(path)!r} is not valid TOML: not UTF-8") from None
+
+
+def to_dict(config: Config) -> dict[str, dict[str, Any]]:
+    """The configuration as nested dicts of plain values."""
+    return {
+        name: {k: list(v) if isinstance(v, tuple) else v for k, v in
+               dataclasses.asdict(getattr(config, name)).items()}
+        for name in _SECTIONS
+    }
+
+
+def toml_value(value: Any) -> str:
+    """One value in TOML syntax (numbers, booleans, strings and lists of them)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            raise ValueError(f"TOML cannot hold {value!r}")
+        return repr(value)
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    raise TypeError(f"cannot write {type(value).__name__} as TOML")
+
+
+def dump_toml(tables: dict[str, dict[str, Any]], comments: dict[str, str] | None = None) -> str:
+    """Tables of plain values as a TOML document, with an optional comment per table."""
+    out = []
+    for name, table in tables.items():
+        if comments and name in comments:
+            out.append(f"# {comments[name]}")
+        out.append(f"[{name}]")
+        out.extend(f"{k} = {toml_value(v)}" for k, v in table.items())
+        out.append("")
+    return "\n".join(out)
+
+
+_COMMENTS = {
+    "run": "passes, seed, physics threads (0: every core), optional early stops (0: off)",
+    "exploration": "controller search: GA population and generations, steps per trial",
+    "estimation": "simulator search: GA, rolling-mean header and window, gene ranges",
+    "ga": "operators of both GAs; fractions, so that any population size works",
+    "robot": "the quadruped: sizes (m), masses (kg), servo gains, physics timestep (s)",
+}
+
+
+def config_toml(config: Config) -> str:
+    """The configuration as a complete TOML document (what ``eea config`` prints)."""
+    return dump_toml(to_dict(config), _COMMENTS)

@@ -1,0 +1,63 @@
+"""Fitness measures: forward distance (SPEC §5) and the rolling mean metric (SPEC §7)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def forward_distance(com: np.ndarray) -> np.ndarray:
+    """Forward (+x) displacement of the centre of mass, last state minus first (m).
+
+    Args:
+        com: (..., steps + 1, 3) centre-of-mass paths.
+
+    Returns:
+        (...) distances.
+    """
+    com = np.asarray(com)
+    return com[..., -1, 0] - com[..., 0, 0]
+
+
+def rolling_mean_fitness(
+    actual: np.ndarray, observed: np.ndarray, header: int = 20, window: int = 5
+) -> np.ndarray:
+    """The rolling mean metric of the paper (its equations 1 and 2), as an exact mean.
+
+    With ``r = window // 2``::
+
+        d(i, j, k) = mean_{t = k - r .. k + r} |actual[i, t, j] - observed[..., i, t, j]|
+        f = 1 - mean of d over controllers i, sensors j and centres k = r .. header-1-r
+
+    so that every window lies inside the first ``header`` steps, and ``f = 1`` exactly for
+    identical series.
+
+    Args:
+        actual: (c, steps, n) series recorded on the target, one per controller.
+        observed: (..., c, steps, n) series of candidate simulators for the same
+            controllers.
+        header: how many initial steps are compared (``steps >= header``).
+        window: width of the rolling window, odd, ``1 <= window <= header``.
+
+    Returns:
+        (...) one fitness per leading index of ``observed``.
+    """
+    actual = np.asarray(actual, dtype=np.float64)
+    observed = np.asarray(observed, dtype=np.float64)
+    if actual.ndim != 3 or observed.shape[-3:-2] != actual.shape[:1]:
+        raise ValueError(
+            f"actual must be (c, steps, n) and observed (..., c, steps, n) with the same c; "
+            f"got {actual.shape} and {observed.shape}"
+        )
+    if actual.shape[2] != observed.shape[-1]:
+        raise ValueError(f"sensor counts differ: {actual.shape[2]} and {observed.shape[-1]}")
+    if window < 1 or window % 2 == 0:
+        raise ValueError(f"window must be a positive odd number, got {window}")
+    if not window <= header <= min(actual.shape[1], observed.shape[-2]):
+        raise ValueError(
+            f"header must lie in [window, steps] = [{window}, "
+            f"{min(actual.shape[1], observed.shape[-2])}], got {header}"
+        )
+    diff = np.abs(actual[:, :header] - observed[..., :header, :])  # (..., c, h, n)
+    windows = np.lib.stride_tricks.sliding_window_view(diff, window, axis=-2)
+    d = windows.mean(axis=-1)  # (..., c, h - w + 1, n): one value per window centre
+    return 1.0 - d.mean(axis=(-3, -2, -1))

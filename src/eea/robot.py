@@ -1,0 +1,252 @@
+"""The quadruped of Bongard & Lipson (2004), generated as MJCF from a frozen description.
+
+Layout (SPEC §2, "star" variant, as in the paper's Figure 2a): a box torso with four legs
+sticking out horizontally to the front (+x), back (-x), left (+y) and right (-y). Each leg
+is an upper leg (horizontal capsule) and a lower leg (vertical capsule down to the ground).
+Hip and knee axes are horizontal and perpendicular to the leg, so legs swing up and down.
+
+Numbering, fixed everywhere in this package (Table 1 of the paper):
+
+* bodies 1-9: torso, upper legs front/back/left/right, lower legs front/back/left/right;
+* motors M1-M4: hips front/back/left/right; M5-M8: knees in the same leg order;
+* sensors T1-T4: touch of lower legs front/back/left/right; A1-A4: angles of hips M1-M4.
+
+The robot starts standing: the torso is placed at the height where the default robot
+rests on its feet under gravity with zero motor commands (found once by a short settling
+simulation), with every joint at 0.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import mujoco
+import numpy as np
+
+LEGS: tuple[str, ...] = ("front", "back", "left", "right")
+"""Leg order used for bodies, motors and sensors."""
+
+BODY_NAMES: tuple[str, ...] = (
+    "torso",
+    *(f"upper_{leg}" for leg in LEGS),
+    *(f"lower_{leg}" for leg in LEGS),
+)
+"""Bodies 1-9 of Table 1, in order."""
+
+MOTOR_NAMES: tuple[str, ...] = (*(f"hip_{leg}" for leg in LEGS), *(f"knee_{leg}" for leg in LEGS))
+"""Motors M1-M8, in order (each drives the joint of the same name)."""
+
+SENSOR_NAMES: tuple[str, ...] = ("T1", "T2", "T3", "T4", "A1", "A2", "A3", "A4")
+"""Sensors in the order of the network's inputs and of the lag genes."""
+
+N_BODIES = len(BODY_NAMES)
+N_MOTORS = len(MOTOR_NAMES)
+N_SENSORS = len(SENSOR_NAMES)
+N_TOUCH = 4
+ANGLE_SCALE = math.pi / 4
+"""Joint range half-width (rad); angle sensors and motor commands are scaled by it."""
+
+# Unit vector along each leg (outwards) and the hinge axis perpendicular to it.
+_LEG_DIRECTION = {"front": (1, 0), "back": (-1, 0), "left": (0, 1), "right": (0, -1)}
+_LEG_AXIS = {"front": "0 1 0", "back": "0 -1 0", "left": "-1 0 0", "right": "1 0 0"}
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """Sizes, masses, gains and timestep of the quadruped (the ``[robot]`` section).
+
+    Attributes:
+        timestep: physics timestep (s).
+        substeps: physics steps per control step.
+        torso_half_size: half extents (x, y, z) of the torso box (m).
+        upper_length: length of an upper leg, hip to knee (m).
+        lower_length: length of a lower leg, knee to foot centre (m).
+        leg_radius: capsule radius of every leg part (m).
+        torso_mass: default torso mass (kg), body 1.
+        leg_mass: default mass of every leg part (kg), bodies 2-9.
+        kp: servo stiffness (N m / rad).
+        kv: servo damping (N m s / rad).
+        max_torque: torque limit of every motor (N m).
+        friction: sliding friction coefficient of the ground contact.
+    """
+
+    timestep: float = 0.01
+    substeps: int = 1
+    torso_half_size: tuple[float, float, float] = (0.2, 0.2, 0.05)
+    upper_length: float = 0.25
+    lower_length: float = 0.25
+    leg_radius: float = 0.04
+    torso_mass: float = 5.0
+    leg_mass: float = 1.0
+    kp: float = 150.0
+    kv: float = 5.0
+    max_torque: float = 60.0
+    friction: float = 1.0
+
+    @property
+    def default_masses(self) -> np.ndarray:
+        """Default masses of bodies 1-9 (kg), shape (9,)."""
+        return np.array([self.torso_mass] + [self.leg_mass] * 8, dtype=np.float64)
+
+
+def _f(x: float) -> str:
+    return repr(float(x))
+
+
+def robot_mjcf(spec: RobotSpec, torso_height: float | None = None) -> str:
+    """The robot's MJCF.
+
+    Args:
+        spec: the robot description.
+        torso_height: initial height of the torso centre (m); ``None`` places the feet
+            exactly on the ground (no penetration), which `build_robot` then refines to the
+            settled standing height.
+
+    Returns:
+        The MJCF document as a string.
+    """
+    hx, hy, hz = spec.torso_half_size
+    if torso_height is None:
+        torso_height = spec.lower_length + spec.leg_radius
+    r = spec.leg_radius
+    legs = []
+    for leg in LEGS:
+        dx, dy = _LEG_DIRECTION[leg]
+        edge = hx if dx else hy
+        hip = (dx * edge, dy * edge)
+        tip = (dx * spec.upper_length, dy * spec.upper_length)
+        axis = _LEG_AXIS[leg]
+        legs.append(f"""
+      <body name="upper_{leg}" pos="{_f(hip[0])} {_f(hip[1])} 0">
+        <joint name="hip_{leg}" axis="{axis}"/>
+        <geom name="upper_{leg}" type="capsule" mass="{_f(spec.leg_mass)}"
+              fromto="0 0 0 {_f(tip[0])} {_f(tip[1])} 0"/>
+        <body name="lower_{leg}" pos="{_f(tip[0])} {_f(tip[1])} 0">
+          <joint name="knee_{leg}" axis="{axis}"/>
+          <geom name="lower_{leg}" type="capsule" mass="{_f(spec.leg_mass)}"
+                fromto="0 0 0 0 0 {_f(-spec.lower_length)}"/>
+          <site name="touch_{leg}" type="capsule" size="{_f(r * 1.1)}"
+                fromto="0 0 0 0 0 {_f(-spec.lower_length)}"/>
+        </body>
+      </body>""")
+    motors = "\n".join(
+        f'    <position name="{m}" joint="{m}" kp="{_f(spec.kp)}" kv="{_f(spec.kv)}"'
+        f' ctrlrange="{_f(-ANGLE_SCALE)} {_f(ANGLE_SCALE)}"'
+        f' forcerange="{_f(-spec.max_torque)} {_f(spec.max_torque)}"/>'
+        for m in MOTOR_NAMES
+    )
+    touch = "\n".join(
+        f'    <touch name="{s}" site="touch_{leg}"/>' for s, leg in zip(SENSOR_NAMES[:4], LEGS)
+    )
+    angle = "\n".join(
+        f'    <jointpos name="{s}" joint="hip_{leg}"/>' for s, leg in zip(SENSOR_NAMES[4:], LEGS)
+    )
+    return f"""<mujoco model="eea_quadruped">
+  <!-- Generated by eea.robot from RobotSpec: {spec} -->
+  <compiler angle="radian"/>
+  <option timestep="{_f(spec.timestep)}" integrator="implicitfast"/>
+  <default>
+    <joint type="hinge" limited="true" range="{_f(-ANGLE_SCALE)} {_f(ANGLE_SCALE)}"/>
+    <geom contype="2" conaffinity="1" size="{_f(r)}" friction="{_f(spec.friction)} 0.005 0.0001"/>
+    <position ctrllimited="true" forcelimited="true"/>
+  </default>
+  <worldbody>
+    <geom name="floor" type="plane" size="50 50 0.1" contype="1" conaffinity="1"/>
+    <light pos="0 0 3" dir="0 0 -1"/>
+    <body name="torso" pos="0 0 {_f(torso_height)}">
+      <freejoint name="root"/>
+      <geom name="torso" type="box" size="{_f(hx)} {_f(hy)} {_f(hz)}" mass="{_f(spec.torso_mass)}"/>
+      {"".join(legs)}
+    </body>
+  </worldbody>
+  <actuator>
+{motors}
+  </actuator>
+  <sensor>
+{touch}
+{angle}
+  </sensor>
+</mujoco>
+"""
+
+
+def settled_height(spec: RobotSpec, steps: int = 300) -> float:
+    """Height of the torso centre (m) once the default robot rests with zero commands.
+
+    Args:
+        spec: the robot description.
+        steps: physics steps of the settling simulation.
+
+    Returns:
+        The torso's height after settling.
+    """
+    model = mujoco.MjModel.from_xml_string(robot_mjcf(spec))
+    data = mujoco.MjData(model)
+    mujoco.mj_step(model, data, nstep=steps)
+    return float(data.qpos[2])
+
+
+@dataclass(frozen=True)
+class Robot:
+    """A compiled robot with its names resolved to integer indices once.
+
+    Attributes:
+        spec: the description it was built from.
+        mjcf: its MJCF document.
+    """
+
+    spec: RobotSpec
+    mjcf: str
+
+    @cached_property
+    def model(self) -> mujoco.MjModel:
+        """The compiled default model (do not modify: copy it)."""
+        return mujoco.MjModel.from_xml_string(self.mjcf)
+
+    @cached_property
+    def body_ids(self) -> np.ndarray:
+        """MuJoCo body ids of bodies 1-9 in Table 1 order, shape (9,)."""
+        return np.array([self.model.body(n).id for n in BODY_NAMES], dtype=np.intp)
+
+    @cached_property
+    def hip_qpos(self) -> np.ndarray:
+        """qpos addresses of the hip joints M1-M4, shape (4,)."""
+        return np.array([self.model.joint(f"hip_{leg}").qposadr[0] for leg in LEGS], dtype=np.intp)
+
+    @cached_property
+    def touch_adr(self) -> np.ndarray:
+        """sensordata addresses of T1-T4, shape (4,)."""
+        return np.array([self.model.sensor(n).adr[0] for n in SENSOR_NAMES[:4]], dtype=np.intp)
+
+    @cached_property
+    def actuator_ids(self) -> np.ndarray:
+        """Actuator ids of motors M1-M8, shape (8,)."""
+        return np.array([self.model.actuator(n).id for n in MOTOR_NAMES], dtype=np.intp)
+
+    @property
+    def default_masses(self) -> np.ndarray:
+        """Default masses of bodies 1-9 (kg), shape (9,)."""
+        return self.spec.default_masses
+
+
+def build_robot(spec: RobotSpec | None = None) -> Robot:
+    """Build the robot, standing at its settled height.
+
+    Args:
+        spec: the description; ``None`` for the defaults.
+
+    Returns:
+        The robot.
+    """
+    spec = spec or RobotSpec()
+    height = settled_height(spec)
+    robot = Robot(spec=spec, mjcf=robot_mjcf(spec, torso_height=height))
+    ids = robot.actuator_ids
+    if not np.array_equal(ids, np.arange(N_MOTORS)):  # the engines index ctrl directly
+        raise AssertionError("actuators must be declared in motor order")
+    return robot
+
+

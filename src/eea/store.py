@@ -1,0 +1,197 @@
+"""The run directory: what a run writes, each file replaced atomically.
+
+Layout of ``DIR``:
+
+* ``config.toml``: the fully resolved configuration;
+* ``truth.toml``: a simulated target's hidden values (for later scoring only);
+* ``passes.csv``: one row per finished pass (`PASS_COLUMNS`);
+* ``pass_NNN.npz``: that pass's arrays (`PASS_ARRAYS`), no pickled objects.
+
+Every file is written to a temporary name in the same directory, flushed to disk and then
+renamed over its final name, so a reader never sees half a file.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from eea.algorithm import PassRecord
+from eea.errors import RunDirError
+from eea.simparams import LAG_NAMES, MASS_NAMES
+
+PASS_COLUMNS: tuple[str, ...] = (
+    "pass",
+    "target_trials",
+    "sim_evaluations",
+    "exploration_evaluations",
+    "estimation_evaluations",
+    "estimation_rollouts",
+    "sim_distance",
+    "target_distance",
+    "estimation_fitness",
+    "unstable_exploration",
+    "unstable_estimation",
+    *MASS_NAMES,
+    *LAG_NAMES,
+)
+"""Columns of passes.csv. ``sim_evaluations`` counts the genomes evaluated in simulation
+during the pass (both phases); the estimate columns hold the decoded best estimate after
+the pass."""
+
+PASS_ARRAYS: dict[str, str] = {
+    "controller": "(68,) genome of C_i, the pass's best controller",
+    "estimate": "(17,) genome of the best estimate after the pass",
+    "mass_increases": "(9,) its decoded mass increases (kg)",
+    "lags": "(8,) its decoded lags (steps)",
+    "simulator_masses": "(9,) masses (kg) of the simulator C_i was evolved in",
+    "simulator_lags": "(8,) lags of that simulator",
+    "target_sensors": "(steps, 8) delivered sensors of the target trial",
+    "target_com": "(steps + 1, 3) centre of mass on the target (absent if not measured)",
+    "sim_sensors": "(steps, 8) delivered sensors of C_i in its simulator",
+    "sim_com": "(steps + 1, 3) centre of mass of C_i in its simulator",
+}
+"""Arrays of pass_NNN.npz."""
+
+RUN_MARKERS = ("config.toml", "passes.csv")
+
+
+def atomic_write(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` so that the file is either old or new, never partial."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def prepare_run_dir(path: str | Path) -> Path:
+    """Create (or accept an empty) run directory.
+
+    Raises:
+        RunDirError: if the parent does not exist, the path is not a writable directory,
+            or it already holds a run.
+    """
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise RunDirError(f"--out {str(out)!r} exists and is not a directory")
+    if not out.exists():
+        if not out.parent.exists():
+            raise RunDirError(f"--out {str(out)!r}: parent directory {str(out.parent)!r} "
+                              "does not exist")
+        try:
+            out.mkdir()
+        except OSError as err:
+            raise RunDirError(f"--out {str(out)!r} cannot be created: {err.strerror}") from None
+    if any((out / m).exists() for m in RUN_MARKERS):
+        raise RunDirError(
+            f"--out {str(out)!r} already holds a run; choose a new directory "
+            "(or continue it with eea resume)"
+        )
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise RunDirError(f"--out {str(out)!r} is not writable")
+    return out
+
+
+def pass_row(record: PassRecord) -> dict[str, object]:
+    """One passes.csv row for a pass."""
+    exp, est = record.exploration, record.estimation
+    row: dict[str, object] = {
+        "pass": record.index,
+        "target_trials": record.target_trials,
+        "sim_evaluations": exp.evaluations + est.evaluations,
+        "exploration_evaluations": exp.evaluations,
+        "estimation_evaluations": est.evaluations,
+        "estimation_rollouts": est.rollouts,
+        "sim_distance": record.sim_distance,
+        "target_distance": record.target_distance,
+        "estimation_fitness": est.fitness,
+        "unstable_exploration": exp.unstable,
+        "unstable_estimation": est.unstable,
+    }
+    row.update({n: float(v) for n, v in zip(MASS_NAMES, record.increases)})
+    row.update({n: int(v) for n, v in zip(LAG_NAMES, record.lags)})
+    return row
+
+
+def pass_arrays(record: PassRecord) -> dict[str, np.ndarray]:
+    """The arrays of pass_NNN.npz for a pass."""
+    arrays = {
+        "controller": record.controller,
+        "estimate": record.estimation.genome,
+        "mass_increases": record.increases,
+        "lags": record.lags,
+        "simulator_masses": record.simulator.masses[0],
+        "simulator_lags": record.simulator.lags[0],
+        "target_sensors": record.recording.sensors,
+        "sim_sensors": record.sim.sensors[0],
+        "sim_com": record.sim.com[0],
+    }
+    if record.recording.com is not None:
+        arrays["target_com"] = record.recording.com
+    return {k: np.asarray(v) for k, v in arrays.items()}
+
+
+def _format(value: object) -> str:
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+def write_passes_csv(out: Path, rows: list[dict[str, object]]) -> None:
+    """Replace passes.csv with these rows."""
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(PASS_COLUMNS)
+    for row in rows:
+        writer.writerow([_format(row[c]) for c in PASS_COLUMNS])
+    atomic_write(out / "passes.csv", buf.getvalue().encode())
+
+
+def write_pass_npz(out: Path, index: int, arrays: dict[str, np.ndarray]) -> None:
+    """Write pass_NNN.npz."""
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    atomic_write(out / f"pass_{index:03d}.npz", buf.getvalue())
+
+
+def read_passes(out: str | Path) -> list[dict[str, float]]:
+    """The rows of a run's passes.csv, numbers parsed."""
+    with open(Path(out) / "passes.csv", newline="") as fh:
+        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+
+
+def load_pass(out: str | Path, index: int) -> dict[str, np.ndarray]:
+    """The arrays of one pass (never unpickles)."""
+    with np.load(Path(out) / f"pass_{index:03d}.npz", allow_pickle=False) as data:
+        return {k: data[k] for k in data.files}
+
+
+class RunWriter:
+    """Writes a run's files as its passes finish.
+
+    Args:
+        out: a directory from `prepare_run_dir`.
+    """
+
+    def __init__(self, out: Path) -> None:
+        self.out = out
+        self.rows: list[dict[str, object]] = []
+
+    def write_text(self, name: str, text: str) -> None:
+        """Write one text file of the run (config.toml, truth.toml)."""
+        atomic_write(self.out / name, text.encode())
+
+    def add_pass(self, record: PassRecord) -> None:
+        """Store one finished pass: its arrays first, then its passes.csv row."""
+        write_pass_npz(self.out, record.index, pass_arrays(record))
+        self.rows.append(pass_row(record))
+        write_passes_csv(self.out, self.rows)
