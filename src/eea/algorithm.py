@@ -87,7 +87,11 @@ def _search(
         record = ga.tell(np.where(bad, -np.inf, fitness))
         report(record.generation, record.best_fitness)
     return SearchResult(
-        ga.best_genome, ga.best_fitness, ga.evaluations, ga.evaluations * rollouts_per_eval, unstable
+        ga.best_genome,
+        ga.best_fitness,
+        ga.evaluations,
+        ga.evaluations * rollouts_per_eval,
+        unstable,
     )
 
 
@@ -237,21 +241,37 @@ def run_cycle(
 
     for p in range(1, config.run.passes + 1):
         explored = explore(
-            config, robot, engine, simulator, pass_rng(seed, p, EXPLORATION),
+            config,
+            robot,
+            engine,
+            simulator,
+            pass_rng(seed, p, EXPLORATION),
             reporter(p, "exploration", config.exploration.generations),
         )
         twin = engine.rollout(robot, simulator, explored.genome[None], config.exploration.steps)
         recording = target.trial(explored.genome, config.exploration.steps)
         recordings.append(recording)
         estimated = estimate(
-            config, robot, engine, recordings, pass_rng(seed, p, ESTIMATION), best_estimate,
+            config,
+            robot,
+            engine,
+            recordings,
+            pass_rng(seed, p, ESTIMATION),
+            best_estimate,
             reporter(p, "estimation", config.estimation.generations),
         )
         increases, lags = space.decode(estimated.genome)
         record = PassRecord(
-            index=p, controller=explored.genome, exploration=explored, simulator=simulator,
-            sim=twin, recording=recording, estimation=estimated, increases=increases[0],
-            lags=lags[0], target_trials=target.trials,
+            index=p,
+            controller=explored.genome,
+            exploration=explored,
+            simulator=simulator,
+            sim=twin,
+            recording=recording,
+            estimation=estimated,
+            increases=increases[0],
+            lags=lags[0],
+            target_trials=target.trials,
         )
         yield record
         stalled = stalled + 1 if estimated.fitness <= best_fitness else 0

@@ -48,6 +48,7 @@ class BenchRow:
 
 def _initial_state(model: mujoco.MjModel) -> np.ndarray:
     data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("stand").id)
     mujoco.mj_forward(model, data)
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state = np.empty(mujoco.mj_stateSize(model, spec))
@@ -89,8 +90,10 @@ def measure(
         groups = max(1, batch // 10)
         masses = robot.default_masses + rng.uniform(0, 3, (groups, 9))
         lags = rng.integers(0, 21, (groups, 8))
-        params = SimParams(np.repeat(masses, batch // groups + 1, 0)[:batch],
-                           np.repeat(lags, batch // groups + 1, 0)[:batch])
+        params = SimParams(
+            np.repeat(masses, batch // groups + 1, 0)[:batch],
+            np.repeat(lags, batch // groups + 1, 0)[:batch],
+        )
     models = [apply_to_model(robot, m) for m in np.unique(params.masses, axis=0)]
     index = {tuple(m): models[i] for i, m in enumerate(np.unique(params.masses, axis=0))}
     per_sim = [index[tuple(m)] for m in params.masses]
@@ -108,8 +111,15 @@ def measure(
             pool.rollout(per_sim, datas, state, control)
             ceiling_best = min(ceiling_best, time.perf_counter() - t0)
     work = batch * steps
-    return BenchRow(case, threads, batch, steps, work / engine_best, work / ceiling_best,
-                    ceiling_best / engine_best)
+    return BenchRow(
+        case,
+        threads,
+        batch,
+        steps,
+        work / engine_best,
+        work / ceiling_best,
+        ceiling_best / engine_best,
+    )
 
 
 def run_bench(
@@ -143,8 +153,10 @@ def run_bench(
 
 def format_rows(rows: list[BenchRow]) -> str:
     """The rows as a Markdown table."""
-    head = ("| case | threads | batch x steps | engine steps/s | ceiling steps/s | ratio |\n"
-            "|---|---|---|---|---|---|")
+    head = (
+        "| case | threads | batch x steps | engine steps/s | ceiling steps/s | ratio |\n"
+        "|---|---|---|---|---|---|"
+    )
     lines = [
         f"| {r.case} | {r.threads} | {r.batch} x {r.steps} | {r.engine_steps_per_s:,.0f} | "
         f"{r.ceiling_steps_per_s:,.0f} | {r.ratio:.3f} |"

@@ -34,8 +34,12 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("run", help="run the estimation-exploration cycle into a directory")
     p.add_argument("--out", required=True, metavar="DIR", help="new run directory")
     p.add_argument("--config", metavar="FILE", help="TOML configuration (default: SPEC)")
-    p.add_argument("--target", default="paper", metavar="paper|FILE",
-                   help="hidden target: the paper's Table 1 or a target TOML file")
+    p.add_argument(
+        "--target",
+        default="paper",
+        metavar="paper|FILE",
+        help="hidden target: the paper's Table 1 or a target TOML file",
+    )
     p.add_argument("--seed", type=int, help="overrides [run] seed")
     p.add_argument("--passes", type=int, help="overrides [run] passes")
     p.add_argument("--threads", type=int, help="overrides [run] threads (0: every core)")
@@ -48,8 +52,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--config", metavar="FILE", help="configuration whose [robot] to use")
 
     p = sub.add_parser("bench", help="rollout throughput against mujoco.rollout's ceiling")
-    p.add_argument("--threads", default="1", metavar="N[,N...]",
-                   help="thread counts to measure (default 1; 0 means every core)")
+    p.add_argument(
+        "--threads",
+        default="1",
+        metavar="N[,N...]",
+        help="thread counts to measure (default 1; 0 means every core)",
+    )
     p.add_argument("--repeats", type=int, default=3, help="timings per measurement")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     return parser
@@ -57,8 +65,11 @@ def _parser() -> argparse.ArgumentParser:
 
 def _resolve_config(args: argparse.Namespace) -> Config:
     config = load_config(args.config)
-    overrides = {k: getattr(args, k) for k in ("seed", "passes", "threads")
-                 if getattr(args, k, None) is not None}
+    overrides = {
+        k: getattr(args, k)
+        for k in ("seed", "passes", "threads")
+        if getattr(args, k, None) is not None
+    }
     return config.replace("run", **overrides) if overrides else config
 
 
@@ -94,6 +105,7 @@ class _Display:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    """``eea run``: the cycle against a simulated target, written to a run directory."""
     config = _resolve_config(args)
     spec = load_target(args.target, config.estimation.max_lag)
     out = prepare_run_dir(args.out)
@@ -113,24 +125,28 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_config(args: argparse.Namespace) -> int:
+    """``eea config``: print the (default or given) configuration, resolved."""
     sys.stdout.write(config_toml(load_config(args.config)))
     return 0
 
 
 def cmd_model(args: argparse.Namespace) -> int:
+    """``eea model``: print the robot's MJCF."""
     sys.stdout.write(build_robot(load_config(args.config).robot).mjcf)
     return 0
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
+    """``eea bench``: rollout throughput against the open-loop ceiling."""
     from eea.bench import format_rows, rows_as_dicts, run_bench
     from eea.rollout import default_threads
 
     try:
         threads = [int(x) for x in args.threads.split(",")]
     except ValueError:
-        raise EeaError(f"--threads must be a comma-separated list of whole numbers, "
-                       f"got {args.threads!r}") from None
+        raise EeaError(
+            f"--threads must be a comma-separated list of whole numbers, got {args.threads!r}"
+        ) from None
     if any(n < 0 for n in threads) or args.repeats < 1:
         raise EeaError("--threads must be >= 0 and --repeats >= 1")
     threads = [n if n > 0 else default_threads() for n in threads]
@@ -138,8 +154,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({"engine": NumpyEngine.name, "rows": rows_as_dicts(rows)}, indent=2))
     else:
-        print(f"engine: {NumpyEngine.name}; ceiling: mujoco.rollout replaying the same "
-              "commands open loop")
+        print(
+            f"engine: {NumpyEngine.name}; ceiling: mujoco.rollout replaying the same "
+            "commands open loop"
+        )
         print(format_rows(rows))
     return 0
 

@@ -273,8 +273,10 @@ def read_toml(path: str | Path, what: str) -> dict[str, Any]:
 def to_dict(config: Config) -> dict[str, dict[str, Any]]:
     """The configuration as nested dicts of plain values."""
     return {
-        name: {k: list(v) if isinstance(v, tuple) else v for k, v in
-               dataclasses.asdict(getattr(config, name)).items()}
+        name: {
+            k: list(v) if isinstance(v, tuple) else v
+            for k, v in dataclasses.asdict(getattr(config, name)).items()
+        }
         for name in _SECTIONS
     }
 

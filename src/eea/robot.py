@@ -11,14 +11,18 @@ Numbering, fixed everywhere in this package (Table 1 of the paper):
 * motors M1-M4: hips front/back/left/right; M5-M8: knees in the same leg order;
 * sensors T1-T4: touch of lower legs front/back/left/right; A1-A4: angles of hips M1-M4.
 
-The robot starts standing: the torso is placed at the height where the default robot
-rests on its feet under gravity with zero motor commands (found once by a short settling
-simulation), with every joint at 0.
+The robot starts standing: every rollout starts from the keyframe ``stand``, the state
+in which the default robot rests on its feet under gravity with zero motor commands
+(found once, when the robot is built, by a settling simulation), with zero velocity. Its
+joints then sit slightly off 0 (the servos' compliance under the robot's weight, a few
+hundredths of a radian).
+
+Joint limits are MuJoCo's soft constraints; at a 0.01 s timestep an impact can push a
+joint past its range for a moment, and the angle sensors saturate at [-1, 1].
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from functools import cached_property
@@ -86,6 +90,11 @@ class RobotSpec:
     max_torque: float = 60.0
     friction: float = 1.0
 
+    @cached_property
+    def stand_key(self) -> int:
+        """Id of the keyframe every rollout starts from."""
+        return int(self.model.key("stand").id)
+
     @property
     def default_masses(self) -> np.ndarray:
         """Default masses of bodies 1-9 (kg), shape (9,)."""
@@ -96,21 +105,26 @@ def _f(x: float) -> str:
     return repr(float(x))
 
 
-def robot_mjcf(spec: RobotSpec, torso_height: float | None = None) -> str:
+def robot_mjcf(spec: RobotSpec, stand: np.ndarray | None = None) -> str:
     """The robot's MJCF.
 
     Args:
         spec: the robot description.
-        torso_height: initial height of the torso centre (m); ``None`` places the feet
-            exactly on the ground (no penetration), which `build_robot` then refines to the
-            settled standing height.
+        stand: (15,) the standing state's qpos, written as keyframe ``stand``; ``None``
+            places the feet exactly on the ground with joints at 0 and writes no keyframe.
 
     Returns:
         The MJCF document as a string.
     """
     hx, hy, hz = spec.torso_half_size
-    if torso_height is None:
-        torso_height = spec.lower_length + spec.leg_radius
+    torso_height = spec.lower_length + spec.leg_radius if stand is None else float(stand[2])
+    keyframe = ""
+    if stand is not None:
+        qpos = " ".join(_f(q) for q in stand)
+        keyframe = f"""
+  <keyframe>
+    <key name="stand" qpos="{qpos}"/>
+  </keyframe>"""
     r = spec.leg_radius
     legs = []
     for leg in LEGS:
@@ -168,25 +182,27 @@ def robot_mjcf(spec: RobotSpec, torso_height: float | None = None) -> str:
   <sensor>
 {touch}
 {angle}
-  </sensor>
+  </sensor>{keyframe}
 </mujoco>
 """
 
 
-def settled_height(spec: RobotSpec, steps: int = 300) -> float:
-    """Height of the torso centre (m) once the default robot rests with zero commands.
+def settled_state(spec: RobotSpec, steps: int = 1000) -> np.ndarray:
+    """Qpos (15,) of the default robot at rest on its feet with zero motor commands.
 
     Args:
         spec: the robot description.
-        steps: physics steps of the settling simulation.
+        steps: physics steps of the settling simulation, from feet just on the ground.
 
     Returns:
-        The torso's height after settling.
+        The settled qpos, with the torso moved back over the origin.
     """
     model = mujoco.MjModel.from_xml_string(robot_mjcf(spec))
     data = mujoco.MjData(model)
     mujoco.mj_step(model, data, nstep=steps)
-    return float(data.qpos[2])
+    qpos = data.qpos.copy()
+    qpos[:2] = 0.0
+    return qpos
 
 
 @dataclass(frozen=True)
@@ -213,18 +229,23 @@ class Robot:
 
     @cached_property
     def hip_qpos(self) -> np.ndarray:
-        """qpos addresses of the hip joints M1-M4, shape (4,)."""
+        """Qpos addresses of the hip joints M1-M4, shape (4,)."""
         return np.array([self.model.joint(f"hip_{leg}").qposadr[0] for leg in LEGS], dtype=np.intp)
 
     @cached_property
     def touch_adr(self) -> np.ndarray:
-        """sensordata addresses of T1-T4, shape (4,)."""
+        """Sensordata addresses of T1-T4, shape (4,)."""
         return np.array([self.model.sensor(n).adr[0] for n in SENSOR_NAMES[:4]], dtype=np.intp)
 
     @cached_property
     def actuator_ids(self) -> np.ndarray:
         """Actuator ids of motors M1-M8, shape (8,)."""
         return np.array([self.model.actuator(n).id for n in MOTOR_NAMES], dtype=np.intp)
+
+    @cached_property
+    def stand_key(self) -> int:
+        """Id of the keyframe every rollout starts from."""
+        return int(self.model.key("stand").id)
 
     @property
     def default_masses(self) -> np.ndarray:
@@ -242,11 +263,8 @@ def build_robot(spec: RobotSpec | None = None) -> Robot:
         The robot.
     """
     spec = spec or RobotSpec()
-    height = settled_height(spec)
-    robot = Robot(spec=spec, mjcf=robot_mjcf(spec, torso_height=height))
+    robot = Robot(spec=spec, mjcf=robot_mjcf(spec, stand=settled_state(spec)))
     ids = robot.actuator_ids
     if not np.array_equal(ids, np.arange(N_MOTORS)):  # the engines index ctrl directly
         raise AssertionError("actuators must be declared in motor order")
     return robot
-
-

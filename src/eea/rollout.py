@@ -6,7 +6,8 @@ standing start and records what the controller received and where the robot went
 What the controller sees at control step t (the sensor convention, identical on the
 target and in every candidate simulator, whatever the batch):
 
-* angles A1-A4: the hip angles of the current state s_t, divided by pi/4;
+* angles A1-A4: the hip angles of the current state s_t, divided by pi/4 and clipped to
+  [-1, 1] (the joint range; MuJoCo's soft limits can be overshot for a moment);
 * touch T1-T4: 1 where the lower leg's touch sensor reads a positive contact force, as
   computed by MuJoCo during the previous physics step (state s_{t-1} with the previous
   motor commands); at t = 0 it is computed from the initial state with zero commands.
@@ -134,7 +135,8 @@ class NumpyEngine:
         ctrl = batch.bind("ctrl")
         sensordata = batch.bind("sensordata")
         subtree_com = batch.bind("subtree_com")
-        batch.reset()  # mj_forward at the initial state, zero commands: step-0 touch
+        # The standing keyframe, then mj_forward with zero commands: step-0 touch.
+        batch.reset(keyframe=robot.stand_key)
 
         hips = robot.hip_qpos
         touch = robot.touch_adr
@@ -150,7 +152,7 @@ class NumpyEngine:
         motors = np.empty((n, steps, N_SENSORS))
         for t in range(steps):
             raw[:, t, :N_TOUCH] = sensordata[:, touch] > 0.0
-            raw[:, t, N_TOUCH:] = qpos[:, hips] / ANGLE_SCALE
+            raw[:, t, N_TOUCH:] = np.clip(qpos[:, hips] / ANGLE_SCALE, -1.0, 1.0)
             src = t - lags
             x = raw[rows, np.maximum(src, 0), cols]
             x[src < 0] = 0.0

@@ -42,8 +42,10 @@ class SimParams:
         masses = np.atleast_2d(np.asarray(self.masses, dtype=np.float64))
         lags = np.atleast_2d(np.asarray(self.lags))
         if masses.shape[1:] != (N_BODIES,) or lags.shape[1:] != (N_SENSORS,):
-            raise ValueError(f"masses must be (batch, 9) and lags (batch, 8), got "
-                             f"{masses.shape} and {lags.shape}")
+            raise ValueError(
+                f"masses must be (batch, 9) and lags (batch, 8), got "
+                f"{masses.shape} and {lags.shape}"
+            )
         if masses.shape[0] != lags.shape[0]:
             raise ValueError("masses and lags must have the same batch size")
         if not np.array_equal(lags, np.rint(lags)) or (lags < 0).any():

@@ -87,8 +87,9 @@ def prepare_run_dir(path: str | Path) -> Path:
         raise RunDirError(f"--out {str(out)!r} exists and is not a directory")
     if not out.exists():
         if not out.parent.exists():
-            raise RunDirError(f"--out {str(out)!r}: parent directory {str(out.parent)!r} "
-                              "does not exist")
+            raise RunDirError(
+                f"--out {str(out)!r}: parent directory {str(out.parent)!r} does not exist"
+            )
         try:
             out.mkdir()
         except OSError as err:

@@ -1,0 +1,1 @@
+"""Built-in target files (``--target NAME``)."""

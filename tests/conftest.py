@@ -1,0 +1,37 @@
+"""Tiny shared fixtures."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from eea.config import Config, from_dict
+from eea.robot import Robot, build_robot
+from eea.rollout import NumpyEngine
+
+
+@pytest.fixture(scope="session")
+def robot() -> Robot:
+    return build_robot()
+
+
+@pytest.fixture(scope="session")
+def engine() -> NumpyEngine:
+    return NumpyEngine(threads=1)
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(12345)
+
+
+def tiny_config(**sections: dict) -> Config:
+    """A configuration small enough for a test: 2 passes, populations 8, 2 generations."""
+    raw: dict[str, dict] = {
+        "run": {"passes": 2, "seed": 7, "threads": 1},
+        "exploration": {"population": 8, "generations": 2, "steps": 60},
+        "estimation": {"population": 8, "generations": 2},
+    }
+    for name, values in sections.items():
+        raw.setdefault(name, {}).update(values)
+    return from_dict(raw)
