@@ -25,7 +25,13 @@ def rng() -> np.random.Generator:
     return np.random.default_rng(12345)
 
 
-def tiny_config(**sections: dict) -> Config:
+@pytest.fixture
+def tiny_config():
+    """A factory of configurations small enough for a test."""
+    return make_tiny_config
+
+
+def make_tiny_config(**sections: dict) -> Config:
     """A configuration small enough for a test: 2 passes, populations 8, 2 generations."""
     raw: dict[str, dict] = {
         "run": {"passes": 2, "seed": 7, "threads": 1},
