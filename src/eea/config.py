@@ -158,7 +158,10 @@ _RANGES: dict[str, dict[str, tuple[float, float, bool]]] = {
 
 
 def _describe_range(low: float, high: float, strict: bool) -> str:
-    return f"{'(' if strict else '['}{low:g}, {high:g}]"
+    def num(x: float) -> str:
+        return str(x) if isinstance(x, int) else f"{x:g}"
+
+    return f"{'(' if strict else '['}{num(low)}, {num(high)}]"
 
 
 def _check_number(where: str, value: Any, kind: type, rng: tuple[float, float, bool]) -> Any:
