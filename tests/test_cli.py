@@ -157,14 +157,18 @@ def test_bad_input_is_one_line_without_traceback(tmp_path, args, message):
     assert not (tmp_path / "x").exists()  # nothing created for a refused run
 
 
-def test_bad_config_file_and_missing_parent(tmp_path):
+def test_bad_config_file_and_unusable_out(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("[ga]\nmutation_rate = 2\n")
     result = eea("run", "--out", str(tmp_path / "x"), "--config", str(bad))
     assert result.returncode == 2 and "[ga] mutation_rate must be in [0, 1]" in result.stderr
-    result = eea("run", "--out", str(tmp_path / "no" / "such" / "dir"))
-    assert result.returncode == 2 and "parent directory" in result.stderr
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    result = eea("run", "--out", str(blocker / "run"))
+    assert result.returncode == 2 and "cannot be created" in result.stderr
     assert "Traceback" not in result.stderr
+    result = eea("run", "--out", str(blocker))
+    assert result.returncode == 2 and "is not a directory" in result.stderr
 
 
 def test_bench_measures_against_the_ceiling(robot, engine):

@@ -76,22 +76,18 @@ def atomic_write(path: Path, data: bytes) -> None:
 
 
 def prepare_run_dir(path: str | Path) -> Path:
-    """Create (or accept an empty) run directory.
+    """Create (with its parents) or accept an existing run directory that holds no run.
 
     Raises:
-        RunDirError: if the parent does not exist, the path is not a writable directory,
-            or it already holds a run.
+        RunDirError: if it cannot be created, is not a writable directory, or already
+            holds a run.
     """
     out = Path(path)
     if out.exists() and not out.is_dir():
         raise RunDirError(f"--out {str(out)!r} exists and is not a directory")
     if not out.exists():
-        if not out.parent.exists():
-            raise RunDirError(
-                f"--out {str(out)!r}: parent directory {str(out.parent)!r} does not exist"
-            )
         try:
-            out.mkdir()
+            out.mkdir(parents=True)
         except OSError as err:
             raise RunDirError(f"--out {str(out)!r} cannot be created: {err.strerror}") from None
     if any((out / m).exists() for m in RUN_MARKERS):
