@@ -7,7 +7,7 @@ import pytest
 
 from eea.config import Config, from_dict
 from eea.robot import Robot, build_robot
-from eea.rollout import NumpyEngine
+from eea.rollout import CEngine, NumpyEngine, load_error
 
 
 @pytest.fixture(scope="session")
@@ -15,9 +15,17 @@ def robot() -> Robot:
     return build_robot()
 
 
-@pytest.fixture(scope="session")
-def engine() -> NumpyEngine:
-    return NumpyEngine(threads=1)
+ENGINE_NAMES = ["numpy"] + ([] if load_error() else ["c"])
+
+
+def make(name: str, threads: int = 1):
+    return CEngine(threads) if name == "c" else NumpyEngine(threads)
+
+
+@pytest.fixture(scope="session", params=ENGINE_NAMES)
+def engine(request):
+    """Each available engine in turn: every engine must pass the same tests."""
+    return make(request.param)
 
 
 @pytest.fixture

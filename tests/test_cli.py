@@ -174,10 +174,10 @@ def test_bad_config_file_and_unusable_out(tmp_path):
 def test_bench_measures_against_the_ceiling(robot, engine):
     from eea.bench import format_rows, measure
 
-    row = measure(robot, engine, "estimation", batch=20, steps=20, threads=1, repeats=1)
+    (row,) = measure(robot, [engine], "estimation", batch=20, steps=20, threads=1, repeats=1)
     assert row.engine_steps_per_s > 0 and row.ceiling_steps_per_s > 0
     assert row.ratio == pytest.approx(row.engine_steps_per_s / row.ceiling_steps_per_s)
-    assert "| estimation | 1 | 20 x 20 |" in format_rows([row])
+    assert f"| {engine.name} | estimation | 1 | 20 x 20 |" in format_rows([row])
 
 
 def test_bench_refuses_bad_threads():

@@ -50,12 +50,15 @@ def random_batch(robot, rng, n):
 def test_engine_matches_a_plain_mujoco_loop(robot, engine, rng):
     params, controllers = random_batch(robot, rng, 3)
     result = engine.rollout(robot, params, controllers, 60)
+    # The reference runs NumPy's tanh; the compiled engine's libm tanh may differ in its
+    # last bit, so only the NumPy engine must match bit for bit.
+    tol = 0.0 if engine.name == "numpy" else 1e-9
     for b in range(3):
         sensors, com = reference_rollout(
             robot, params.masses[b], params.lags[b], controllers[b], 60
         )
-        np.testing.assert_array_equal(result.sensors[b], sensors)
-        np.testing.assert_allclose(result.com[b], com, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(result.sensors[b], sensors, rtol=0, atol=tol)
+        np.testing.assert_allclose(result.com[b], com, rtol=0, atol=max(tol, 1e-12))
     assert result.com.shape == (3, 61, 3) and result.sensors.shape == (3, 60, 8)
 
 

@@ -14,7 +14,7 @@ from eea.errors import ConfigError, EeaError, RunDirError
 from eea.ga import GASettings, GeneticAlgorithm
 from eea.metrics import forward_distance, rolling_mean_fitness
 from eea.robot import Robot, RobotSpec, build_robot
-from eea.rollout import NumpyEngine, RolloutResult, apply_lags
+from eea.rollout import CEngine, NumpyEngine, RolloutResult, apply_lags, make_engine
 from eea.simparams import EstimationSpace, SimParams
 from eea.target import Recording, SimulatedTarget, Target, TargetSpec, load_target
 
@@ -25,7 +25,9 @@ __all__ = [
     "EstimationSpace",
     "GASettings",
     "GeneticAlgorithm",
+    "CEngine",
     "NumpyEngine",
+    "make_engine",
     "PassRecord",
     "Recording",
     "Robot",

@@ -10,16 +10,20 @@ machines are shared and noisy).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
 import mujoco
 import numpy as np
 from mujoco import rollout as mj_rollout
 
+from eea.algorithm import estimate, explore
+from eea.config import Config
 from eea.controller import N_WEIGHTS
 from eea.robot import ANGLE_SCALE, Robot
 from eea.rollout import Engine
 from eea.simparams import SimParams, apply_to_model
+from eea.target import SimulatedTarget, load_target
 
 
 @dataclass(frozen=True)
@@ -27,8 +31,9 @@ class BenchRow:
     """One measurement.
 
     Attributes:
+        engine: the engine's name.
         case: ``exploration`` (long rollouts, one simulator) or ``estimation`` (header
-            rollouts, one simulator per candidate).
+            rollouts, one simulator per candidate of 10 rollouts).
         threads: threads used by both the engine and the ceiling.
         batch: rollouts per call.
         steps: control steps per rollout.
@@ -37,6 +42,7 @@ class BenchRow:
         ratio: engine / ceiling.
     """
 
+    engine: str
     case: str
     threads: int
     batch: int
@@ -56,75 +62,84 @@ def _initial_state(model: mujoco.MjModel) -> np.ndarray:
     return state
 
 
+def workload(robot: Robot, case: str, batch: int, seed: int = 0) -> tuple[SimParams, np.ndarray]:
+    """Simulators and controllers of a benchmark case.
+
+    Args:
+        robot: the robot.
+        case: ``exploration``: every rollout in the default simulator; ``estimation``:
+            a random simulator per group of 10 rollouts, as in the estimation phase.
+        batch: rollouts.
+        seed: seed of the random controllers and simulators.
+
+    Returns:
+        The batch's simulators and (batch, 68) controllers.
+    """
+    rng = np.random.default_rng(seed)
+    controllers = rng.uniform(-1, 1, (batch, N_WEIGHTS))
+    if case == "exploration":
+        return SimParams.default(robot, batch), controllers
+    groups = max(1, batch // 10)
+    masses = robot.default_masses + rng.uniform(0, 3, (groups, 9))
+    lags = rng.integers(0, 21, (groups, 8))
+    per = -(-batch // groups)
+    params = SimParams(np.repeat(masses, per, 0)[:batch], np.repeat(lags, per, 0)[:batch])
+    return params, controllers
+
+
 def measure(
     robot: Robot,
-    engine: Engine,
+    engines: list[Engine],
     case: str,
     batch: int,
     steps: int,
     threads: int,
     repeats: int = 3,
-    seed: int = 0,
-) -> BenchRow:
-    """Time the engine and the ceiling on one workload.
+) -> list[BenchRow]:
+    """Time engines and the ceiling on one workload, interleaved, best of ``repeats``.
+
+    The ceiling replays the motor commands of the first engine's rollouts.
 
     Args:
         robot: the robot.
-        engine: the engine, already set to ``threads``.
-        case: ``exploration``: every rollout in the default simulator; ``estimation``:
-            a random simulator per group of 10 rollouts, as in the estimation phase.
+        engines: engines, each already set to ``threads``.
+        case: see `workload`.
         batch: rollouts per call.
         steps: steps per rollout.
-        threads: thread count (for the ceiling and the row).
-        repeats: timings per side; the best is kept.
-        seed: seed of the random controllers and simulators.
+        threads: thread count (for the ceiling and the rows).
+        repeats: timings per side.
 
     Returns:
-        The row.
+        One row per engine.
     """
-    rng = np.random.default_rng(seed)
-    controllers = rng.uniform(-1, 1, (batch, N_WEIGHTS))
-    if case == "exploration":
-        params = SimParams.default(robot, batch)
-    else:
-        groups = max(1, batch // 10)
-        masses = robot.default_masses + rng.uniform(0, 3, (groups, 9))
-        lags = rng.integers(0, 21, (groups, 8))
-        params = SimParams(
-            np.repeat(masses, batch // groups + 1, 0)[:batch],
-            np.repeat(lags, batch // groups + 1, 0)[:batch],
-        )
-    models = [apply_to_model(robot, m) for m in np.unique(params.masses, axis=0)]
-    index = {tuple(m): models[i] for i, m in enumerate(np.unique(params.masses, axis=0))}
-    per_sim = [index[tuple(m)] for m in params.masses]
+    params, controllers = workload(robot, case, batch)
+    unique, inverse = np.unique(params.masses, axis=0, return_inverse=True)
+    models = [apply_to_model(robot, m) for m in unique]
+    per_sim = [models[i] for i in np.ravel(inverse)]
     state = np.tile(_initial_state(robot.model), (batch, 1))
     datas = [mujoco.MjData(robot.model) for _ in range(max(threads, 1))]
-    result = engine.rollout(robot, params, controllers, steps)
-    control = result.motors * ANGLE_SCALE
-    engine_best = ceiling_best = np.inf
+    control = engines[0].rollout(robot, params, controllers, steps).motors * ANGLE_SCALE
+    best = [np.inf] * len(engines)
+    ceiling = np.inf
     with mj_rollout.Rollout(nthread=threads if threads > 1 else 0) as pool:
         for _ in range(repeats):
-            t0 = time.perf_counter()
-            engine.rollout(robot, params, controllers, steps)
-            engine_best = min(engine_best, time.perf_counter() - t0)
+            for k, engine in enumerate(engines):
+                t0 = time.perf_counter()
+                engine.rollout(robot, params, controllers, steps)
+                best[k] = min(best[k], time.perf_counter() - t0)
             t0 = time.perf_counter()
             pool.rollout(per_sim, datas, state, control)
-            ceiling_best = min(ceiling_best, time.perf_counter() - t0)
+            ceiling = min(ceiling, time.perf_counter() - t0)
     work = batch * steps
-    return BenchRow(
-        case,
-        threads,
-        batch,
-        steps,
-        work / engine_best,
-        work / ceiling_best,
-        ceiling_best / engine_best,
-    )
+    return [
+        BenchRow(e.name, case, threads, batch, steps, work / t, work / ceiling, ceiling / t)
+        for e, t in zip(engines, best)
+    ]
 
 
 def run_bench(
     robot: Robot,
-    make_engine: type,
+    make: Callable[[int], list[Engine]],
     threads: list[int],
     header: int = 20,
     steps: int = 1000,
@@ -134,37 +149,110 @@ def run_bench(
 
     Args:
         robot: the robot.
-        make_engine: engine class, called with ``threads``.
+        make: the engines to measure for a thread count.
         threads: thread counts to try.
         header: estimation rollout length.
         steps: exploration rollout length.
         repeats: timings per side.
 
     Returns:
-        One row per measurement.
+        One row per engine and measurement.
     """
     rows = []
     for n in threads:
-        engine = make_engine(threads=n)
-        rows.append(measure(robot, engine, "exploration", 100, steps, n, repeats))
-        rows.append(measure(robot, engine, "estimation", 1000, header, n, repeats))
+        engines = make(n)
+        rows += measure(robot, engines, "exploration", 100, steps, n, repeats)
+        rows += measure(robot, engines, "estimation", 1000, header, n, repeats)
     return rows
+
+
+@dataclass(frozen=True)
+class PassTiming:
+    """One pass at the paper's settings, timed, and the projection of a replication.
+
+    Attributes:
+        engine: the engine's name.
+        threads: its threads.
+        exploration_s: one exploration phase (1550 rollouts of 1000 steps).
+        estimation_1_s: one estimation phase with 1 target recording.
+        estimation_20_s: one estimation phase with 20 recordings.
+        run_s: projected time of one 20-pass run (estimation time linear in recordings).
+        replication_runs: runs in the projected replication.
+        replication_h: projected hours of the replication on this machine.
+    """
+
+    engine: str
+    threads: int
+    exploration_s: float
+    estimation_1_s: float
+    estimation_20_s: float
+    run_s: float
+    replication_runs: int
+    replication_h: float
+
+
+def time_pass(robot: Robot, engine: Engine, runs: int = 50) -> PassTiming:
+    """Time the phases of a pass at the paper's settings and project a replication.
+
+    Args:
+        robot: the robot.
+        engine: the engine.
+        runs: runs in the projected replication (the paper's 50).
+
+    Returns:
+        The timing.
+    """
+    config = Config()
+    passes = config.run.passes
+    rng = np.random.default_rng(0)
+    t0 = time.perf_counter()
+    explore(config, robot, engine, SimParams.default(robot), rng)
+    exploration = time.perf_counter() - t0
+    target = SimulatedTarget(robot, load_target("paper"), engine)
+    trials = [target.trial(g, config.exploration.steps) for g in rng.uniform(-1, 1, (passes, 68))]
+    timed = {}
+    for c in (1, passes):
+        t0 = time.perf_counter()
+        estimate(config, robot, engine, trials[:c], rng)
+        timed[c] = time.perf_counter() - t0
+    slope = (timed[passes] - timed[1]) / (passes - 1)
+    run_s = sum(exploration + timed[1] + slope * (p - 1) for p in range(1, passes + 1))
+    return PassTiming(
+        engine.name,
+        engine.threads,
+        exploration,
+        timed[1],
+        timed[passes],
+        run_s,
+        runs,
+        runs * run_s / 3600,
+    )
 
 
 def format_rows(rows: list[BenchRow]) -> str:
     """The rows as a Markdown table."""
     head = (
-        "| case | threads | batch x steps | engine steps/s | ceiling steps/s | ratio |\n"
-        "|---|---|---|---|---|---|"
+        "| engine | case | threads | batch x steps | engine steps/s | ceiling steps/s | ratio |\n"
+        "|---|---|---|---|---|---|---|"
     )
     lines = [
-        f"| {r.case} | {r.threads} | {r.batch} x {r.steps} | {r.engine_steps_per_s:,.0f} | "
-        f"{r.ceiling_steps_per_s:,.0f} | {r.ratio:.3f} |"
+        f"| {r.engine} | {r.case} | {r.threads} | {r.batch} x {r.steps} | "
+        f"{r.engine_steps_per_s:,.0f} | {r.ceiling_steps_per_s:,.0f} | {r.ratio:.3f} |"
         for r in rows
     ]
     return "\n".join([head, *lines])
 
 
-def rows_as_dicts(rows: list[BenchRow]) -> list[dict[str, object]]:
-    """The rows as plain dicts (for ``--json``)."""
-    return [asdict(r) for r in rows]
+def format_timing(t: PassTiming) -> str:
+    """A pass timing and its projection, in words."""
+    return (
+        f"one pass at the paper's settings ({t.engine}, {t.threads} threads): exploration "
+        f"{t.exploration_s:.1f} s, estimation {t.estimation_1_s:.2f} s with 1 recording and "
+        f"{t.estimation_20_s:.1f} s with 20; one 20-pass run about {t.run_s / 60:.1f} min; "
+        f"a replication of {t.replication_runs} runs about {t.replication_h:.1f} h"
+    )
+
+
+def as_dicts(items: list) -> list[dict[str, object]]:
+    """Dataclasses as plain dicts (for ``--json``)."""
+    return [asdict(r) for r in items]

@@ -9,6 +9,7 @@ import argparse
 import json
 import sys
 import time
+import warnings
 from collections.abc import Sequence
 from typing import TextIO
 
@@ -17,7 +18,7 @@ from eea.algorithm import PassRecord, Progress, run_cycle
 from eea.config import Config, config_toml, load_config
 from eea.errors import EeaError
 from eea.robot import SENSOR_NAMES, build_robot
-from eea.rollout import NumpyEngine
+from eea.rollout import ENGINES, Engine, make_engine
 from eea.store import RunWriter, prepare_run_dir
 from eea.target import SimulatedTarget, load_target
 
@@ -43,6 +44,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, help="overrides [run] seed")
     p.add_argument("--passes", type=int, help="overrides [run] passes")
     p.add_argument("--threads", type=int, help="overrides [run] threads (0: every core)")
+    p.add_argument("--engine", choices=ENGINES, help="overrides [run] engine")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
 
     p = sub.add_parser("config", help="print the complete default configuration as TOML")
@@ -104,13 +106,26 @@ class _Display:
         self.stream.flush()
 
 
+def _engine(name: str, threads: int) -> Engine:
+    """The engine, with a missing compiled engine reported as one clear line."""
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            engine = make_engine(name, threads)
+    except RuntimeError as err:
+        raise EeaError(f"--engine c: {err}") from None
+    for w in caught:
+        print(f"eea: warning: {w.message}", file=sys.stderr)
+    return engine
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     """``eea run``: the cycle against a simulated target, written to a run directory."""
     config = _resolve_config(args)
     spec = load_target(args.target, config.estimation.max_lag)
     out = prepare_run_dir(args.out)
     robot = build_robot(config.robot)
-    engine = NumpyEngine(config.run.threads)
+    engine = _engine(config.run.engine, config.run.threads)
     target = SimulatedTarget(robot, spec, engine)
     writer = RunWriter(out)
     writer.write_text("config.toml", config_toml(config))
@@ -137,28 +152,43 @@ def cmd_model(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    """``eea bench``: rollout throughput against the open-loop ceiling."""
-    from eea.bench import format_rows, rows_as_dicts, run_bench
-    from eea.rollout import default_threads
+    """``eea bench``: rollout throughput against the open-loop ceiling, and a pass timed."""
+    from eea.bench import as_dicts, format_rows, format_timing, run_bench, time_pass
+    from eea.rollout import CEngine, NumpyEngine, default_threads, load_error
 
     try:
-        threads = [int(x) for x in args.threads.split(",")]
+        threads = [int(x) for x in args.threads.split(",")] if args.threads else []
     except ValueError:
         raise EeaError(
             f"--threads must be a comma-separated list of whole numbers, got {args.threads!r}"
         ) from None
     if any(n < 0 for n in threads) or args.repeats < 1:
         raise EeaError("--threads must be >= 0 and --repeats >= 1")
-    threads = [n if n > 0 else default_threads() for n in threads]
-    rows = run_bench(build_robot(), NumpyEngine, threads, repeats=args.repeats)
+    cores = default_threads()
+    threads = [n if n > 0 else cores for n in threads] or sorted({1, cores})
+    why = load_error()
+
+    def engines(n: int) -> list[Engine]:
+        return ([] if why else [CEngine(n)]) + [NumpyEngine(n)]
+
+    robot = build_robot()
+    rows = run_bench(robot, engines, threads, repeats=args.repeats)
+    timing = None if args.no_pass else time_pass(robot, engines(max(threads))[0])
     if args.json:
-        print(json.dumps({"engine": NumpyEngine.name, "rows": rows_as_dicts(rows)}, indent=2))
-    else:
-        print(
-            f"engine: {NumpyEngine.name}; ceiling: mujoco.rollout replaying the same "
-            "commands open loop"
-        )
-        print(format_rows(rows))
+        report = {
+            "compiled_engine": why or "available",
+            "cores": cores,
+            "rows": as_dicts(rows),
+            "pass": as_dicts([timing])[0] if timing else None,
+        }
+        print(json.dumps(report, indent=2))
+        return 0
+    print("ceiling: mujoco.rollout replaying the same motor commands open loop")
+    if why:
+        print(f"note: {why}; only the NumPy engine is measured")
+    print(format_rows(rows))
+    if timing:
+        print(format_timing(timing))
     return 0
 
 

@@ -33,6 +33,9 @@ class RunSettings:
             pass's controller (0: never).
         stall_passes: stop early once the estimation fitness has not improved for this
             many passes (0: never).
+        engine: rollout engine: ``auto`` (compiled where available), ``c`` or ``numpy``.
+            Results agree to rounding (1e-9 over 50 steps), not bit for bit, because the
+            engines' tanh differ in the last bit.
     """
 
     passes: int = 20
@@ -40,6 +43,7 @@ class RunSettings:
     threads: int = 0
     transfer_tolerance: float = 0.0
     stall_passes: int = 0
+    engine: str = "auto"
 
 
 @dataclass(frozen=True)
@@ -109,6 +113,7 @@ _SECTIONS: dict[str, type] = {
 }
 
 _BIG = 10**9
+_CHOICES: dict[str, dict[str, tuple[str, ...]]] = {"run": {"engine": ("auto", "c", "numpy")}}
 # Allowed closed ranges [low, high]; an open end is marked by a strict flag.
 _RANGES: dict[str, dict[str, tuple[float, float, bool]]] = {
     # name: (low, high, low_is_strict)
@@ -204,6 +209,11 @@ def _section(name: str, raw: Any) -> Any:
                 _check_number(f"{where}[{i}]", v, float, _RANGES[name][key])
                 for i, v in enumerate(value)
             )
+        elif kind is str:
+            choices = _CHOICES[name][key]
+            if not isinstance(value, str) or value not in choices:
+                raise ConfigError(f"{where} must be one of {', '.join(choices)}, got {value!r}")
+            values[key] = value
         else:
             values[key] = _check_number(where, value, kind, _RANGES[name][key])
     return cls(**values)

@@ -93,6 +93,17 @@ def unpack(genomes: np.ndarray) -> Weights:
     return Weights(*blocks)
 
 
+def _dot(w: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Per-row ``w @ v``: (batch, i, j) x (batch, j) -> (batch, i).
+
+    Summed over j in order 0, 1, ..., the order of the compiled engine, so both round alike.
+    """
+    acc = w[:, :, 0] * v[:, 0:1]
+    for j in range(1, w.shape[2]):
+        acc = acc + w[:, :, j] * v[:, j : j + 1]
+    return acc
+
+
 def network_step(
     w: Weights, x: np.ndarray, h: np.ndarray, out: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -108,8 +119,7 @@ def network_step(
         ``(h_t, m_t)``: the new hidden state (batch, 3) and motor neurons (batch, 8).
     """
     # h_t = tanh(W_in x_t + w_b1 + W_rec h_{t-1})
-    pre = np.einsum("bij,bj->bi", w.W_in, x) + w.w_b1 + np.einsum("bij,bj->bi", w.W_rec, h)
-    h_new = np.tanh(pre)
+    h_new = np.tanh((_dot(w.W_in, x) + w.w_b1) + _dot(w.W_rec, h))
     # m_t = tanh(W_out h_t + w_b2)
-    m = np.tanh(np.einsum("bij,bj->bi", w.W_out, h_new) + w.w_b2, out=out)
+    m = np.tanh(_dot(w.W_out, h_new) + w.w_b2, out=out)
     return h_new, m

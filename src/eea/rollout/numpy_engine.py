@@ -1,32 +1,10 @@
-"""Batched closed-loop rollouts: the hot loop, and the only module that steps MuJoCo.
+"""The reference engine: `mujoco.batch.Batch` steps the physics, NumPy runs the network.
 
-A rollout runs one (simulator, controller) pair for ``steps`` control steps from the
-standing start and records what the controller received and where the robot went.
-
-What the controller sees at control step t (the sensor convention, identical on the
-target and in every candidate simulator, whatever the batch):
-
-* angles A1-A4: the hip angles of the current state s_t, divided by pi/4 and clipped to
-  [-1, 1] (the joint range; MuJoCo's soft limits can be overshot for a moment);
-* touch T1-T4: 1 where the lower leg's touch sensor reads a positive contact force, as
-  computed by MuJoCo during the previous physics step (state s_{t-1} with the previous
-  motor commands); at t = 0 it is computed from the initial state with zero commands.
-  (MuJoCo computes contact forces late in a step, so a controller running inside the
-  step can only see the previous step's touch; this convention makes every engine agree.)
-
-These raw values are then delayed by each sensor's lag (SPEC §3): the delivered value of
-sensor j at step t is raw_j(t - L_j), or 0 for t < L_j. Delivered values feed the network
-and are what the rollout records.
-
-The centre of mass of all nine bodies (mass weighted) is recorded for the states
-s_0 ... s_steps, so the path has ``steps + 1`` points.
+It implements the sensor convention of `eea.rollout.base` step by step in Python; the
+compiled engine (`eea.rollout.c_engine`) must agree with it.
 """
 
 from __future__ import annotations
-
-import os
-from dataclasses import dataclass
-from typing import Protocol
 
 import mujoco
 import numpy as np
@@ -34,62 +12,8 @@ from mujoco.batch import Batch
 
 from eea.controller import N_HIDDEN, network_step, unpack
 from eea.robot import ANGLE_SCALE, N_SENSORS, N_TOUCH, Robot
+from eea.rollout.base import RolloutResult, check_batch, default_threads
 from eea.simparams import SimParams, scaled_inertia
-
-
-@dataclass(frozen=True)
-class RolloutResult:
-    """What a batch of rollouts produced.
-
-    Attributes:
-        sensors: (batch, steps, 8) delivered (lagged) sensor values.
-        com: (batch, steps + 1, 3) centre of mass of the nine bodies, states s_0..s_steps.
-        motors: (batch, steps, 8) motor neuron outputs in [-1, 1] (desired angle / (pi/4)).
-        unstable: (batch,) True where the physics went non-finite or MuJoCo warned
-            (such a rollout's series are not meaningful and must get the worst fitness).
-    """
-
-    sensors: np.ndarray
-    com: np.ndarray
-    motors: np.ndarray
-    unstable: np.ndarray
-
-
-class Engine(Protocol):
-    """Anything that runs batched closed-loop rollouts with the convention above."""
-
-    name: str
-    threads: int
-
-    def rollout(
-        self, robot: Robot, params: SimParams, controllers: np.ndarray, steps: int
-    ) -> RolloutResult:
-        """Run ``len(params)`` rollouts; ``controllers`` is (batch, 68)."""
-        ...
-
-
-def apply_lags(raw: np.ndarray, lags: np.ndarray) -> np.ndarray:
-    """Delay each sensor series by its lag (SPEC §3).
-
-    Args:
-        raw: (batch, steps, 8) raw sensor values.
-        lags: (batch, 8) non-negative integer lags.
-
-    Returns:
-        (batch, steps, 8) delivered values: ``raw[b, t - L, j]`` for ``t >= L``, else 0.
-    """
-    b, steps, n = raw.shape
-    t = np.arange(steps)[None, :, None] - np.asarray(lags)[:, None, :]
-    gathered = np.take_along_axis(raw, np.clip(t, 0, None), axis=1)
-    return np.where(t >= 0, gathered, 0.0)
-
-
-def default_threads() -> int:
-    """Every core this process may use."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not Linux
-        return os.cpu_count() or 1
 
 
 class NumpyEngine:
@@ -119,9 +43,7 @@ class NumpyEngine:
             The rollouts' delivered sensors, centre-of-mass paths and instability flags.
         """
         n = len(params)
-        weights = unpack(controllers)
-        if weights.W_in.shape[0] != n:
-            raise ValueError(f"{n} simulators but {weights.W_in.shape[0]} controllers")
+        weights = unpack(check_batch(params, controllers))
         substeps = robot.spec.substeps
         batch = Batch(robot.model, n, nthread=min(self.threads, n))
         ids = robot.body_ids

@@ -1,0 +1,110 @@
+"""The compiled engine against the NumPy reference, its determinism, and the fallback."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import eea.rollout as rollout
+from eea.controller import N_WEIGHTS
+from eea.rollout import CEngine, NumpyEngine, c_engine, load_error, make_engine
+from eea.simparams import SimParams
+
+needs_c = pytest.mark.skipif(bool(load_error()), reason=load_error() or "compiled engine")
+
+
+def random_batch(robot, seed, n):
+    rng = np.random.default_rng(seed)
+    masses = robot.default_masses + rng.uniform(0, 3, (n, 9))
+    return SimParams(masses, rng.integers(0, 21, (n, 8))), rng.uniform(-1, 1, (n, N_WEIGHTS))
+
+
+def test_the_compiled_engine_is_built():
+    # The normal install builds it; this fails loudly if the build silently broke.
+    assert load_error() == ""
+
+
+@needs_c
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_compiled_engine_agrees_with_the_reference(robot, seed):
+    params, controllers = random_batch(robot, seed, 24)
+    ref = NumpyEngine(1).rollout(robot, params, controllers, 50)
+    fast = CEngine(1).rollout(robot, params, controllers, 50)
+    # Same network arithmetic; only tanh may differ in its last bit between libm and NumPy.
+    np.testing.assert_allclose(fast.sensors, ref.sensors, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(fast.motors, ref.motors, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(fast.com, ref.com, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(fast.sensors[:, :, :4], ref.sensors[:, :, :4])  # touch
+    np.testing.assert_array_equal(fast.unstable, ref.unstable)
+
+
+@needs_c
+def test_compiled_engine_matches_the_default_model_exactly_without_the_network(robot):
+    # With all weights 0 the network is exact (tanh(0) = 0): physics alone must be bitwise.
+    params, _ = random_batch(robot, 5, 6)
+    zero = np.zeros((6, N_WEIGHTS))
+    ref = NumpyEngine(1).rollout(robot, params, zero, 100)
+    fast = CEngine(2).rollout(robot, params, zero, 100)
+    np.testing.assert_array_equal(fast.sensors, ref.sensors)
+    np.testing.assert_array_equal(fast.com, ref.com)
+
+
+@needs_c
+def test_compiled_engine_is_bit_identical_across_threads_and_batches(robot):
+    params, controllers = random_batch(robot, 3, 30)
+    one = CEngine(1).rollout(robot, params, controllers, 120)
+    two = CEngine(2).rollout(robot, params, controllers, 120)
+    many = CEngine(7).rollout(robot, params, controllers, 120)
+    order = np.array([29, 3, 17, 3, 0])
+    part = CEngine(2).rollout(
+        robot, SimParams(params.masses[order], params.lags[order]), controllers[order], 120
+    )
+    for other in (two, many):
+        np.testing.assert_array_equal(one.sensors, other.sensors)
+        np.testing.assert_array_equal(one.com, other.com)
+        np.testing.assert_array_equal(one.motors, other.motors)
+    np.testing.assert_array_equal(part.sensors, one.sensors[order])
+    np.testing.assert_array_equal(part.com, one.com[order])
+
+
+@needs_c
+def test_empty_and_single_batches(robot):
+    params, controllers = random_batch(robot, 4, 1)
+    out = CEngine(4).rollout(robot, params, controllers, 10)
+    assert out.sensors.shape == (1, 10, 8) and out.com.shape == (1, 11, 3)
+    empty = CEngine(2).rollout(
+        robot, SimParams(np.zeros((0, 9)), np.zeros((0, 8))), np.zeros((0, 68)), 10
+    )
+    assert empty.sensors.shape == (0, 10, 8)
+
+
+def test_wrong_controller_count_is_refused(robot, engine):
+    params, controllers = random_batch(robot, 0, 3)
+    with pytest.raises(ValueError, match="controllers"):
+        engine.rollout(robot, params, controllers[:2], 10)
+
+
+def test_fallback_to_numpy_says_so_once(monkeypatch):
+    monkeypatch.setattr(c_engine, "library_path", lambda: None)
+    c_engine._load.cache_clear()
+    monkeypatch.setattr(rollout, "_fallback_warned", False)
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            first = make_engine("auto", 1)
+            second = make_engine("auto", 1)
+        assert isinstance(first, NumpyEngine) and isinstance(second, NumpyEngine)
+        assert len(caught) == 1
+        assert "not built" in str(caught[0].message) and "NumPy engine" in str(caught[0].message)
+        with pytest.raises(RuntimeError, match="not built"):
+            make_engine("c", 1)
+    finally:
+        c_engine._load.cache_clear()
+
+
+def test_engine_names():
+    assert isinstance(make_engine("numpy", 1), NumpyEngine)
+    with pytest.raises(ValueError, match="engine must be one of"):
+        make_engine("gpu")
