@@ -56,9 +56,12 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="rollout throughput against mujoco.rollout's ceiling")
     p.add_argument(
         "--threads",
-        default="1",
+        default="",
         metavar="N[,N...]",
-        help="thread counts to measure (default 1; 0 means every core)",
+        help="thread counts to measure (default: 1 and every core; 0: every core)",
+    )
+    p.add_argument(
+        "--no-pass", action="store_true", help="skip timing a pass at the paper's settings"
     )
     p.add_argument("--repeats", type=int, default=3, help="timings per measurement")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")

@@ -4,9 +4,9 @@
  * caller's included). Each thread owns a copy of the model and one mjData; a simulation's
  * masses are written into the thread's model (inertia scaled by the same factor, then
  * mj_setConst) only when they differ from the previous simulation it ran. Simulations are
- * handed out one at a time from an atomic counter; every simulation starts from the same
- * keyframe and depends on nothing else, so results do not depend on nthread or on which
- * thread ran what.
+ * handed out in small chunks of consecutive ones from an atomic counter; every simulation
+ * starts from the same keyframe and depends on nothing else, so results do not depend on
+ * nthread or on which thread ran what.
  *
  * The sensor convention, network and recording are those of eea/rollout/numpy_engine.py
  * (the reference): at control step t the controller sees the hip angles of the current
@@ -50,6 +50,7 @@ typedef struct {
 typedef struct {
   const mjModel* base;
   const eea_job* job;
+  int chunk;  /* simulations per task: consecutive ones often share their masses */
   atomic_int next;
   atomic_int failed;
 } shared_t;
@@ -142,14 +143,17 @@ static void* worker(void* arg) {
   } else {
     const double* current = NULL;
     for (;;) {
-      int i = atomic_fetch_add(&sh->next, 1);
-      if (i >= job->n) break;
-      const double* masses = job->masses + (size_t)i * NB;
-      if (!current || memcmp(current, masses, sizeof(double) * NB) != 0) {
-        set_masses(m, d, job, masses);
-        current = masses;
+      int start = atomic_fetch_add(&sh->next, sh->chunk);
+      if (start >= job->n) break;
+      int stop = start + sh->chunk < job->n ? start + sh->chunk : job->n;
+      for (int i = start; i < stop; i++) {
+        const double* masses = job->masses + (size_t)i * NB;
+        if (!current || memcmp(current, masses, sizeof(double) * NB) != 0) {
+          set_masses(m, d, job, masses);
+          current = masses;
+        }
+        run_one(m, d, job, i, raw);
       }
-      run_one(m, d, job, i, raw);
     }
   }
   free(raw);
@@ -167,6 +171,8 @@ int eea_rollout(const mjModel* base, const eea_job* job, int nthread) {
   atomic_init(&sh.failed, 0);
   if (nthread < 1) nthread = 1;
   if (nthread > job->n) nthread = job->n > 0 ? job->n : 1;
+  sh.chunk = job->n / (16 * nthread);
+  if (sh.chunk < 1) sh.chunk = 1;
   pthread_t* threads = calloc((size_t)nthread, sizeof(pthread_t));
   int started = 0;
   for (int k = 1; k < nthread; k++) {
