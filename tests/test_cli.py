@@ -57,7 +57,11 @@ def test_run_writes_every_file(tmp_path, tiny_file):
     out = tmp_path / "run"
     assert main(["run", "--out", str(out), "--config", str(tiny_file), "--quiet"]) == 0
     names = {p.name for p in out.iterdir()}
-    assert names == {"config.toml", "truth.toml", "passes.csv", "pass_001.npz", "pass_002.npz"}
+    assert names == {
+        "config.toml", "truth.toml", "passes.csv", "pass_001.npz", "pass_002.npz",
+        "run.json", "checkpoint.json", "trials",
+    }
+    assert {p.name for p in (out / "trials").iterdir()} == {"trial_001.npz", "trial_002.npz"}
     rows = read_passes(out)
     assert len(rows) == 2 and tuple(rows[0]) == PASS_COLUMNS
     assert [r["target_trials"] for r in rows] == [1, 2]
@@ -117,7 +121,7 @@ def test_sim_distance_is_the_explorations_fitness(robot, engine, tiny_config):
 
     config = tiny_config()
     target = SimulatedTarget(robot, load_target("paper"), engine)
-    for record in run_cycle(config, robot, engine, target):
+    for record, _ in run_cycle(config, robot, engine, target):
         assert record.sim_distance == record.exploration.fitness  # deterministic, batch-free
         assert record.target_trials == record.index
 
@@ -133,11 +137,11 @@ def test_progress_lines_unless_quiet(tmp_path, tiny_file, capsys):
 def test_run_refuses_a_directory_that_holds_a_run(tmp_path, tiny_file):
     out = tmp_path / "run"
     assert main(["run", "--out", str(out), "--config", str(tiny_file), "--quiet"]) == 0
-    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
     result = eea("run", "--out", str(out), "--config", str(tiny_file))
     assert result.returncode == 2
     assert "already holds a run" in result.stderr and "eea resume" in result.stderr
-    assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # nothing touched
+    assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before  # untouched
 
 
 @pytest.mark.parametrize(

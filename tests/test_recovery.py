@@ -24,7 +24,7 @@ def test_recovers_hidden_touch_lags_within_one_step(robot, engine, tiny_config):
         ga={"mutation_rate": 0.05},
     )
     target = SimulatedTarget(robot, spec, engine)
-    records = list(run_cycle(config, robot, engine, target))
+    records = [record for record, _ in run_cycle(config, robot, engine, target)]
     assert target.trials == 4
     lags = records[-1].lags
     assert np.abs(lags[:4] - truth[:4]).max() <= 1, lags

@@ -211,26 +211,72 @@ class PassRecord:
         return self.recording.distance
 
 
+@dataclass(frozen=True)
+class CycleState:
+    """Where the cycle stands between two passes: everything it needs to go on.
+
+    The random generators need no state of their own: pass p's are derived from the seed
+    and p (`pass_rng`), so a cycle resumed at pass p draws exactly what it would have.
+
+    Attributes:
+        passes_done: passes finished.
+        recordings: the target trials of those passes, in order.
+        best_estimate: (17,) the last pass's best estimation genome, or None before pass 1.
+        best_fitness: the best estimation fitness so far (for the stall criterion).
+        stalled: passes since the estimation fitness last improved.
+        finished: whether an early-stop criterion ended the cycle.
+    """
+
+    passes_done: int = 0
+    recordings: tuple[Recording, ...] = ()
+    best_estimate: np.ndarray | None = None
+    best_fitness: float = -np.inf
+    stalled: int = 0
+    finished: bool = False
+
+
+def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleState:
+    fitness = record.estimation.fitness
+    stalled = state.stalled + 1 if fitness <= state.best_fitness else 0
+    tol = config.run.transfer_tolerance
+    gap = abs(record.target_distance - record.sim_distance)
+    transferred = tol > 0 and gap <= tol * abs(record.sim_distance)
+    stall = config.run.stall_passes
+    return CycleState(
+        passes_done=record.index,
+        recordings=(*state.recordings, record.recording),
+        best_estimate=record.estimation.genome,
+        best_fitness=max(state.best_fitness, fitness),
+        stalled=stalled,
+        finished=transferred or (stall > 0 and stalled >= stall),
+    )
+
+
 def run_cycle(
     config: Config,
     robot: Robot,
     engine: Engine,
     target: Target,
     progress: ProgressFn | None = None,
-) -> Iterator[PassRecord]:
-    """The estimation-exploration cycle: one `PassRecord` per pass, as each finishes.
+    start: CycleState | None = None,
+) -> Iterator[tuple[PassRecord, CycleState]]:
+    """The estimation-exploration cycle: one (record, state after it) per pass, as each ends.
 
     Pass i explores in the current simulator (pass 1: the default), tries the best
     controller once on the target, then estimates a new simulator from every recording
     so far. Stops after ``passes`` passes, or earlier where an early stop is configured.
+
+    Args:
+        config: the configuration.
+        robot: the robot.
+        engine: the rollout engine.
+        target: the target; one trial per pass.
+        progress: called after every generation of either phase.
+        start: the state to continue from (a resumed run); None starts afresh.
     """
     seed = config.run.seed
     space = config.estimation.space
-    simulator = SimParams.default(robot)
-    recordings: list[Recording] = []
-    best_estimate: np.ndarray | None = None
-    best_fitness = -np.inf
-    stalled = 0
+    state = start or CycleState()
 
     def reporter(p: int, phase: str, generations: int) -> Callable[[int, float], None]:
         def report(generation: int, best: float) -> None:
@@ -239,7 +285,13 @@ def run_cycle(
 
         return report
 
-    for p in range(1, config.run.passes + 1):
+    for p in range(state.passes_done + 1, config.run.passes + 1):
+        if state.finished:
+            return
+        if state.best_estimate is None:
+            simulator = SimParams.default(robot)
+        else:
+            simulator = space.simulators(robot, state.best_estimate)
         explored = explore(
             config,
             robot,
@@ -250,14 +302,13 @@ def run_cycle(
         )
         twin = engine.rollout(robot, simulator, explored.genome[None], config.exploration.steps)
         recording = target.trial(explored.genome, config.exploration.steps)
-        recordings.append(recording)
         estimated = estimate(
             config,
             robot,
             engine,
-            recordings,
+            [*state.recordings, recording],
             pass_rng(seed, p, ESTIMATION),
-            best_estimate,
+            state.best_estimate,
             reporter(p, "estimation", config.estimation.generations),
         )
         increases, lags = space.decode(estimated.genome)
@@ -273,14 +324,5 @@ def run_cycle(
             lags=lags[0],
             target_trials=target.trials,
         )
-        yield record
-        stalled = stalled + 1 if estimated.fitness <= best_fitness else 0
-        best_fitness = max(best_fitness, estimated.fitness)
-        best_estimate = estimated.genome
-        simulator = space.simulators(robot, estimated.genome)
-        tol = config.run.transfer_tolerance
-        gap = abs(record.target_distance - record.sim_distance)
-        if tol > 0 and gap <= tol * abs(record.sim_distance):
-            return
-        if config.run.stall_passes > 0 and stalled >= config.run.stall_passes:
-            return
+        state = _next_state(config, state, record)
+        yield record, state

@@ -11,16 +11,18 @@ import sys
 import time
 import warnings
 from collections.abc import Sequence
+from pathlib import Path
 from typing import TextIO
 
 from eea import __version__
-from eea.algorithm import PassRecord, Progress, run_cycle
+from eea.algorithm import PassRecord, Progress
 from eea.config import Config, config_toml, load_config
 from eea.errors import EeaError
 from eea.robot import SENSOR_NAMES, build_robot
 from eea.rollout import ENGINES, Engine, make_engine
-from eea.store import RunWriter, prepare_run_dir
+from eea.runner import ResumeInfo, TargetChoice, resume_run, start_run
 from eea.target import SimulatedTarget, load_target
+from eea.target_cmd import TrialError, parse_request, recording_json
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -45,7 +47,25 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--passes", type=int, help="overrides [run] passes")
     p.add_argument("--threads", type=int, help="overrides [run] threads (0: every core)")
     p.add_argument("--engine", choices=ENGINES, help="overrides [run] engine")
+    p.add_argument(
+        "--target-cmd",
+        metavar="COMMAND",
+        help="run the target as this program, one process per trial (JSON on stdin/stdout)",
+    )
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+
+    p = sub.add_parser("resume", help="continue a stopped run where its checkpoint stands")
+    p.add_argument("dir", metavar="DIR", help="the run directory")
+    p.add_argument("--threads", type=int, help="threads for the rest of the run")
+    p.add_argument("--engine", choices=ENGINES[1:], help="continue on another engine")
+    p.add_argument("--target-cmd", metavar="COMMAND", help="a new command line for the target")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+
+    p = sub.add_parser(
+        "target", help="be a target program: one JSON trial request on stdin, recording out"
+    )
+    p.add_argument("--target", default="paper", metavar="paper|FILE", help="hidden target")
+    p.add_argument("--config", metavar="FILE", help="configuration whose [robot] to use")
 
     p = sub.add_parser("config", help="print the complete default configuration as TOML")
     p.add_argument("--config", metavar="FILE", help="print this file's resolved configuration")
@@ -122,23 +142,73 @@ def _engine(name: str, threads: int) -> Engine:
     return engine
 
 
+def _trial_failed(err: TrialError, out: Path) -> EeaError:
+    return EeaError(f"{err}; everything so far is kept: continue with eea resume {out}")
+
+
 def cmd_run(args: argparse.Namespace) -> int:
-    """``eea run``: the cycle against a simulated target, written to a run directory."""
+    """``eea run``: the cycle against a target, written to a run directory."""
     config = _resolve_config(args)
-    spec = load_target(args.target, config.estimation.max_lag)
-    out = prepare_run_dir(args.out)
-    robot = build_robot(config.robot)
+    if args.target_cmd is not None:
+        choice = TargetChoice(command=args.target_cmd)
+    else:
+        choice = TargetChoice(spec=load_target(args.target, config.estimation.max_lag))
     engine = _engine(config.run.engine, config.run.threads)
-    target = SimulatedTarget(robot, spec, engine)
-    writer = RunWriter(out)
-    writer.write_text("config.toml", config_toml(config))
-    writer.write_text("truth.toml", spec.to_toml())
     display = _Display(sys.stderr, config.run.passes, args.quiet)
-    for record in run_cycle(config, robot, engine, target, display.progress):
-        writer.add_pass(record)
-        display.finished(record)
+    try:
+        out = start_run(args.out, config, choice, engine, display.progress, display.finished)
+    except TrialError as err:
+        raise _trial_failed(err, Path(args.out)) from None
     if not args.quiet:
         print(f"run written to {out}", file=sys.stderr)
+    return 0
+
+
+def cmd_resume(args: argparse.Namespace) -> int:
+    """``eea resume``: continue a stopped run."""
+    out = Path(args.dir)
+    display = _Display(sys.stderr, 0, args.quiet)
+
+    def found(info: ResumeInfo) -> None:
+        display.passes = info.config.run.passes
+        if not args.quiet:
+            extra = f"; removed {len(info.cleaned)} partial writes" if info.cleaned else ""
+            print(
+                f"resuming {out}: {info.passes_done} passes done, {info.trials_in_ledger} "
+                f"target trials in the ledger, engine {info.engine}{extra}",
+                file=sys.stderr,
+            )
+
+    try:
+        state = resume_run(
+            out,
+            _engine,
+            args.threads,
+            args.engine,
+            args.target_cmd,
+            display.progress,
+            display.finished,
+            found,
+        )
+    except TrialError as err:
+        raise _trial_failed(err, out) from None
+    if not args.quiet:
+        print(f"run complete: {state.passes_done} passes in {out}", file=sys.stderr)
+    return 0
+
+
+def cmd_target(args: argparse.Namespace) -> int:
+    """``eea target``: answer one trial request (stdin) with a recording (stdout)."""
+    config = load_config(args.config)
+    spec = load_target(args.target, config.estimation.max_lag)
+    try:
+        controller, steps = parse_request(json.loads(sys.stdin.read()))
+    except ValueError as err:
+        raise EeaError(f"the trial request is not valid JSON: {err}") from None
+    robot = build_robot(config.robot)
+    target = SimulatedTarget(robot, spec, _engine(config.run.engine, 1))
+    json.dump(recording_json(target.trial(controller, steps)), sys.stdout)
+    sys.stdout.write("\n")
     return 0
 
 
@@ -195,7 +265,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
-COMMANDS = {"run": cmd_run, "config": cmd_config, "model": cmd_model, "bench": cmd_bench}
+COMMANDS = {
+    "run": cmd_run,
+    "resume": cmd_resume,
+    "target": cmd_target,
+    "config": cmd_config,
+    "model": cmd_model,
+    "bench": cmd_bench,
+}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

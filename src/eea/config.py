@@ -88,6 +88,19 @@ class EstimationSettings:
 
 
 @dataclass(frozen=True)
+class TrialSettings:
+    """The ``[trial]`` section: how a target program (``--target-cmd``) is run.
+
+    Attributes:
+        timeout_s: seconds one target trial may take.
+        retries: further attempts after a failed trial (0: the run stops at the first).
+    """
+
+    timeout_s: float = 600.0
+    retries: int = 0
+
+
+@dataclass(frozen=True)
 class Config:
     """A complete, validated configuration."""
 
@@ -96,6 +109,7 @@ class Config:
     estimation: EstimationSettings = field(default_factory=EstimationSettings)
     ga: GASettings = field(default_factory=GASettings)
     robot: RobotSpec = field(default_factory=RobotSpec)
+    trial: TrialSettings = field(default_factory=TrialSettings)
 
     def replace(self, section: str, **values: Any) -> Config:
         """A validated copy with some fields of one section changed."""
@@ -110,6 +124,7 @@ _SECTIONS: dict[str, type] = {
     "estimation": EstimationSettings,
     "ga": GASettings,
     "robot": RobotSpec,
+    "trial": TrialSettings,
 }
 
 _BIG = 10**9
@@ -159,6 +174,7 @@ _RANGES: dict[str, dict[str, tuple[float, float, bool]]] = {
         "max_torque": (0, 1e7, True),
         "friction": (0, 100, False),
     },
+    "trial": {"timeout_s": (0, 1e6, True), "retries": (0, 1000, False)},
 }
 
 
@@ -329,6 +345,7 @@ _COMMENTS = {
     "estimation": "simulator search: GA, rolling-mean header and window, gene ranges",
     "ga": "operators of both GAs; fractions, so that any population size works",
     "robot": "the quadruped: sizes (m), masses (kg), servo gains, physics timestep (s)",
+    "trial": "a target program (--target-cmd): seconds per trial, retries after a failure",
 }
 
 

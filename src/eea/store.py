@@ -16,6 +16,7 @@ from __future__ import annotations
 import csv
 import io
 import os
+import signal
 import tempfile
 from pathlib import Path
 
@@ -58,7 +59,23 @@ PASS_ARRAYS: dict[str, str] = {
 }
 """Arrays of pass_NNN.npz."""
 
-RUN_MARKERS = ("config.toml", "passes.csv")
+RUN_MARKERS = ("config.toml", "passes.csv", "checkpoint.json", "run.json")
+
+
+FAULT_ENV = "EEA_FAULT"
+"""Fault injection for the crash tests: when this environment variable equals a point's
+name, the process kills itself with SIGKILL there (see `fault`)."""
+
+
+def fault(point: str) -> None:
+    """SIGKILL this process if ``$EEA_FAULT`` names ``point`` (a no-op otherwise).
+
+    Points: ``exploration:P:G`` and ``estimation:P:G`` (after generation G of pass P),
+    ``written:P`` (after pass P is checkpointed) and ``write:NAME`` (in the middle of
+    writing file NAME: the temporary file is complete, the rename has not happened).
+    """
+    if os.environ.get(FAULT_ENV) == point:
+        os.kill(os.getpid(), signal.SIGKILL)
 
 
 def atomic_write(path: Path, data: bytes) -> None:
@@ -69,6 +86,7 @@ def atomic_write(path: Path, data: bytes) -> None:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
+        fault(f"write:{path.name}")
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -143,13 +161,12 @@ def _format(value: object) -> str:
     return repr(value) if isinstance(value, float) else str(value)
 
 
-def write_passes_csv(out: Path, rows: list[dict[str, object]]) -> None:
-    """Replace passes.csv with these rows."""
+def write_passes_csv(out: Path, lines: list[list[str]]) -> None:
+    """Replace passes.csv with these formatted rows."""
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(PASS_COLUMNS)
-    for row in rows:
-        writer.writerow([_format(row[c]) for c in PASS_COLUMNS])
+    writer.writerows(lines)
     atomic_write(out / "passes.csv", buf.getvalue().encode())
 
 
@@ -172,23 +189,45 @@ def load_pass(out: str | Path, index: int) -> dict[str, np.ndarray]:
         return {k: data[k] for k in data.files}
 
 
+def remove_partial_writes(out: Path) -> list[str]:
+    """Delete temporary files that a killed write left behind; return their names."""
+    names = []
+    for tmp in out.rglob(".*.tmp"):
+        names.append(tmp.name)
+        tmp.unlink()
+    return names
+
+
 class RunWriter:
     """Writes a run's files as its passes finish.
 
     Args:
         out: a directory from `prepare_run_dir`.
+        passes_done: passes already in its passes.csv (a resumed run keeps those rows
+            exactly as written).
     """
 
-    def __init__(self, out: Path) -> None:
+    def __init__(self, out: Path, passes_done: int = 0) -> None:
         self.out = out
-        self.rows: list[dict[str, object]] = []
+        self.lines: list[list[str]] = []
+        if passes_done:
+            with open(out / "passes.csv", newline="") as fh:
+                rows = list(csv.reader(fh))
+            if tuple(rows[0]) != PASS_COLUMNS or len(rows) < passes_done + 1:
+                raise RunDirError(f"{str(out / 'passes.csv')!r} does not match this eea")
+            self.lines = rows[1 : passes_done + 1]
 
     def write_text(self, name: str, text: str) -> None:
         """Write one text file of the run (config.toml, truth.toml)."""
         atomic_write(self.out / name, text.encode())
 
+    def begin(self) -> None:
+        """Write an empty passes.csv (header only)."""
+        write_passes_csv(self.out, [])
+
     def add_pass(self, record: PassRecord) -> None:
         """Store one finished pass: its arrays first, then its passes.csv row."""
         write_pass_npz(self.out, record.index, pass_arrays(record))
-        self.rows.append(pass_row(record))
-        write_passes_csv(self.out, self.rows)
+        row = pass_row(record)
+        self.lines = self.lines[: record.index - 1] + [[_format(row[c]) for c in PASS_COLUMNS]]
+        write_passes_csv(self.out, self.lines)
