@@ -58,8 +58,14 @@ def test_run_writes_every_file(tmp_path, tiny_file):
     assert main(["run", "--out", str(out), "--config", str(tiny_file), "--quiet"]) == 0
     names = {p.name for p in out.iterdir()}
     assert names == {
-        "config.toml", "truth.toml", "passes.csv", "pass_001.npz", "pass_002.npz",
-        "run.json", "checkpoint.json", "trials",
+        "config.toml",
+        "truth.toml",
+        "passes.csv",
+        "pass_001.npz",
+        "pass_002.npz",
+        "run.json",
+        "checkpoint.json",
+        "trials",
     }
     assert {p.name for p in (out / "trials").iterdir()} == {"trial_001.npz", "trial_002.npz"}
     rows = read_passes(out)

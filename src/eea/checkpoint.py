@@ -75,6 +75,11 @@ def read_checkpoint(out: Path) -> dict[str, Any]:
     try:
         doc = json.loads(path.read_bytes())
     except FileNotFoundError:
+        if (out / "config.toml").exists() and not (out / "trials").exists():
+            raise CheckpointError(
+                f"the run in {str(out)!r} was stopped before its first checkpoint, before any "
+                "target trial: delete the directory and start it again"
+            ) from None
         raise CheckpointError(f"{where} does not exist: is this a run directory?") from None
     except (OSError, ValueError) as err:
         raise CheckpointError(f"{where} is damaged ({err}); it cannot be resumed") from None
