@@ -10,12 +10,13 @@ from __future__ import annotations
 import warnings
 
 from eea.rollout.base import Engine, RolloutResult, apply_lags, default_threads
-from eea.rollout.c_engine import CEngine, load_error
+from eea.rollout.c_engine import CEngine, load_error, quiet_mujoco_warnings
 from eea.rollout.numpy_engine import NumpyEngine
 
 ENGINES = ("auto", "c", "numpy")
 
 _fallback_warned = False
+quiet_mujoco_warnings()  # instability is counted per rollout, not printed (see _fastloop.c)
 
 
 def make_engine(name: str = "auto", threads: int = 0) -> Engine:
@@ -59,5 +60,6 @@ __all__ = [
     "apply_lags",
     "default_threads",
     "load_error",
+    "quiet_mujoco_warnings",
     "make_engine",
 ]

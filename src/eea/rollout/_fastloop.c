@@ -187,3 +187,10 @@ int eea_rollout(const mjModel* base, const eea_job* job, int nthread) {
 
 /* Size of eea_job, so that the caller can check its mirror of the struct. */
 int eea_job_size(void) { return (int)sizeof(eea_job); }
+
+/* MuJoCo prints each warning to stdout and appends it to MUJOCO_LOG.TXT in the working
+ * directory. eea counts warnings per simulation instead (d->warning, reported as unstable
+ * rollouts), and a target program's stdout must carry nothing but its JSON: silence them. */
+static void eea_silent(const char* msg) { (void)msg; }
+
+void eea_quiet_warnings(void) { mju_user_warning = eea_silent; }

@@ -73,9 +73,22 @@ def _load() -> tuple[ctypes.CDLL | None, str]:
     lib.eea_rollout.argtypes = [ctypes.c_void_p, _P(_Job), ctypes.c_int]
     lib.eea_rollout.restype = ctypes.c_int
     lib.eea_job_size.restype = ctypes.c_int
+    lib.eea_quiet_warnings.restype = None
     if lib.eea_job_size() != ctypes.sizeof(_Job):
         return None, "the compiled engine does not match this version of eea (rebuild it)"
     return lib, ""
+
+
+def quiet_mujoco_warnings() -> bool:
+    """Stop MuJoCo printing warnings and writing MUJOCO_LOG.TXT (they are counted anyway).
+
+    Returns:
+        Whether it could (it needs the compiled library).
+    """
+    lib, _ = _load()
+    if lib is not None:
+        lib.eea_quiet_warnings()
+    return lib is not None
 
 
 def load_error() -> str:
@@ -104,6 +117,7 @@ class CEngine:
         self._lib, why = _load()
         if self._lib is None:
             raise RuntimeError(why)
+        quiet_mujoco_warnings()
 
     def rollout(
         self, robot: Robot, params: SimParams, controllers: np.ndarray, steps: int

@@ -1,0 +1,57 @@
+"""Instability is data, not a crash: worst fitness, counted, reported, the run goes on."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from eea.algorithm import explore
+from eea.cli import main
+from eea.config import from_dict
+from eea.robot import RobotSpec, build_robot
+from eea.rollout import make_engine
+from eea.simparams import SimParams
+from eea.store import read_passes
+
+# Servos 20 times stiffer than the default at a 0.01 s step: many random controllers blow up.
+UNSTABLE = {"kp": 3000.0}
+
+
+def test_unstable_rollouts_are_flagged_by_every_engine():
+    robot = build_robot(RobotSpec(**UNSTABLE))
+    rng = np.random.default_rng(0)
+    params = SimParams.default(robot, 20)
+    controllers = rng.uniform(-1, 1, (20, 68))
+    for name in ("numpy", "c"):
+        result = make_engine(name, 2).rollout(robot, params, controllers, 100)
+        assert 0 < result.unstable.sum() < 20
+        assert np.isfinite(result.com).all()  # MuJoCo reset them: finite, but not meaningful
+
+
+def test_unstable_controllers_get_the_worst_fitness(tmp_path):
+    config = from_dict(
+        {"exploration": {"population": 20, "generations": 2, "steps": 100}, "robot": UNSTABLE}
+    )
+    robot = build_robot(config.robot)
+    engine = make_engine("auto", 1)
+    result = explore(config, robot, engine, SimParams.default(robot), np.random.default_rng(1))
+    assert result.unstable > 0
+    assert np.isfinite(result.fitness)  # the best is a stable controller
+    check = engine.rollout(robot, SimParams.default(robot), result.genome[None], 100)
+    assert not check.unstable[0]
+
+
+def test_a_run_with_unstable_physics_goes_on_and_reports_it(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(
+        "[run]\npasses = 2\nthreads = 1\n[exploration]\npopulation = 10\ngenerations = 2\n"
+        "steps = 100\n[estimation]\npopulation = 10\ngenerations = 2\n[robot]\n"
+        "kp = 3000.0\n"
+    )
+    out = tmp_path / "run"
+    assert main(["run", "--out", str(out), "--config", str(cfg), "--quiet"]) == 0
+    rows = read_passes(out)
+    assert len(rows) == 2
+    assert sum(r["unstable_exploration"] for r in rows) > 0
+    assert capsys.readouterr().out == ""  # MuJoCo's own warnings stay quiet
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
