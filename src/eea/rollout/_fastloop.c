@@ -89,7 +89,24 @@ static void set_masses(mjModel* m, mjData* d, const eea_job* job, const double* 
   mj_setConst(m, d);
 }
 
-static void run_one(mjModel* m, mjData* d, const eea_job* job, int i, double* raw) {
+/* What the initial state gives every simulation of one mass set: the step-0 touch
+ * sensors and centre of mass, from mj_forward with zero commands. mj_forward only derives
+ * quantities from the state, and mj_step recomputes them all, so computing them once per
+ * mass set instead of once per simulation changes no result. */
+typedef struct {
+  double touch[NT];
+  double com[3];
+} initial_t;
+
+static void initial_state(const mjModel* m, mjData* d, const eea_job* job, initial_t* init) {
+  mj_resetDataKeyframe(m, d, job->key);
+  mj_forward(m, d);
+  for (int j = 0; j < NT; j++) init->touch[j] = d->sensordata[job->touch_adr[j]];
+  memcpy(init->com, d->subtree_com + 3 * job->root, 3 * sizeof(double));
+}
+
+static void run_one(mjModel* m, mjData* d, const eea_job* job, int i, const initial_t* init,
+                    double* raw) {
   const int T = job->steps;
   const int64_t* lags = job->lags + (size_t)i * NS;
   const double* w = job->weights + (size_t)i * NW;
@@ -101,11 +118,13 @@ static void run_one(mjModel* m, mjData* d, const eea_job* job, int i, double* ra
   double x[NS], out[NM];
 
   mj_resetDataKeyframe(m, d, job->key);
-  mj_forward(m, d); /* zero commands: the touch of step 0 */
-  memcpy(com, d->subtree_com + 3 * root, 3 * sizeof(double));
+  memcpy(com, init->com, 3 * sizeof(double));
   for (int t = 0; t < T; t++) {
     double* r = raw + (size_t)t * NS;
-    for (int j = 0; j < NT; j++) r[j] = d->sensordata[job->touch_adr[j]] > 0.0 ? 1.0 : 0.0;
+    for (int j = 0; j < NT; j++) {
+      double touch = t == 0 ? init->touch[j] : d->sensordata[job->touch_adr[j]];
+      r[j] = touch > 0.0 ? 1.0 : 0.0;
+    }
     for (int j = 0; j < 4; j++) {
       double a = d->qpos[job->hip_qpos[j]] / job->angle_scale;
       r[NT + j] = a < -1.0 ? -1.0 : (a > 1.0 ? 1.0 : a);
@@ -142,6 +161,7 @@ static void* worker(void* arg) {
     atomic_store(&sh->failed, 1);
   } else {
     const double* current = NULL;
+    initial_t init;
     for (;;) {
       int start = atomic_fetch_add(&sh->next, sh->chunk);
       if (start >= job->n) break;
@@ -150,9 +170,10 @@ static void* worker(void* arg) {
         const double* masses = job->masses + (size_t)i * NB;
         if (!current || memcmp(current, masses, sizeof(double) * NB) != 0) {
           set_masses(m, d, job, masses);
+          initial_state(m, d, job, &init);
           current = masses;
         }
-        run_one(m, d, job, i, raw);
+        run_one(m, d, job, i, &init, raw);
       }
     }
   }
