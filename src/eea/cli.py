@@ -67,6 +67,24 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--target", default="paper", metavar="paper|FILE", help="hidden target")
     p.add_argument("--config", metavar="FILE", help="configuration whose [robot] to use")
 
+    p = sub.add_parser("replicate", help="many independent runs, their baselines and a report")
+    p.add_argument("--out", required=True, metavar="DIR", help="replication directory")
+    p.add_argument(
+        "--preset",
+        default="quick",
+        choices=("quick", "paper"),
+        help="quick: minutes here; paper: 50 runs at the paper's settings",
+    )
+    p.add_argument("--runs", type=int, help="runs (default: the preset's)")
+    p.add_argument("--seed", type=int, default=0, help="seed the runs' seeds derive from")
+    p.add_argument("--workers", type=int, help="worker processes (default: every core)")
+    p.add_argument("--config", metavar="FILE", help="TOML over the preset's configuration")
+    p.add_argument("--target", default="paper", metavar="paper|FILE", help="hidden target")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+
+    p = sub.add_parser("report", help="figures 4-6, claims and baselines of a run or replication")
+    p.add_argument("dir", metavar="DIR", help="a replication or run directory")
+
     p = sub.add_parser("config", help="print the complete default configuration as TOML")
     p.add_argument("--config", metavar="FILE", help="print this file's resolved configuration")
 
@@ -212,6 +230,55 @@ def cmd_target(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_replicate(args: argparse.Namespace) -> int:
+    """``eea replicate``: N runs on W workers, baselines, then the report."""
+    from eea.replicate import Status, load_spec, replicate, resolve
+    from eea.report import write_report
+    from eea.rollout import default_threads
+
+    runs, config = resolve(args.preset, args.config)
+    runs = args.runs if args.runs is not None else runs
+    workers = args.workers if args.workers is not None else default_threads()
+    if runs < 1 or workers < 1:
+        raise EeaError("--runs and --workers must be at least 1")
+    config.replace("run", seed=args.seed)  # validates the seed
+    spec = load_spec(args.target, config)
+    live = sys.stderr.isatty() and not args.quiet
+    started = time.monotonic()
+
+    def status(s: Status) -> None:
+        if args.quiet:
+            return
+        eta = "?" if s.eta_s is None else f"{s.eta_s / 60:.1f} min"
+        line = (
+            f"runs done {s.done}/{s.runs}, running {s.running}, passes {s.passes_done}/"
+            f"{s.passes}, elapsed {(time.monotonic() - started) / 60:.1f} min, left ~{eta}"
+        )
+        print(
+            ("\r\033[K" + line) if live else line,
+            end="" if live else "\n",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    out = replicate(args.out, runs, args.seed, workers, config, spec, args.preset, status)
+    report = write_report(out, f"eea replication: preset {args.preset}, {runs} runs")
+    if not args.quiet:
+        print(("\n" if live else "") + f"report written to {report}", file=sys.stderr)
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """``eea report``: the report of a run or replication directory."""
+    from eea.report import write_report
+
+    path = Path(args.dir)
+    if not path.is_dir():
+        raise EeaError(f"{str(path)!r} is not a directory")
+    print(f"report written to {write_report(path)}", file=sys.stderr)
+    return 0
+
+
 def cmd_config(args: argparse.Namespace) -> int:
     """``eea config``: print the (default or given) configuration, resolved."""
     sys.stdout.write(config_toml(load_config(args.config)))
@@ -269,6 +336,8 @@ COMMANDS = {
     "run": cmd_run,
     "resume": cmd_resume,
     "target": cmd_target,
+    "replicate": cmd_replicate,
+    "report": cmd_report,
     "config": cmd_config,
     "model": cmd_model,
     "bench": cmd_bench,

@@ -101,6 +101,22 @@ class TrialSettings:
 
 
 @dataclass(frozen=True)
+class BaselineSettings:
+    """The ``[baselines]`` section (used by ``eea replicate``).
+
+    Attributes:
+        no_estimation_trials: controllers evolved in the default simulator and transferred.
+        target_generations: generation budget of evolution on the target (population as in
+            exploration; the initial population is the first generation).
+        noise_simulators: K, the prior simulators each noise-injection evaluation averages.
+    """
+
+    no_estimation_trials: int = 5
+    target_generations: int = 90
+    noise_simulators: int = 4
+
+
+@dataclass(frozen=True)
 class Config:
     """A complete, validated configuration."""
 
@@ -110,6 +126,7 @@ class Config:
     ga: GASettings = field(default_factory=GASettings)
     robot: RobotSpec = field(default_factory=RobotSpec)
     trial: TrialSettings = field(default_factory=TrialSettings)
+    baselines: BaselineSettings = field(default_factory=BaselineSettings)
 
     def replace(self, section: str, **values: Any) -> Config:
         """A validated copy with some fields of one section changed."""
@@ -125,6 +142,7 @@ _SECTIONS: dict[str, type] = {
     "ga": GASettings,
     "robot": RobotSpec,
     "trial": TrialSettings,
+    "baselines": BaselineSettings,
 }
 
 _BIG = 10**9
@@ -175,6 +193,11 @@ _RANGES: dict[str, dict[str, tuple[float, float, bool]]] = {
         "friction": (0, 100, False),
     },
     "trial": {"timeout_s": (0, 1e6, True), "retries": (0, 1000, False)},
+    "baselines": {
+        "no_estimation_trials": (1, 100_000, False),
+        "target_generations": (1, 1_000_000, False),
+        "noise_simulators": (1, 10_000, False),
+    },
 }
 
 
@@ -346,6 +369,7 @@ _COMMENTS = {
     "ga": "operators of both GAs; fractions, so that any population size works",
     "robot": "the quadruped: sizes (m), masses (kg), servo gains, physics timestep (s)",
     "trial": "a target program (--target-cmd): seconds per trial, retries after a failure",
+    "baselines": "eea replicate's baselines: no estimation, evolution on the target, noise",
 }
 
 

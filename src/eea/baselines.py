@@ -1,0 +1,152 @@
+"""The alternatives the estimation-exploration algorithm is measured against (no I/O).
+
+Each baseline is run on a run's seed (with generators of its own, distinct from the
+EEA's) against the same target, and reports the target trials it spent and the target
+distance it reached:
+
+* ``no_estimation``: exploration in the default simulator only, every controller
+  transferred (the failure the paper starts from);
+* ``target_evolution``: the same GA with every evaluation a target trial (the paper's
+  "thousands of trials"), stopped once it matches the EEA's final target distance or at
+  its budget;
+* ``noise_injection`` (Jakobi 1997): exploration fitness averaged over K simulators drawn
+  from the estimation prior (masses +0..max kg, lags 0..max), then transferred;
+* ``random_prior``: exploration in one simulator drawn from that prior, then transferred.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from eea.algorithm import explore, pass_rng
+from eea.config import BaselineSettings, Config
+from eea.controller import N_WEIGHTS
+from eea.ga import GeneticAlgorithm
+from eea.metrics import forward_distance
+from eea.robot import Robot
+from eea.rollout import Engine
+from eea.simparams import N_GENES, SimParams
+from eea.target import Target
+
+# Pass indices of the baselines' generators: far from the EEA's 1..passes.
+_NO_ESTIMATION, _TARGET_EVOLUTION, _NOISE, _PRIOR = 10_000, 20_000, 30_000, 40_000
+
+
+def prior_simulators(config: Config, robot: Robot, rng: np.random.Generator, n: int) -> SimParams:
+    """``n`` simulators drawn uniformly from the estimation prior."""
+    space = config.estimation.space
+    return space.simulators(robot, rng.uniform(-1.0, 1.0, (n, N_GENES)))
+
+
+def no_estimation(
+    config: Config, robot: Robot, engine: Engine, target: Target, settings: BaselineSettings
+) -> dict[str, Any]:
+    """Evolve in the default simulator, transfer each controller."""
+    sim, real = [], []
+    for k in range(settings.no_estimation_trials):
+        rng = pass_rng(config.run.seed, _NO_ESTIMATION + k, 0)
+        found = explore(config, robot, engine, SimParams.default(robot), rng)
+        sim.append(found.fitness)
+        real.append(target.trial(found.genome, config.exploration.steps).distance)
+    return {"trials": len(real), "sim_distances": sim, "target_distances": real}
+
+
+def target_evolution(
+    config: Config,
+    robot: Robot,
+    target: Target,
+    settings: BaselineSettings,
+    goal: float,
+) -> dict[str, Any]:
+    """The GA with every evaluation on the target, until it walks ``goal`` metres."""
+    exp = config.exploration
+    rng = pass_rng(config.run.seed, _TARGET_EVOLUTION, 0)
+    ga = GeneticAlgorithm(config.ga, N_WEIGHTS, exp.population, settings.target_generations, rng)
+    curve: list[tuple[int, float]] = []
+    reached = False
+    while not ga.done and not reached:
+        genomes = ga.ask()
+        fitness = []
+        for genome in genomes:
+            distance = target.trial(genome, exp.steps).distance
+            fitness.append(distance)
+            if distance >= goal:
+                reached = True
+                break
+        record_fitness = np.full(len(genomes), -np.inf)
+        record_fitness[: len(fitness)] = fitness
+        record = ga.tell(record_fitness)
+        curve.append((target.trials, record.best_fitness))
+    return {
+        "trials": target.trials,
+        "goal": goal,
+        "reached": reached,
+        "best_target_distance": ga.best_fitness,
+        "curve": curve,
+    }
+
+
+def noise_injection(
+    config: Config, robot: Robot, engine: Engine, target: Target, settings: BaselineSettings
+) -> dict[str, Any]:
+    """Evolve for the mean distance over K prior simulators, transfer the best."""
+    k = settings.noise_simulators
+    sims = prior_simulators(config, robot, pass_rng(config.run.seed, _NOISE, 1), k)
+    exp = config.exploration
+    ga = GeneticAlgorithm(
+        config.ga, N_WEIGHTS, exp.population, exp.generations, pass_rng(config.run.seed, _NOISE, 0)
+    )
+    while not ga.done:
+        genomes = ga.ask()
+        n = len(genomes)
+        result = engine.rollout(robot, sims.tile(n), np.repeat(genomes, k, axis=0), exp.steps)
+        distance = forward_distance(result.com).reshape(n, k)
+        bad = result.unstable.reshape(n, k).any(axis=1)
+        ga.tell(np.where(bad, -np.inf, distance.mean(axis=1)))
+    real = target.trial(ga.best_genome, exp.steps).distance
+    return {"trials": 1, "sim_distance": ga.best_fitness, "target_distance": real, "simulators": k}
+
+
+def random_prior(config: Config, robot: Robot, engine: Engine, target: Target) -> dict[str, Any]:
+    """Evolve in one simulator drawn from the prior, transfer the best."""
+    sim = prior_simulators(config, robot, pass_rng(config.run.seed, _PRIOR, 1), 1)
+    found = explore(config, robot, engine, sim, pass_rng(config.run.seed, _PRIOR, 0))
+    real = target.trial(found.genome, config.exploration.steps).distance
+    return {
+        "trials": 1,
+        "sim_distance": found.fitness,
+        "target_distance": real,
+        "masses": sim.masses[0].tolist(),
+        "lags": sim.lags[0].tolist(),
+    }
+
+
+def run_baselines(
+    config: Config,
+    robot: Robot,
+    engine: Engine,
+    make_target: Any,
+    settings: BaselineSettings,
+    goal: float,
+) -> dict[str, Any]:
+    """Every baseline for one run; ``make_target()`` gives a fresh target (trials from 0).
+
+    Args:
+        config: the run's configuration (its seed drives the baselines' generators).
+        robot: the robot.
+        engine: the engine.
+        make_target: a function returning a new target.
+        settings: the baselines' settings.
+        goal: the EEA's final target distance in this run (target evolution stops there).
+
+    Returns:
+        ``{name: result}``, plain JSON-ready values.
+    """
+    return {
+        "no_estimation": no_estimation(config, robot, engine, make_target(), settings),
+        "target_evolution": target_evolution(config, robot, make_target(), settings, goal),
+        "noise_injection": noise_injection(config, robot, engine, make_target(), settings),
+        "random_prior": random_prior(config, robot, engine, make_target()),
+    }

@@ -1,0 +1,197 @@
+"""The report's figures (matplotlib, written as PNG files; no screen needed)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from eea.robot import SENSOR_NAMES  # noqa: E402
+
+LIGHT, DARK = "#bbbbbb", "#555555"
+
+
+def figure4(
+    increases: np.ndarray, lags: np.ndarray, true_inc: np.ndarray, true_lags: np.ndarray, path: Path
+) -> None:
+    """Every run's best estimate per pass, for each of the 17 unknowns, truth marked.
+
+    Args:
+        increases: (runs, passes, 9) mass increases (kg).
+        lags: (runs, passes, 8) lags (steps).
+        true_inc: (9,) true increases.
+        true_lags: (8,) true lags.
+        path: where to write the PNG.
+    """
+    runs, passes, _ = increases.shape
+    x = np.arange(1, passes + 1)
+    fig, axes = plt.subplots(2, 9, figsize=(22, 5.5), sharex=True)
+    for b in range(9):
+        ax = axes[0, b]
+        ax.plot(x, increases[:, :, b].T, color=DARK, alpha=0.5, lw=0.8)
+        ax.axhline(true_inc[b], color="C3", ls="--", lw=1)
+        ax.plot([passes], [true_inc[b]], "o", mfc="none", mec="C3", ms=8)
+        ax.set_ylim(-0.1, 3.1)
+        ax.set_title(f"body {b + 1}: mass +kg")
+    for j in range(8):
+        ax = axes[1, j]
+        ax.plot(x, lags[:, :, j].T, color=DARK, alpha=0.5, lw=0.8)
+        ax.axhline(true_lags[j], color="C3", ls="--", lw=1)
+        ax.plot([passes], [true_lags[j]], "o", mfc="none", mec="C3", ms=8)
+        ax.set_ylim(-0.5, 20.5)
+        ax.set_title(f"{SENSOR_NAMES[j]}: lag (steps)")
+        ax.set_xlabel("pass")
+    axes[1, 8].axis("off")
+    fig.suptitle(f"Figure 4: best estimate per pass, {runs} runs (lines); truth dashed")
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def figure5(
+    first: dict[str, np.ndarray], last: dict[str, np.ndarray], passes: tuple[int, int], path: Path
+) -> None:
+    """One run's centre-of-mass path, forward against height, in simulation and on target.
+
+    Args:
+        first: the first pass's arrays (``sim_com``, ``target_com``: (steps + 1, 3)).
+        last: the last pass's arrays.
+        passes: the numbers of those passes.
+        path: where to write the PNG.
+    """
+    fig, axes = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
+    for ax, arrays, p in zip(axes, (first, last), passes):
+        ax.plot(
+            arrays["sim_com"][:, 0],
+            arrays["sim_com"][:, 2],
+            lw=0.8,
+            color="C0",
+            label="simulated robot",
+        )
+        if "target_com" in arrays:
+            ax.plot(
+                arrays["target_com"][:, 0],
+                arrays["target_com"][:, 2],
+                lw=2.2,
+                color="k",
+                label="target robot",
+            )
+        ax.set_title(f"controller C_{p}")
+        ax.set_ylabel("height (m)")
+        ax.legend(loc="upper left")
+    axes[1].set_xlabel("forward distance (m)")
+    fig.suptitle("Figure 5: centre of mass with the same controller")
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def figure6(sim: np.ndarray, target: np.ndarray, path: Path) -> None:
+    """Per pass, mean simulated and target distance over runs, error bars of 2 SD.
+
+    Args:
+        sim: (runs, passes) simulated distances.
+        target: (runs, passes) target distances.
+        path: where to write the PNG.
+    """
+    runs, passes = sim.shape
+    x = np.arange(1, passes + 1)
+    sd = (lambda a: a.std(axis=0, ddof=1)) if runs > 1 else (lambda a: np.zeros(passes))
+    fig, ax = plt.subplots(figsize=(11, 4.5))
+    ax.bar(
+        x - 0.2,
+        sim.mean(axis=0),
+        0.4,
+        yerr=2 * sd(sim),
+        color=LIGHT,
+        capsize=2,
+        label="simulated robot",
+    )
+    ax.bar(
+        x + 0.2,
+        target.mean(axis=0),
+        0.4,
+        yerr=2 * sd(target),
+        color=DARK,
+        capsize=2,
+        label="target robot",
+    )
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xticks(x)
+    ax.set_xlabel("pass (= target trials spent)")
+    ax.set_ylabel("forward distance (m)")
+    ax.set_title(f"Figure 6: distance of C_i, mean over {runs} runs, error bars 2 SD")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def baselines_figure(
+    eea_target: np.ndarray,
+    points: dict[str, tuple[np.ndarray, np.ndarray]],
+    curves: list[list[tuple[int, float]]],
+    path: Path,
+) -> None:
+    """Target distance against target trials spent, for the EEA and the baselines.
+
+    Args:
+        eea_target: (runs, passes) target distance of C_i (pass i costs i trials).
+        points: baseline name -> ((runs,) trials spent, (runs,) target distance reached).
+        curves: per run, evolution on the target: (trials, best distance so far) points.
+        path: where to write the PNG.
+    """
+    fig, ax = plt.subplots(figsize=(9, 5))
+    passes = eea_target.shape[1]
+    x = np.arange(1, passes + 1)
+    ax.errorbar(
+        x,
+        eea_target.mean(axis=0),
+        yerr=eea_target.std(axis=0),
+        color="C0",
+        marker="o",
+        capsize=2,
+        label="EEA: C_i on the target (mean, 1 SD)",
+    )
+    for i, curve in enumerate(curves):
+        if curve:
+            t, d = zip(*curve)
+            ax.plot(
+                t,
+                d,
+                color="C1",
+                alpha=0.4,
+                lw=0.8,
+                label="evolution on the target (best so far, per run)" if i == 0 else None,
+            )
+    markers = {
+        "no_estimation": "s",
+        "target_evolution": "X",
+        "noise_injection": "^",
+        "random_prior": "D",
+    }
+    for k, (name, (trials, dist)) in enumerate(points.items()):
+        ax.errorbar(
+            [trials.mean()],
+            [dist.mean()],
+            yerr=[dist.std()],
+            color=f"C{k + 2}",
+            marker=markers.get(name, "o"),
+            ms=9,
+            capsize=3,
+            ls="none",
+            label=f"{name.replace('_', ' ')} (mean, 1 SD)",
+        )
+    ax.set_xscale("log")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xlabel("target trials spent (log scale)")
+    ax.set_ylabel("target distance (m)")
+    ax.set_title("Target distance against target trials: EEA and baselines")
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)

@@ -1,0 +1,225 @@
+"""Many independent runs and their baselines, on a pool of worker processes.
+
+``DIR/replication.json`` records what was asked (runs, seed, preset, target);
+``DIR/config.toml`` the resolved configuration shared by every run; ``DIR/run_NNN/`` is
+an ordinary run directory (seed `run_seed(S, N)`) plus ``baselines.json``. A replication
+that is stopped and started again skips finished runs, resumes interrupted ones from
+their checkpoints, and computes missing baselines.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import shutil
+import time
+import tomllib
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from eea import __version__
+from eea.baselines import run_baselines
+from eea.config import Config, config_toml, from_dict, read_toml, to_dict
+from eea.errors import ConfigError, RunDirError
+from eea.robot import build_robot
+from eea.rollout import make_engine
+from eea.runner import TargetChoice, resume_run, start_run
+from eea.store import atomic_write, read_passes
+from eea.target import SimulatedTarget, TargetSpec, load_target
+
+PRESETS: dict[str, tuple[int, dict[str, dict[str, Any]]]] = {
+    # name: (runs, configuration over the defaults)
+    "paper": (50, {}),
+    "quick": (
+        6,
+        {
+            "run": {"passes": 5},
+            "exploration": {"population": 40, "generations": 10},
+            "estimation": {"population": 40, "generations": 10},
+            "baselines": {
+                "no_estimation_trials": 3,
+                "target_generations": 30,
+                "noise_simulators": 3,
+            },
+        },
+    ),
+}
+META = "replication.json"
+BASELINES = "baselines.json"
+
+
+def run_seed(seed: int, index: int) -> int:
+    """The seed of run ``index`` of a replication seeded with ``seed``."""
+    state = np.random.SeedSequence(seed, spawn_key=(index,)).generate_state(1, np.uint64)
+    return int(state[0] >> np.uint64(1))
+
+
+def resolve(preset: str, config_path: str | None) -> tuple[int, Config]:
+    """The preset's run count and configuration, a configuration file over it."""
+    if preset not in PRESETS:
+        raise ConfigError(f"--preset must be one of {', '.join(PRESETS)}, got {preset!r}")
+    runs, raw = PRESETS[preset]
+    merged = {k: dict(v) for k, v in raw.items()}
+    if config_path is not None:
+        for section, values in read_toml(config_path, "config").items():
+            if not isinstance(values, dict):
+                raise ConfigError(f"config [{section}] must be a table, got {values!r}")
+            merged.setdefault(section, {}).update(values)
+    return runs, from_dict(merged)
+
+
+def run_dirs(out: Path, runs: int) -> list[Path]:
+    """The run directories of a replication."""
+    return [out / f"run_{i:03d}" for i in range(runs)]
+
+
+def _finished(run: Path, passes: int) -> bool:
+    if not (run / BASELINES).exists():
+        return False
+    try:
+        doc = json.loads((run / "checkpoint.json").read_text())
+    except (OSError, ValueError):
+        return False
+    return bool(doc.get("finished")) or doc.get("passes_done") == passes
+
+
+def _one_run(out: str, config_text: str, target_toml: str, target_name: str, index: int) -> int:
+    """Worker: run (or resume) run ``index`` and its baselines; one physics thread."""
+    from eea.target import parse_target
+
+    base = from_dict(tomllib.loads(config_text))
+    config = base.replace("run", seed=run_seed(base.run.seed, index), threads=1)
+    spec = parse_target(tomllib.loads(target_toml), target_name, config.estimation.max_lag)
+    run = Path(out) / f"run_{index:03d}"
+    if run.exists() and not (run / "checkpoint.json").exists():
+        shutil.rmtree(run)  # stopped before its first checkpoint: nothing was made
+    engine = make_engine(config.run.engine, 1)
+    if (run / "checkpoint.json").exists():
+        resume_run(run, make_engine, threads=1)
+    else:
+        start_run(str(run), config, TargetChoice(spec=spec), engine)
+    if not (run / BASELINES).exists():
+        robot = build_robot(config.robot)
+        goal = read_passes(run)[-1]["target_distance"]
+        results = run_baselines(
+            config,
+            robot,
+            engine,
+            lambda: SimulatedTarget(robot, spec, engine),
+            config.baselines,
+            goal,
+        )
+        results["seed"] = config.run.seed
+        atomic_write(run / BASELINES, json.dumps(results, indent=1).encode())
+    return index
+
+
+@dataclass(frozen=True)
+class Status:
+    """Progress of a replication (for displays).
+
+    Attributes:
+        done: runs finished (with their baselines).
+        running: runs in progress.
+        runs: runs in all.
+        passes_done: passes finished over all runs.
+        passes: passes in all.
+        eta_s: estimated seconds left, or None before there is anything to go by.
+    """
+
+    done: int
+    running: int
+    runs: int
+    passes_done: int
+    passes: int
+    eta_s: float | None
+
+
+def _passes_done(run: Path) -> int:
+    try:
+        return int(json.loads((run / "checkpoint.json").read_text())["passes_done"])
+    except (OSError, ValueError, KeyError):
+        return 0
+
+
+def replicate(
+    out_arg: str,
+    runs: int,
+    seed: int,
+    workers: int,
+    config: Config,
+    spec: TargetSpec,
+    preset: str,
+    status: Callable[[Status], None] | None = None,
+) -> Path:
+    """Run (or continue) a replication into ``out_arg``.
+
+    Raises:
+        RunDirError: if the directory holds something else or another replication.
+    """
+    out = Path(out_arg)
+    config = config.replace("run", seed=seed)
+    asked = {
+        "format": 1,
+        "runs": runs,
+        "seed": seed,
+        "preset": preset,
+        "target": spec.name,
+        "config": to_dict(config),
+    }
+    if (out / META).exists():
+        try:
+            found = json.loads((out / META).read_text())
+        except (OSError, ValueError) as err:
+            raise RunDirError(f"{str(out / META)!r} is damaged ({err})") from None
+        mismatch = [k for k in ("runs", "seed", "target", "config") if found.get(k) != asked[k]]
+        if mismatch:
+            raise RunDirError(
+                f"{str(out)!r} holds a replication with other {', '.join(mismatch)}; "
+                "continue it with the same arguments or choose a new directory"
+            )
+    else:
+        if out.exists() and any(out.iterdir()):
+            raise RunDirError(f"--out {str(out)!r} is not empty and holds no replication")
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            raise RunDirError(f"--out {str(out)!r} cannot be created: {err.strerror}") from None
+        atomic_write(out / META, json.dumps({**asked, "eea": __version__}, indent=1).encode())
+        atomic_write(out / "config.toml", config_toml(config).encode())
+        atomic_write(out / "truth.toml", spec.to_toml().encode())
+    dirs = run_dirs(out, runs)
+    todo = [i for i, d in enumerate(dirs) if not _finished(d, config.run.passes)]
+    total = runs * config.run.passes
+    start_passes = sum(_passes_done(d) for d in dirs)
+    started = time.monotonic()
+    text = config_toml(config)
+    target_text = spec.to_toml()
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=max(1, workers), mp_context=context) as pool:
+        pending: set[Future[int]] = {
+            pool.submit(_one_run, str(out), text, target_text, spec.name, i) for i in todo
+        }
+        while pending:
+            finished, pending = wait(pending, timeout=2.0, return_when=FIRST_COMPLETED)
+            for future in finished:
+                future.result()  # a failed run stops the replication with its error
+            if status is not None:
+                passes = sum(_passes_done(d) for d in dirs)
+                gained = passes - start_passes
+                elapsed = time.monotonic() - started
+                eta = elapsed / gained * (total - passes) if gained > 0 else None
+                done = sum(_finished(d, config.run.passes) for d in dirs)
+                running = min(len(pending), max(1, workers))
+                status(Status(done, running, runs, passes, total, eta))
+    return out
+
+
+def load_spec(target: str, config: Config) -> TargetSpec:
+    """The replication's target."""
+    return load_target(target, config.estimation.max_lag)

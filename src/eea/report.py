@@ -1,0 +1,322 @@
+"""``eea report DIR``: figures 4-6, the claims table and the baselines, as Markdown + PNG.
+
+DIR is a replication (``run_NNN/`` directories) or a single run directory.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from eea import plots
+from eea.config import load_config, read_toml
+from eea.errors import RunDirError
+from eea.simparams import LAG_NAMES, MASS_NAMES
+from eea.stats import (
+    first_pass_not_significant,
+    lag_recovery,
+    mass_error,
+    mean_sd,
+    welch,
+    welch_per_pass,
+)
+from eea.store import load_pass, read_passes
+from eea.target import parse_target
+
+BASELINE_NAMES = ("no_estimation", "target_evolution", "noise_injection", "random_prior")
+
+
+@dataclass(frozen=True)
+class Replication:
+    """The passes of every run of a replication, as arrays (runs, passes, ...).
+
+    Attributes:
+        dirs: the run directories.
+        sim: (runs, passes) simulated distance of C_i.
+        target: (runs, passes) target distance of C_i.
+        trials: (runs, passes) target trials spent.
+        increases: (runs, passes, 9) estimated mass increases.
+        lags: (runs, passes, 8) estimated lags.
+        fitness: (runs, passes) estimation fitness.
+        true_increases: (9,) the truth.
+        true_lags: (8,) the truth.
+        baselines: per run, its baselines.json (or None).
+    """
+
+    dirs: list[Path]
+    sim: np.ndarray
+    target: np.ndarray
+    trials: np.ndarray
+    increases: np.ndarray
+    lags: np.ndarray
+    fitness: np.ndarray
+    true_increases: np.ndarray
+    true_lags: np.ndarray
+    baselines: list[dict | None]
+
+
+def load_replication(path: Path) -> Replication:
+    """Read every run under ``path`` (or ``path`` itself, a single run).
+
+    Runs are cut to the fewest passes any of them finished, so that arrays line up.
+
+    Raises:
+        RunDirError: if there is no finished pass to report.
+    """
+    dirs = sorted(d for d in path.glob("run_*") if (d / "passes.csv").exists())
+    if not dirs and (path / "passes.csv").exists():
+        dirs = [path]
+    rows = [read_passes(d) for d in dirs]
+    dirs = [d for d, r in zip(dirs, rows) if r]
+    rows = [r for r in rows if r]
+    if not rows:
+        raise RunDirError(f"{str(path)!r} holds no finished pass to report")
+    n = min(len(r) for r in rows)
+
+    def col(name: str) -> np.ndarray:
+        return np.array([[row[name] for row in r[:n]] for r in rows])
+
+    config = load_config(dirs[0] / "config.toml")
+    truth = parse_target(read_toml(dirs[0] / "truth.toml", "target"), "truth.toml", 10**6)
+    baselines = []
+    for d in dirs:
+        file = d / "baselines.json"
+        baselines.append(json.loads(file.read_text()) if file.exists() else None)
+    return Replication(
+        dirs=dirs,
+        sim=col("sim_distance"),
+        target=col("target_distance"),
+        trials=col("target_trials"),
+        increases=np.stack([col(m) for m in MASS_NAMES], axis=2),
+        lags=np.stack([col(lag) for lag in LAG_NAMES], axis=2),
+        fitness=col("estimation_fitness"),
+        true_increases=truth.masses - config.robot.default_masses,
+        true_lags=truth.lags,
+        baselines=baselines,
+    )
+
+
+def _fmt(x: float, digits: int = 2) -> str:
+    return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{digits}f}"
+
+
+def _p(x: float) -> str:
+    return "n/a" if math.isnan(x) else (f"{x:.3f}" if x >= 0.001 else f"{x:.1e}")
+
+
+def claims(rep: Replication) -> list[tuple[str, str, str]]:
+    """The paper's claims (SPEC §10), each with what was measured and whether it holds."""
+    runs, passes = rep.sim.shape
+    p = welch_per_pass(rep.sim, rep.target)
+    recovered = lag_recovery(rep.lags, rep.true_lags)
+    errors = mass_error(rep.increases, rep.true_increases)
+    first = first_pass_not_significant(p)
+    ratio1 = rep.target[:, 0].mean() / rep.sim[:, 0].mean()
+    rows: list[tuple[str, str, str]] = []
+    rows.append(
+        (
+            "Lags converge to the true values in all runs",
+            f"{recovered[-1]:.0%} of runs x sensors within 1 step at pass {passes} "
+            f"(pass 1: {recovered[0]:.0%})",
+            "yes" if recovered[-1] == 1.0 else "no",
+        )
+    )
+    lag_rel = np.abs(rep.lags[:, -1] - rep.true_lags).mean() / 20
+    mass_rel = errors[-1].mean() / 3
+    rows.append(
+        (
+            "Masses converge less well than lags",
+            f"final mean error: masses {errors[-1].mean():.2f} kg ({mass_rel:.0%} of range), "
+            f"lags {np.abs(rep.lags[:, -1] - rep.true_lags).mean():.2f} steps "
+            f"({lag_rel:.0%} of range)",
+            "yes" if mass_rel > lag_rel else "no",
+        )
+    )
+    best = {0, 1, 3, 7}
+    in_best = errors[-1][sorted(best)].mean()
+    others = errors[-1][[b for b in range(9) if b not in best]].mean()
+    order = np.argsort(errors[-1])[:4] + 1
+    rows.append(
+        (
+            "Masses converge best for bodies 1, 2, 4 and 8",
+            f"final mean error {in_best:.2f} kg for bodies 1, 2, 4, 8 vs {others:.2f} kg for the "
+            f"others; smallest errors: bodies {', '.join(map(str, order))}",
+            "yes" if in_best < others else "no",
+        )
+    )
+    rows.append(
+        (
+            "Pass 1: the target travels about 50% less than in simulation",
+            f"target / sim = {ratio1:.2f} (means over runs); Welch p = {_p(p[0])}",
+            "yes" if ratio1 <= 0.6 and (math.isnan(p[0]) or p[0] < 0.05) else "no",
+        )
+    )
+    rows.append(
+        (
+            "From about pass 5 on: no significant difference (Welch p > 0.05 from then on)",
+            f"first such pass: {first if first else 'none'}"
+            + ("" if runs > 1 else " (one run: no test possible)"),
+            "yes" if first is not None and first <= 6 and runs > 1 else "no",
+        )
+    )
+    trials = int(rep.trials[0, (first or passes) - 1])
+    evo = [b["target_evolution"] for b in rep.baselines if b]
+    if evo:
+        evo_trials = np.mean([e["trials"] for e in evo])
+        reached = sum(e["reached"] for e in evo)
+        rows.append(
+            (
+                "About 5 target trials, against thousands when evolving on the target",
+                f"EEA: {trials} trials (to the pass above); evolution on the target: "
+                f"{evo_trials:.0f} trials on average, reached the EEA's final distance in "
+                f"{reached}/{len(evo)} runs",
+                "yes" if trials <= 6 and evo_trials >= 100 * trials else "no",
+            )
+        )
+    prior = [b["random_prior"]["target_distance"] for b in rep.baselines if b]
+    if prior:
+        t, pv = welch(rep.target[:, -1], np.array(prior))
+        rows.append(
+            (
+                "The EEA beats a random simulator from the prior (SPEC §11's control)",
+                f"final target distance {rep.target[:, -1].mean():.2f} m vs {np.mean(prior):.2f} m;"
+                f" Welch p = {_p(pv)}",
+                "yes" if rep.target[:, -1].mean() > np.mean(prior) and pv < 0.05 else "no",
+            )
+        )
+    return rows
+
+
+def _table(head: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def write_report(path: Path, title: str = "eea report") -> Path:
+    """Write ``path/report.md`` and its figures; return the report's path."""
+    rep = load_replication(path)
+    runs, passes = rep.sim.shape
+    plots.figure4(rep.increases, rep.lags, rep.true_increases, rep.true_lags, path / "figure4.png")
+    first_pass, last_pass = load_pass(rep.dirs[0], 1), load_pass(rep.dirs[0], passes)
+    plots.figure5(first_pass, last_pass, (1, passes), path / "figure5.png")
+    plots.figure6(rep.sim, rep.target, path / "figure6.png")
+    p = welch_per_pass(rep.sim, rep.target)
+    recovered = lag_recovery(rep.lags, rep.true_lags)
+    errors = mass_error(rep.increases, rep.true_increases)
+    sim_m, sim_sd = mean_sd(rep.sim)
+    tgt_m, tgt_sd = mean_sd(rep.target)
+    per_pass = [
+        [
+            str(i + 1),
+            str(int(rep.trials[0, i])),
+            f"{sim_m[i]:.2f} ± {sim_sd[i]:.2f}",
+            f"{tgt_m[i]:.2f} ± {tgt_sd[i]:.2f}",
+            _fmt(tgt_m[i] / sim_m[i]),
+            _p(p[i]),
+            f"{recovered[i]:.0%}",
+            f"{errors[i].mean():.2f}",
+            " ".join(f"{e:.2f}" for e in errors[i]),
+        ]
+        for i in range(passes)
+    ]
+    parts = [
+        f"# {title}",
+        "",
+        f"{runs} runs x {passes} passes, from `{path}`. Distances in metres (mean ± 1 SD over "
+        "runs); Welch's t-test between simulated and target distances of the same controllers.",
+        "",
+        "## Claims of the paper",
+        "",
+        _table(["claim", "measured", "holds"], [list(c) for c in claims(rep)]),
+        "",
+        "## Per pass",
+        "",
+        _table(
+            [
+                "pass",
+                "target trials",
+                "sim distance",
+                "target distance",
+                "target / sim",
+                "Welch p",
+                "lags within 1 step",
+                "mean mass error (kg)",
+                "mass error per body 1-9 (kg)",
+            ],
+            per_pass,
+        ),
+        "",
+        "## Figures",
+        "",
+        "![Figure 4](figure4.png)",
+        "",
+        "Figure 4: each run's best estimate of the 9 mass increases and 8 lags after each pass;"
+        " the truth dashed, circled.",
+        "",
+        f"![Figure 5](figure5.png)\n\nFigure 5: run `{rep.dirs[0].name}`, centre of mass"
+        f" (forward against height) of C_1 and C_{passes} in simulation (thin) and on the"
+        " target (thick).",
+        "",
+        "![Figure 6](figure6.png)\n\nFigure 6: per pass, mean distance of C_i in simulation"
+        " (light) and on the target (dark), error bars 2 SD.",
+        "",
+    ]
+    if any(rep.baselines):
+        parts += _baselines_section(rep, path)
+    out = path / "report.md"
+    out.write_text("\n".join(parts))
+    return out
+
+
+def _baselines_section(rep: Replication, path: Path) -> list[str]:
+    have = [b for b in rep.baselines if b]
+    rows = [
+        [
+            "EEA (final pass)",
+            f"{rep.trials[0, -1]:.0f}",
+            f"{rep.target[:, -1].mean():.2f} ± {rep.target[:, -1].std():.2f}",
+            f"best pass per run: {np.max(rep.target, axis=1).mean():.2f}",
+        ]
+    ]
+    points: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    for name in BASELINE_NAMES:
+        results = [b[name] for b in have]
+        trials = np.array([r["trials"] for r in results], dtype=float)
+        if name == "no_estimation":
+            dist = np.array([np.mean(r["target_distances"]) for r in results])
+            note = "mean over its transferred controllers"
+        elif name == "target_evolution":
+            dist = np.array([r["best_target_distance"] for r in results])
+            note = f"reached the EEA's final distance in {sum(r['reached'] for r in results)}"
+            note += f"/{len(results)} runs"
+        else:
+            dist = np.array([r["target_distance"] for r in results])
+            note = f"sim distance {np.mean([r['sim_distance'] for r in results]):.2f}"
+        points[name] = (trials, dist)
+        rows.append(
+            [
+                name.replace("_", " "),
+                f"{trials.mean():.0f}",
+                f"{dist.mean():.2f} ± {dist.std():.2f}",
+                note,
+            ]
+        )
+    curves = [b["target_evolution"]["curve"] for b in have]
+    plots.baselines_figure(rep.target, points, curves, path / "baselines.png")
+    return [
+        "## Baselines",
+        "",
+        f"On the same {len(have)} seeds and target. Target distance: mean ± 1 SD over runs.",
+        "",
+        _table(["method", "target trials", "target distance (m)", "note"], rows),
+        "",
+        "![Baselines](baselines.png)",
+        "",
+        "Target distance against target trials spent (log scale).",
+        "",
+    ]
