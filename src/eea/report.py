@@ -62,7 +62,9 @@ class Replication:
 def load_replication(path: Path) -> Replication:
     """Read every run under ``path`` (or ``path`` itself, a single run).
 
-    Runs are cut to the fewest passes any of them finished, so that arrays line up.
+    Only runs that finished every pass count, if any did (a replication still running
+    reports its finished runs); otherwise runs are cut to the fewest passes any of them
+    finished, so that arrays line up.
 
     Raises:
         RunDirError: if there is no finished pass to report.
@@ -75,6 +77,10 @@ def load_replication(path: Path) -> Replication:
     rows = [r for r in rows if r]
     if not rows:
         raise RunDirError(f"{str(path)!r} holds no finished pass to report")
+    passes = load_config(dirs[0] / "config.toml").run.passes
+    complete = [i for i, r in enumerate(rows) if len(r) == passes]
+    if complete and len(complete) < len(rows):
+        dirs, rows = [dirs[i] for i in complete], [rows[i] for i in complete]
     n = min(len(r) for r in rows)
 
     def col(name: str) -> np.ndarray:

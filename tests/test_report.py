@@ -1,0 +1,168 @@
+"""The report: claims on synthetic runs with known answers, figures from a real replication,
+and a stopped replication resuming without redoing finished runs."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from eea.cli import main
+from eea.config import config_toml, from_dict
+from eea.report import claims, load_replication, write_report
+from eea.stats import welch
+from eea.store import PASS_COLUMNS, write_pass_npz, write_passes_csv
+from eea.target import load_target
+
+TRUTH = load_target("paper")
+TRUE_INC = TRUTH.masses - np.array([5.0] + [1.0] * 8)
+
+
+def synthetic_run(
+    path: Path, sim: list[float], target: list[float], lag_error: int, mass_error: float
+) -> None:
+    """A run directory written by hand: known distances, lags off by lag_error."""
+    path.mkdir(parents=True)
+    passes = len(sim)
+    (path / "config.toml").write_text(config_toml(from_dict({"run": {"passes": passes}})))
+    (path / "truth.toml").write_text(TRUTH.to_toml())
+    lines = []
+    for i in range(passes):
+        row = {c: "0" for c in PASS_COLUMNS}
+        row.update(
+            {
+                "pass": str(i + 1),
+                "target_trials": str(i + 1),
+                "sim_distance": repr(sim[i]),
+                "target_distance": repr(target[i]),
+            }
+        )
+        for b in range(9):
+            row[f"mass_increase_{b + 1}"] = repr(float(TRUE_INC[b] + mass_error))
+        for j in range(8):
+            row[f"lag_{j + 1}"] = str(int(TRUTH.lags[j]) + (lag_error if i == 0 else 0))
+        lines.append([row[c] for c in PASS_COLUMNS])
+        com = np.zeros((11, 3))
+        com[:, 0] = np.linspace(0, sim[i], 11)
+        write_pass_npz(path, i + 1, {"sim_com": com, "target_com": com * 0.5})
+    write_passes_csv(path, lines)
+
+
+@pytest.fixture
+def synthetic(tmp_path) -> Path:
+    rng = np.random.default_rng(0)
+    for r in range(5):
+        sim = [float(x) for x in 10 + rng.normal(0, 0.5, 4)]
+        target = [float(1.0 + rng.normal(0, 0.5))] + [
+            float(s + rng.normal(0, 0.5)) for s in sim[1:]
+        ]
+        synthetic_run(tmp_path / f"run_{r:03d}", sim, target, lag_error=3, mass_error=0.1)
+    return tmp_path
+
+
+def test_claims_on_synthetic_runs_with_known_answers(synthetic):
+    rep = load_replication(synthetic)
+    assert rep.sim.shape == (5, 4)
+    rows = {c[0]: c for c in claims(rep)}
+    lag = rows["Lags converge to the true values in all runs"]
+    assert "100% of runs x sensors within 1 step at pass 4 (pass 1: 0%)" in lag[1]
+    assert lag[2] == "yes"
+    masses = rows["Masses converge less well than lags"]
+    assert "masses 0.10 kg" in masses[1] and "lags 0.00 steps" in masses[1]
+    first = rows["Pass 1: the target travels about 50% less than in simulation"]
+    _, p1 = welch(rep.sim[:, 0], rep.target[:, 0])
+    assert f"Welch p = {p1:.1e}" in first[1] and first[2] == "yes"
+    assert rep.target[:, 0].mean() / rep.sim[:, 0].mean() < 0.2
+    later = rows["From about pass 5 on: no significant difference (Welch p > 0.05 from then on)"]
+    assert "first such pass: 2" in later[1] and later[2] == "yes"
+
+
+def test_report_of_a_single_run_directory(tmp_path):
+    synthetic_run(tmp_path / "one", [5.0, 6.0], [1.0, 5.5], lag_error=0, mass_error=0.0)
+    report = write_report(tmp_path / "one")
+    text = report.read_text()
+    assert "1 runs x 2 passes" in text and "one run: no test possible" in text
+    for fig in ("figure4.png", "figure5.png", "figure6.png"):
+        assert (tmp_path / "one" / fig).stat().st_size > 1000
+
+
+TINY = """
+[run]
+passes = 2
+[exploration]
+population = 8
+generations = 2
+steps = 60
+[estimation]
+population = 8
+generations = 2
+[baselines]
+no_estimation_trials = 1
+target_generations = 2
+noise_simulators = 2
+"""
+
+
+def test_tiny_replication_reports_everything_and_resumes_without_redoing(tmp_path):
+    cfg = tmp_path / "tiny.toml"
+    cfg.write_text(TINY)
+    out = tmp_path / "rep"
+    args = [
+        "replicate",
+        "--out",
+        str(out),
+        "--runs",
+        "2",
+        "--workers",
+        "2",
+        "--config",
+        str(cfg),
+        "--seed",
+        "3",
+        "--quiet",
+    ]
+    assert main(args) == 0
+    text = (out / "report.md").read_text()
+    for part in (
+        "## Claims of the paper",
+        "## Per pass",
+        "## Baselines",
+        "figure4.png",
+        "figure5.png",
+        "figure6.png",
+        "baselines.png",
+        "no estimation",
+        "target evolution",
+        "noise injection",
+        "random prior",
+    ):
+        assert part in text
+    for fig in ("figure4.png", "figure5.png", "figure6.png", "baselines.png"):
+        assert (out / fig).stat().st_size > 1000
+    seeds = [
+        json.loads((out / f"run_00{i}" / "baselines.json").read_text())["seed"] for i in (0, 1)
+    ]
+    assert seeds[0] != seeds[1]
+    first = {p: p.stat().st_mtime_ns for p in (out / "run_000").rglob("*") if p.is_file()}
+    finished_csv = (out / "run_001" / "passes.csv").read_bytes()
+    # stop run 1 as if killed after its first pass: keep pass 1, drop the rest
+    import shutil
+
+    shutil.rmtree(out / "run_001")
+    assert main(args) == 0
+    again = {p: p.stat().st_mtime_ns for p in (out / "run_000").rglob("*") if p.is_file()}
+    assert again == first  # the finished run was not touched
+    assert (out / "run_001" / "passes.csv").read_bytes() == finished_csv  # redone, same
+    other = [*args]
+    other[other.index("--seed") + 1] = "4"
+    assert main(other) == 2  # another seed into the same directory is refused
+
+
+def test_report_refuses_what_it_cannot_read(tmp_path, capsys):
+    assert main(["report", str(tmp_path)]) == 2
+    assert "holds no finished pass" in capsys.readouterr().err
+    assert main(["report", str(tmp_path / "missing")]) == 2
+    (tmp_path / "x").write_text("file")
+    assert main(["replicate", "--out", str(tmp_path), "--runs", "0"]) == 2
