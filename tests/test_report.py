@@ -166,3 +166,11 @@ def test_report_refuses_what_it_cannot_read(tmp_path, capsys):
     assert main(["report", str(tmp_path / "missing")]) == 2
     (tmp_path / "x").write_text("file")
     assert main(["replicate", "--out", str(tmp_path), "--runs", "0"]) == 2
+
+
+def test_report_of_a_run_without_hidden_truth(tmp_path):
+    # a real robot (--target-cmd) has no truth.toml: the report says so instead of failing
+    synthetic_run(tmp_path / "robot", [5.0, 6.0], [1.0, 5.5], lag_error=0, mass_error=0.0)
+    (tmp_path / "robot" / "truth.toml").unlink()
+    text = write_report(tmp_path / "robot").read_text()
+    assert "this target has no truth" in text and "| 1 | 1 |" in text

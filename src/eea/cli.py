@@ -246,9 +246,12 @@ def cmd_replicate(args: argparse.Namespace) -> int:
     live = sys.stderr.isatty() and not args.quiet
     started = time.monotonic()
 
+    last: list[tuple[int, int]] = []
+
     def status(s: Status) -> None:
-        if args.quiet:
-            return
+        if args.quiet or (not live and last and last[-1] == (s.done, s.passes_done)):
+            return  # off a terminal, a line only when something changed
+        last.append((s.done, s.passes_done))
         eta = "?" if s.eta_s is None else f"{s.eta_s / 60:.1f} min"
         line = (
             f"runs done {s.done}/{s.runs}, running {s.running}, passes {s.passes_done}/"

@@ -23,8 +23,8 @@ def figure4(
     Args:
         increases: (runs, passes, 9) mass increases (kg).
         lags: (runs, passes, 8) lags (steps).
-        true_inc: (9,) true increases.
-        true_lags: (8,) true lags.
+        true_inc: (9,) true increases, or None where the target has no known truth.
+        true_lags: (8,) true lags, or None.
         path: where to write the PNG.
     """
     runs, passes, _ = increases.shape
@@ -33,15 +33,17 @@ def figure4(
     for b in range(9):
         ax = axes[0, b]
         ax.plot(x, increases[:, :, b].T, color=DARK, alpha=0.5, lw=0.8)
-        ax.axhline(true_inc[b], color="C3", ls="--", lw=1)
-        ax.plot([passes], [true_inc[b]], "o", mfc="none", mec="C3", ms=8)
+        if true_inc is not None:
+            ax.axhline(true_inc[b], color="C3", ls="--", lw=1)
+            ax.plot([passes], [true_inc[b]], "o", mfc="none", mec="C3", ms=8)
         ax.set_ylim(-0.1, 3.1)
         ax.set_title(f"body {b + 1}: mass +kg")
     for j in range(8):
         ax = axes[1, j]
         ax.plot(x, lags[:, :, j].T, color=DARK, alpha=0.5, lw=0.8)
-        ax.axhline(true_lags[j], color="C3", ls="--", lw=1)
-        ax.plot([passes], [true_lags[j]], "o", mfc="none", mec="C3", ms=8)
+        if true_lags is not None:
+            ax.axhline(true_lags[j], color="C3", ls="--", lw=1)
+            ax.plot([passes], [true_lags[j]], "o", mfc="none", mec="C3", ms=8)
         ax.set_ylim(-0.5, 20.5)
         ax.set_title(f"{SENSOR_NAMES[j]}: lag (steps)")
         ax.set_xlabel("pass")

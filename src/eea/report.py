@@ -42,8 +42,8 @@ class Replication:
         increases: (runs, passes, 9) estimated mass increases.
         lags: (runs, passes, 8) estimated lags.
         fitness: (runs, passes) estimation fitness.
-        true_increases: (9,) the truth.
-        true_lags: (8,) the truth.
+        true_increases: (9,) the truth, or None for a target without one (a real robot).
+        true_lags: (8,) the truth, or None.
         baselines: per run, its baselines.json (or None).
     """
 
@@ -54,8 +54,8 @@ class Replication:
     increases: np.ndarray
     lags: np.ndarray
     fitness: np.ndarray
-    true_increases: np.ndarray
-    true_lags: np.ndarray
+    true_increases: np.ndarray | None
+    true_lags: np.ndarray | None
     baselines: list[dict | None]
 
 
@@ -87,7 +87,9 @@ def load_replication(path: Path) -> Replication:
         return np.array([[row[name] for row in r[:n]] for r in rows])
 
     config = load_config(dirs[0] / "config.toml")
-    truth = parse_target(read_toml(dirs[0] / "truth.toml", "target"), "truth.toml", 10**6)
+    truth = None
+    if (dirs[0] / "truth.toml").exists():
+        truth = parse_target(read_toml(dirs[0] / "truth.toml", "target"), "truth.toml", 10**6)
     baselines = []
     for d in dirs:
         file = d / "baselines.json"
@@ -100,8 +102,8 @@ def load_replication(path: Path) -> Replication:
         increases=np.stack([col(m) for m in MASS_NAMES], axis=2),
         lags=np.stack([col(lag) for lag in LAG_NAMES], axis=2),
         fitness=col("estimation_fitness"),
-        true_increases=truth.masses - config.robot.default_masses,
-        true_lags=truth.lags,
+        true_increases=None if truth is None else truth.masses - config.robot.default_masses,
+        true_lags=None if truth is None else truth.lags,
         baselines=baselines,
     )
 
@@ -118,42 +120,9 @@ def claims(rep: Replication) -> list[tuple[str, str, str]]:
     """The paper's claims (SPEC §10), each with what was measured and whether it holds."""
     runs, passes = rep.sim.shape
     p = welch_per_pass(rep.sim, rep.target)
-    recovered = lag_recovery(rep.lags, rep.true_lags)
-    errors = mass_error(rep.increases, rep.true_increases)
     first = first_pass_not_significant(p)
     ratio1 = rep.target[:, 0].mean() / rep.sim[:, 0].mean()
-    rows: list[tuple[str, str, str]] = []
-    rows.append(
-        (
-            "Lags converge to the true values in all runs",
-            f"{recovered[-1]:.0%} of runs x sensors within 1 step at pass {passes} "
-            f"(pass 1: {recovered[0]:.0%})",
-            "yes" if recovered[-1] == 1.0 else "no",
-        )
-    )
-    lag_rel = np.abs(rep.lags[:, -1] - rep.true_lags).mean() / 20
-    mass_rel = errors[-1].mean() / 3
-    rows.append(
-        (
-            "Masses converge less well than lags",
-            f"final mean error: masses {errors[-1].mean():.2f} kg ({mass_rel:.0%} of range), "
-            f"lags {np.abs(rep.lags[:, -1] - rep.true_lags).mean():.2f} steps "
-            f"({lag_rel:.0%} of range)",
-            "yes" if mass_rel > lag_rel else "no",
-        )
-    )
-    best = {0, 1, 3, 7}
-    in_best = errors[-1][sorted(best)].mean()
-    others = errors[-1][[b for b in range(9) if b not in best]].mean()
-    order = np.argsort(errors[-1])[:4] + 1
-    rows.append(
-        (
-            "Masses converge best for bodies 1, 2, 4 and 8",
-            f"final mean error {in_best:.2f} kg for bodies 1, 2, 4, 8 vs {others:.2f} kg for the "
-            f"others; smallest errors: bodies {', '.join(map(str, order))}",
-            "yes" if in_best < others else "no",
-        )
-    )
+    rows = _truth_claims(rep)
     rows.append(
         (
             "Pass 1: the target travels about 50% less than in simulation",
@@ -161,15 +130,53 @@ def claims(rep: Replication) -> list[tuple[str, str, str]]:
             "yes" if ratio1 <= 0.6 and (math.isnan(p[0]) or p[0] < 0.05) else "no",
         )
     )
+    one = "" if runs > 1 else " (one run: no test possible)"
     rows.append(
         (
             "From about pass 5 on: no significant difference (Welch p > 0.05 from then on)",
-            f"first such pass: {first if first else 'none'}"
-            + ("" if runs > 1 else " (one run: no test possible)"),
+            f"first such pass: {first if first else 'none'}{one}",
             "yes" if first is not None and first <= 6 and runs > 1 else "no",
         )
     )
-    trials = int(rep.trials[0, (first or passes) - 1])
+    return rows + _baseline_claims(rep, int(rep.trials[0, (first or passes) - 1]))
+
+
+def _truth_claims(rep: Replication) -> list[tuple[str, str, str]]:
+    if rep.true_lags is None or rep.true_increases is None:
+        return [("Estimates converge to the hidden values", "this target has no truth", "n/a")]
+    passes = rep.sim.shape[1]
+    recovered = lag_recovery(rep.lags, rep.true_lags)
+    errors = mass_error(rep.increases, rep.true_increases)[-1]
+    lag_err = np.abs(rep.lags[:, -1] - rep.true_lags).mean()
+    lag_rel, mass_rel = lag_err / 20, errors.mean() / 3
+    best = [0, 1, 3, 7]
+    in_best = errors[best].mean()
+    others = errors[[b for b in range(9) if b not in best]].mean()
+    order = ", ".join(str(b) for b in np.argsort(errors)[:4] + 1)
+    return [
+        (
+            "Lags converge to the true values in all runs",
+            f"{recovered[-1]:.0%} of runs x sensors within 1 step at pass {passes} "
+            f"(pass 1: {recovered[0]:.0%})",
+            "yes" if recovered[-1] == 1.0 else "no",
+        ),
+        (
+            "Masses converge less well than lags",
+            f"final mean error: masses {errors.mean():.2f} kg ({mass_rel:.0%} of range), "
+            f"lags {lag_err:.2f} steps ({lag_rel:.0%} of range)",
+            "yes" if mass_rel > lag_rel else "no",
+        ),
+        (
+            "Masses converge best for bodies 1, 2, 4 and 8",
+            f"final mean error {in_best:.2f} kg for bodies 1, 2, 4, 8 vs {others:.2f} kg for "
+            f"the others; smallest errors: bodies {order}",
+            "yes" if in_best < others else "no",
+        ),
+    ]
+
+
+def _baseline_claims(rep: Replication, trials: int) -> list[tuple[str, str, str]]:
+    rows: list[tuple[str, str, str]] = []
     evo = [b["target_evolution"] for b in rep.baselines if b]
     if evo:
         evo_trials = np.mean([e["trials"] for e in evo])
@@ -185,13 +192,14 @@ def claims(rep: Replication) -> list[tuple[str, str, str]]:
         )
     prior = [b["random_prior"]["target_distance"] for b in rep.baselines if b]
     if prior:
-        t, pv = welch(rep.target[:, -1], np.array(prior))
+        _, pv = welch(rep.target[:, -1], np.array(prior))
+        final = rep.target[:, -1].mean()
         rows.append(
             (
                 "The EEA beats a random simulator from the prior (SPEC §11's control)",
-                f"final target distance {rep.target[:, -1].mean():.2f} m vs {np.mean(prior):.2f} m;"
-                f" Welch p = {_p(pv)}",
-                "yes" if rep.target[:, -1].mean() > np.mean(prior) and pv < 0.05 else "no",
+                f"final target distance {final:.2f} m vs {np.mean(prior):.2f} m; "
+                f"Welch p = {_p(pv)}",
+                "yes" if final > np.mean(prior) and pv < 0.05 else "no",
             )
         )
     return rows
@@ -212,8 +220,12 @@ def write_report(path: Path, title: str = "eea report") -> Path:
     plots.figure5(first_pass, last_pass, (1, passes), path / "figure5.png")
     plots.figure6(rep.sim, rep.target, path / "figure6.png")
     p = welch_per_pass(rep.sim, rep.target)
-    recovered = lag_recovery(rep.lags, rep.true_lags)
-    errors = mass_error(rep.increases, rep.true_increases)
+    if rep.true_lags is not None and rep.true_increases is not None:
+        recovered = lag_recovery(rep.lags, rep.true_lags)
+        errors = mass_error(rep.increases, rep.true_increases)
+    else:
+        recovered = np.full(passes, np.nan)
+        errors = np.full((passes, 9), np.nan)
     sim_m, sim_sd = mean_sd(rep.sim)
     tgt_m, tgt_sd = mean_sd(rep.target)
     per_pass = [
@@ -224,7 +236,7 @@ def write_report(path: Path, title: str = "eea report") -> Path:
             f"{tgt_m[i]:.2f} ± {tgt_sd[i]:.2f}",
             _fmt(tgt_m[i] / sim_m[i]),
             _p(p[i]),
-            f"{recovered[i]:.0%}",
+            "n/a" if math.isnan(recovered[i]) else f"{recovered[i]:.0%}",
             f"{errors[i].mean():.2f}",
             " ".join(f"{e:.2f}" for e in errors[i]),
         ]
