@@ -15,6 +15,18 @@ from eea.robot import SENSOR_NAMES  # noqa: E402
 LIGHT, DARK = "#bbbbbb", "#555555"
 
 
+def _panel(
+    ax: plt.Axes, x: np.ndarray, series: np.ndarray, truth: float | None, title: str
+) -> None:
+    """One unknown: every run's estimate (runs, passes) per pass, the truth circled."""
+    ax.plot(x, series.T, color=DARK, alpha=0.5, lw=0.8)
+    if truth is not None:
+        ax.axhline(truth, color="C3", ls="--", lw=1)
+        ax.plot([x[-1]], [truth], "o", mfc="none", mec="C3", ms=8)
+    ax.set_ylim(-0.03 * top, 1.03 * top)
+    ax.set_title(title)
+
+
 def figure4(
     increases: np.ndarray, lags: np.ndarray, true_inc: np.ndarray, true_lags: np.ndarray, path: Path
 ) -> None:
@@ -26,27 +38,18 @@ def figure4(
         true_inc: (9,) true increases, or None where the target has no known truth.
         true_lags: (8,) true lags, or None.
         path: where to write the PNG.
+        ranges: the largest mass increase and lag the estimation can encode.
     """
     runs, passes, _ = increases.shape
     x = np.arange(1, passes + 1)
     fig, axes = plt.subplots(2, 9, figsize=(22, 5.5), sharex=True)
     for b in range(9):
-        ax = axes[0, b]
-        ax.plot(x, increases[:, :, b].T, color=DARK, alpha=0.5, lw=0.8)
-        if true_inc is not None:
-            ax.axhline(true_inc[b], color="C3", ls="--", lw=1)
-            ax.plot([passes], [true_inc[b]], "o", mfc="none", mec="C3", ms=8)
-        ax.set_ylim(-0.1, 3.1)
-        ax.set_title(f"body {b + 1}: mass +kg")
+        truth = None if true_inc is None else float(true_inc[b])
+        _panel(axes[0, b], x, increases[:, :, b], truth, f"body {b + 1}: mass +kg", ranges[0])
     for j in range(8):
-        ax = axes[1, j]
-        ax.plot(x, lags[:, :, j].T, color=DARK, alpha=0.5, lw=0.8)
-        if true_lags is not None:
-            ax.axhline(true_lags[j], color="C3", ls="--", lw=1)
-            ax.plot([passes], [true_lags[j]], "o", mfc="none", mec="C3", ms=8)
-        ax.set_ylim(-0.5, 20.5)
-        ax.set_title(f"{SENSOR_NAMES[j]}: lag (steps)")
-        ax.set_xlabel("pass")
+        truth = None if true_lags is None else float(true_lags[j])
+        _panel(axes[1, j], x, lags[:, :, j], truth, f"{SENSOR_NAMES[j]}: lag (steps)", ranges[1])
+        axes[1, j].set_xlabel("pass")
     axes[1, 8].axis("off")
     fig.suptitle(f"Figure 4: best estimate per pass, {runs} runs (lines); truth dashed")
     fig.tight_layout()

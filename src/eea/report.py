@@ -215,7 +215,15 @@ def write_report(path: Path, title: str = "eea report") -> Path:
     """Write ``path/report.md`` and its figures; return the report's path."""
     rep = load_replication(path)
     runs, passes = rep.sim.shape
-    plots.figure4(rep.increases, rep.lags, rep.true_increases, rep.true_lags, path / "figure4.png")
+    est = load_config(rep.dirs[0] / "config.toml").estimation
+    plots.figure4(
+        rep.increases,
+        rep.lags,
+        rep.true_increases,
+        rep.true_lags,
+        path / "figure4.png",
+        (est.max_mass_increase, float(est.max_lag)),
+    )
     first_pass, last_pass = load_pass(rep.dirs[0], 1), load_pass(rep.dirs[0], passes)
     plots.figure5(first_pass, last_pass, (1, passes), path / "figure5.png")
     plots.figure6(rep.sim, rep.target, path / "figure6.png")
