@@ -16,9 +16,12 @@ LIGHT, DARK = "#bbbbbb", "#555555"
 
 
 def _panel(
-    ax: plt.Axes, x: np.ndarray, series: np.ndarray, truth: float | None, title: str
+    ax: plt.Axes, x: np.ndarray, series: np.ndarray, truth: float | None, title: str, top: float
 ) -> None:
-    """One unknown: every run's estimate (runs, passes) per pass, the truth circled."""
+    """One unknown: every run's estimate (runs, passes) per pass, the truth circled.
+
+    The y axis spans the whole range [0, top] that the estimation searches.
+    """
     ax.plot(x, series.T, color=DARK, alpha=0.5, lw=0.8)
     if truth is not None:
         ax.axhline(truth, color="C3", ls="--", lw=1)
@@ -28,7 +31,12 @@ def _panel(
 
 
 def figure4(
-    increases: np.ndarray, lags: np.ndarray, true_inc: np.ndarray, true_lags: np.ndarray, path: Path
+    increases: np.ndarray,
+    lags: np.ndarray,
+    true_inc: np.ndarray | None,
+    true_lags: np.ndarray | None,
+    path: Path,
+    ranges: tuple[float, float] = (3.0, 20.0),
 ) -> None:
     """Every run's best estimate per pass, for each of the 17 unknowns, truth marked.
 
