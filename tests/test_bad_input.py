@@ -1,14 +1,12 @@
 """Every bad input gets one line naming the field and what is allowed, exit 2, no traceback.
 
-Running this file as a script prints the README's table of bad inputs from real runs:
-``python tests/test_bad_input.py``.
+Run as a module, this file prints the README's table of bad inputs from real runs:
+``python -m tests.test_bad_input``.
 """
 
 from __future__ import annotations
 
 import math
-import subprocess
-import sys
 import tempfile
 from pathlib import Path
 
@@ -18,6 +16,7 @@ from hypothesis import strategies as st
 
 from eea.config import ConfigError, from_dict
 from eea.target import parse_target
+from tests.helpers import eea
 
 GOOD_TARGET = (
     "masses = [6.5, 2.4, 2.0, 3.0, 2.7, 1.9, 2.8, 2.7, 2.4]\nlags = [1, 2, 3, 4, 5, 6, 7, 8]"
@@ -156,9 +155,7 @@ def run_case(tmp: Path, config: str | None, target: str | None, extra: list[str]
     if target is not None:
         (tmp / "target.toml").write_text("[target]\n" + target + "\n")
         args += ["--target", str(tmp / "target.toml")]
-    return subprocess.run(
-        [sys.executable, "-m", "eea", *args, *extra], capture_output=True, text=True, timeout=120
-    )
+    return eea(*args, *extra)
 
 
 @pytest.mark.parametrize(
@@ -180,9 +177,7 @@ def test_bad_inputs_to_resume_and_bench(tmp_path):
         (["resume", str(tmp_path / "none")], "run directory"),
         (["bench", "--threads", "two"], "--threads must be a comma-separated list"),
     ]:
-        result = subprocess.run(
-            [sys.executable, "-m", "eea", *args], capture_output=True, text=True, timeout=120
-        )
+        result = eea(*args)
         assert result.returncode == 2 and message in result.stderr, result.stderr
         assert "Traceback" not in result.stderr
 

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 import tomllib
 
 import mujoco
@@ -13,6 +11,7 @@ import pytest
 from eea.cli import main
 from eea.config import Config, from_dict
 from eea.store import PASS_ARRAYS, PASS_COLUMNS, load_pass, read_passes
+from tests.helpers import eea
 
 TINY = """
 [run]
@@ -34,12 +33,6 @@ def tiny_file(tmp_path):
     path = tmp_path / "tiny.toml"
     path.write_text(TINY)
     return path
-
-
-def eea(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "eea", *args], capture_output=True, text=True, timeout=300
-    )
 
 
 def test_config_prints_the_complete_defaults(capsys):

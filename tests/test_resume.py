@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import json
-import os
 import signal
-import subprocess
 import sys
 from pathlib import Path
 
@@ -14,6 +12,7 @@ import pytest
 
 from eea.checkpoint import NAME as CHECKPOINT
 from eea.cli import main
+from tests.helpers import eea
 
 TINY = """
 [run]
@@ -28,16 +27,6 @@ steps = 60
 population = 8
 generations = 3
 """
-
-
-def eea(*args: str, env: dict | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "eea", *args],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        env={**os.environ, **(env or {})},
-    )
 
 
 def snapshot(out: Path) -> dict[str, object]:

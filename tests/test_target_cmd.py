@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
 from pathlib import Path
 
@@ -12,6 +11,7 @@ import pytest
 
 from eea.cli import main
 from eea.target_cmd import CommandTarget, TrialError, make_request, parse_request
+from tests.helpers import eea
 
 TINY = """
 [run]
@@ -79,12 +79,6 @@ def setup(tmp_path):
     return make
 
 
-def eea(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "eea", *args], capture_output=True, text=True, timeout=300
-    )
-
-
 def test_request_documents_the_layout():
     req = make_request(np.linspace(-1, 1, 68), 100, 3)
     assert req["schema"] == "eea.trial/1" and req["steps"] == 100 and req["trial"] == 3
@@ -103,13 +97,7 @@ def test_eea_target_answers_a_request_like_the_simulated_target(robot):
 
     controller = np.random.default_rng(0).uniform(-1, 1, 68)
     request = json.dumps(make_request(controller, 30, 1))
-    done = subprocess.run(
-        [sys.executable, "-m", "eea", "target", "--target", "paper"],
-        input=request,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    done = eea("target", "--target", "paper", stdin=request)
     assert done.returncode == 0, done.stderr
     doc = json.loads(done.stdout)
     expected = SimulatedTarget(robot, load_target("paper"), make_engine()).trial(controller, 30)
@@ -118,13 +106,7 @@ def test_eea_target_answers_a_request_like_the_simulated_target(robot):
 
 
 def test_eea_target_refuses_a_bad_request():
-    done = subprocess.run(
-        [sys.executable, "-m", "eea", "target"],
-        input='{"schema": "x"}',
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    done = eea("target", stdin='{"schema": "x"}')
     assert done.returncode == 2 and "schema 'eea.trial/1'" in done.stderr
     assert "Traceback" not in done.stderr
 

@@ -78,21 +78,12 @@ def figure5(
     """
     fig, axes = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
     for ax, arrays, p in zip(axes, (first, last), passes):
-        ax.plot(
-            arrays["sim_com"][:, 0],
-            arrays["sim_com"][:, 2],
-            lw=0.8,
-            color="C0",
-            label="simulated robot",
-        )
-        if "target_com" in arrays:
-            ax.plot(
-                arrays["target_com"][:, 0],
-                arrays["target_com"][:, 2],
-                lw=2.2,
-                color="k",
-                label="target robot",
-            )
+        for key, lw, color, label in (
+            ("sim_com", 0.8, "C0", "simulated robot"),
+            ("target_com", 2.2, "k", "target robot"),
+        ):
+            if key in arrays:  # a target may not measure its centre of mass
+                ax.plot(arrays[key][:, 0], arrays[key][:, 2], lw=lw, color=color, label=label)
         ax.set_title(f"controller C_{p}")
         ax.set_ylabel("height (m)")
         ax.legend(loc="upper left")

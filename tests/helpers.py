@@ -1,0 +1,21 @@
+"""Helpers shared by the tests."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+
+def eea(
+    *args: str, env: dict | None = None, stdin: str | None = None, timeout: float = 300
+) -> subprocess.CompletedProcess:
+    """Run the ``eea`` command in a real subprocess (``python -m eea``)."""
+    return subprocess.run(
+        [sys.executable, "-m", "eea", *args],
+        capture_output=True,
+        text=True,
+        input=stdin,
+        timeout=timeout,
+        env={**os.environ, **(env or {})},
+    )
