@@ -265,7 +265,7 @@ def cmd_replicate(args: argparse.Namespace) -> int:
         )
 
     out = replicate(args.out, runs, args.seed, workers, config, spec, args.preset, status)
-    report = write_report(out, f"eea replication: preset {args.preset}, {runs} runs")
+    report = write_report(out)
     if not args.quiet:
         print(("\n" if live else "") + f"report written to {report}", file=sys.stderr)
     return 0

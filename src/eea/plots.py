@@ -155,7 +155,7 @@ def baselines_figure(
     ax.errorbar(
         x,
         eea_target.mean(axis=0),
-        yerr=eea_target.std(axis=0),
+        yerr=eea_target.std(axis=0, ddof=1) if eea_target.shape[0] > 1 else None,
         color="C0",
         marker="o",
         capsize=2,
@@ -182,7 +182,7 @@ def baselines_figure(
         ax.errorbar(
             [trials.mean()],
             [dist.mean()],
-            yerr=[dist.std()],
+            yerr=[dist.std(ddof=1)] if dist.size > 1 else None,
             color=f"C{k + 2}",
             marker=markers.get(name, "o"),
             ms=9,

@@ -205,6 +205,12 @@ def _baseline_claims(rep: Replication, trials: int) -> list[tuple[str, str, str]
     return rows
 
 
+def _pm(x: np.ndarray) -> str:
+    """Mean ± sample SD of (runs,) values."""
+    m, sd = mean_sd(np.asarray(x, dtype=float)[:, None])
+    return f"{m[0]:.2f} ± {sd[0]:.2f}"
+
+
 def _table(head: list[str], rows: list[list[str]]) -> str:
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
@@ -214,6 +220,13 @@ def _table(head: list[str], rows: list[list[str]]) -> str:
 def write_report(path: Path, title: str = "eea report") -> Path:
     """Write ``path/report.md`` and its figures; return the report's path."""
     rep = load_replication(path)
+    meta = path / "replication.json"
+    if title == "eea report" and meta.exists():
+        info = json.loads(meta.read_text())
+        title = (
+            f"eea replication: preset {info.get('preset')}, {info.get('runs')} runs, "
+            f"seed {info.get('seed')}"
+        )
     runs, passes = rep.sim.shape
     est = load_config(rep.dirs[0] / "config.toml").estimation
     plots.figure4(
@@ -305,7 +318,7 @@ def _baselines_section(rep: Replication, path: Path) -> list[str]:
         [
             "EEA (final pass)",
             f"{rep.trials[0, -1]:.0f}",
-            f"{rep.target[:, -1].mean():.2f} ± {rep.target[:, -1].std():.2f}",
+            _pm(rep.target[:, -1]),
             f"best pass per run: {np.max(rep.target, axis=1).mean():.2f}",
         ]
     ]
@@ -328,7 +341,7 @@ def _baselines_section(rep: Replication, path: Path) -> list[str]:
             [
                 name.replace("_", " "),
                 f"{trials.mean():.0f}",
-                f"{dist.mean():.2f} ± {dist.std():.2f}",
+                _pm(dist),
                 note,
             ]
         )
