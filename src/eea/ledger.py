@@ -100,7 +100,6 @@ class LedgeredTarget:
         self.inner = inner
         self.ledger = ledger
         self.trials = used
-        self.reused = 0
 
     def recordings(self) -> list[Recording]:
         """The trials consumed so far, from the ledger."""
@@ -117,7 +116,6 @@ class LedgeredTarget:
                     f"target trial {index} in the ledger was made with another controller; "
                     "this run directory does not match its configuration"
                 )
-            self.reused += 1
         else:
             if self.inner is None:
                 raise LedgerError(f"target trial {index} is not in the ledger")

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from eea.robot import N_BODIES, N_SENSORS, SENSOR_NAMES, Robot
+from eea.robot import N_BODIES, N_SENSORS, Robot
 
 N_GENES = N_BODIES + N_SENSORS
 MASS_NAMES: tuple[str, ...] = tuple(f"mass_increase_{b}" for b in range(1, N_BODIES + 1))
@@ -153,10 +153,3 @@ def apply_to_model(robot: Robot, masses: np.ndarray) -> mujoco.MjModel:
     data = mujoco.MjData(model)
     mujoco.mj_setConst(model, data)
     return model
-
-
-def describe(increases: np.ndarray, lags: np.ndarray) -> str:
-    """A one-line human summary of one estimate: mass increases (9,) and lags (8,)."""
-    m = " ".join(f"{x:.2f}" for x in np.asarray(increases).ravel())
-    lg = " ".join(f"{n}={int(v)}" for n, v in zip(SENSOR_NAMES, np.asarray(lags).ravel()))
-    return f"mass+ [{m}] kg, lags {lg}"
