@@ -155,6 +155,12 @@ def test_tiny_replication_reports_everything_and_resumes_without_redoing(tmp_pat
     again = {p: p.stat().st_mtime_ns for p in (out / "run_000").rglob("*") if p.is_file()}
     assert again == first  # the finished run was not touched
     assert (out / "run_001" / "passes.csv").read_bytes() == finished_csv  # redone, same
+    more = [*args]
+    more[more.index("--runs") + 1] = "3"
+    assert main(more) == 0  # one more run: the first two are kept as they are
+    assert {p: p.stat().st_mtime_ns for p in (out / "run_000").rglob("*") if p.is_file()} == first
+    assert (out / "run_002" / "baselines.json").exists()
+    assert json.loads((out / "replication.json").read_text())["runs"] == 3
     other = [*args]
     other[other.index("--seed") + 1] = "4"
     assert main(other) == 2  # another seed into the same directory is refused

@@ -4,7 +4,8 @@
 ``DIR/config.toml`` the resolved configuration shared by every run; ``DIR/run_NNN/`` is
 an ordinary run directory (seed `run_seed(S, N)`) plus ``baselines.json``. A replication
 that is stopped and started again skips finished runs, resumes interrupted ones from
-their checkpoints, and computes missing baselines.
+their checkpoints, and computes missing baselines; asked for more runs, it adds them
+(run N's seed depends on N only).
 """
 
 from __future__ import annotations
@@ -177,12 +178,15 @@ def replicate(
             found = json.loads((out / META).read_text())
         except (OSError, ValueError) as err:
             raise RunDirError(f"{str(out / META)!r} is damaged ({err})") from None
-        mismatch = [k for k in ("runs", "seed", "target", "config") if found.get(k) != asked[k]]
+        mismatch = [k for k in ("seed", "target", "config") if found.get(k) != asked[k]]
         if mismatch:
             raise RunDirError(
                 f"{str(out)!r} holds a replication with other {', '.join(mismatch)}; "
                 "continue it with the same arguments or choose a new directory"
             )
+        if found.get("runs") != runs:  # more (or fewer) runs: run i keeps its seed
+            found["runs"] = runs
+            atomic_write(out / META, json.dumps(found, indent=1).encode())
     else:
         if out.exists() and any(out.iterdir()):
             raise RunDirError(f"--out {str(out)!r} is not empty and holds no replication")
