@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from eea.robot import SENSOR_NAMES  # noqa: E402
+from eea.stats import mean_sd  # noqa: E402
 
 LIGHT, DARK = "#bbbbbb", "#555555"
 
@@ -104,26 +105,13 @@ def figure6(sim: np.ndarray, target: np.ndarray, path: Path) -> None:
     """
     runs, passes = sim.shape
     x = np.arange(1, passes + 1)
-    sd = (lambda a: a.std(axis=0, ddof=1)) if runs > 1 else (lambda a: np.zeros(passes))
     fig, ax = plt.subplots(figsize=(11, 4.5))
-    ax.bar(
-        x - 0.2,
-        sim.mean(axis=0),
-        0.4,
-        yerr=2 * sd(sim),
-        color=LIGHT,
-        capsize=2,
-        label="simulated robot",
-    )
-    ax.bar(
-        x + 0.2,
-        target.mean(axis=0),
-        0.4,
-        yerr=2 * sd(target),
-        color=DARK,
-        capsize=2,
-        label="target robot",
-    )
+    for shift, series, color, label in (
+        (-0.2, sim, LIGHT, "simulated robot"),
+        (0.2, target, DARK, "target robot"),
+    ):
+        mean, sd = mean_sd(series)
+        ax.bar(x + shift, mean, 0.4, yerr=2 * sd, color=color, capsize=2, label=label)
     ax.axhline(0, color="k", lw=0.5)
     ax.set_xticks(x)
     ax.set_xlabel("pass (= target trials spent)")
