@@ -232,7 +232,7 @@ def cmd_target(args: argparse.Namespace) -> int:
 
 def cmd_replicate(args: argparse.Namespace) -> int:
     """``eea replicate``: N runs on W workers, baselines, then the report."""
-    from eea.replicate import Status, load_spec, replicate, resolve
+    from eea.replicate import Status, replicate, resolve
     from eea.report import write_report
     from eea.rollout import default_threads
 
@@ -241,8 +241,7 @@ def cmd_replicate(args: argparse.Namespace) -> int:
     workers = args.workers if args.workers is not None else default_threads()
     if runs < 1 or workers < 1:
         raise EeaError("--runs and --workers must be at least 1")
-    config.replace("run", seed=args.seed)  # validates the seed
-    spec = load_spec(args.target, config)
+    spec = load_target(args.target, config.estimation.max_lag)
     live = sys.stderr.isatty() and not args.quiet
     started = time.monotonic()
 

@@ -31,7 +31,7 @@ from eea.robot import build_robot
 from eea.rollout import make_engine
 from eea.runner import TargetChoice, resume_run, start_run
 from eea.store import atomic_write, read_passes
-from eea.target import SimulatedTarget, TargetSpec, load_target
+from eea.target import SimulatedTarget, TargetSpec
 
 PRESETS: dict[str, tuple[int, dict[str, dict[str, Any]]]] = {
     # name: (runs, configuration over the defaults)
@@ -74,18 +74,27 @@ def resolve(preset: str, config_path: str | None) -> tuple[int, Config]:
     return runs, from_dict(merged)
 
 
-def run_dirs(out: Path, runs: int) -> list[Path]:
-    """The run directories of a replication."""
-    return [out / f"run_{i:03d}" for i in range(runs)]
+def run_dir(out: Path, index: int) -> Path:
+    """The directory of run ``index`` of a replication."""
+    return out / f"run_{index:03d}"
+
+
+def _checkpoint(run: Path) -> dict[str, Any]:
+    """A run's checkpoint as it stands (empty if there is none yet), for progress only."""
+    try:
+        return dict(json.loads((run / "checkpoint.json").read_text()))
+    except (OSError, ValueError):
+        return {}
+
+
+def _passes_done(run: Path) -> int:
+    return int(_checkpoint(run).get("passes_done", 0))
 
 
 def _finished(run: Path, passes: int) -> bool:
     if not (run / BASELINES).exists():
         return False
-    try:
-        doc = json.loads((run / "checkpoint.json").read_text())
-    except (OSError, ValueError):
-        return False
+    doc = _checkpoint(run)
     return bool(doc.get("finished")) or doc.get("passes_done") == passes
 
 
@@ -96,7 +105,7 @@ def _one_run(out: str, config_text: str, target_toml: str, target_name: str, ind
     base = from_dict(tomllib.loads(config_text))
     config = base.replace("run", seed=run_seed(base.run.seed, index), threads=1)
     spec = parse_target(tomllib.loads(target_toml), target_name, config.estimation.max_lag)
-    run = Path(out) / f"run_{index:03d}"
+    run = run_dir(Path(out), index)
     if run.exists() and not (run / "checkpoint.json").exists():
         shutil.rmtree(run)  # stopped before its first checkpoint: nothing was made
     engine = make_engine(config.run.engine, 1)
@@ -139,13 +148,6 @@ class Status:
     passes_done: int
     passes: int
     eta_s: float | None
-
-
-def _passes_done(run: Path) -> int:
-    try:
-        return int(json.loads((run / "checkpoint.json").read_text())["passes_done"])
-    except (OSError, ValueError, KeyError):
-        return 0
 
 
 def replicate(
@@ -197,7 +199,7 @@ def replicate(
         atomic_write(out / META, json.dumps({**asked, "eea": __version__}, indent=1).encode())
         atomic_write(out / "config.toml", config_toml(config).encode())
         atomic_write(out / "truth.toml", spec.to_toml().encode())
-    dirs = run_dirs(out, runs)
+    dirs = [run_dir(out, i) for i in range(runs)]
     todo = [i for i, d in enumerate(dirs) if not _finished(d, config.run.passes)]
     total = runs * config.run.passes
     start_passes = sum(_passes_done(d) for d in dirs)
@@ -222,8 +224,3 @@ def replicate(
                 running = min(len(pending), max(1, workers))
                 status(Status(done, running, runs, passes, total, eta))
     return out
-
-
-def load_spec(target: str, config: Config) -> TargetSpec:
-    """The replication's target."""
-    return load_target(target, config.estimation.max_lag)

@@ -11,6 +11,7 @@ run is bit-identical to one never interrupted.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -210,14 +211,7 @@ def resume_run(
     state = resume_state(out, doc)
     ledger = Ledger(out)
     target = LedgeredTarget(choice.make(robot, engine, config), ledger, used=state.passes_done)
-    state = CycleState(
-        passes_done=state.passes_done,
-        recordings=tuple(target.recordings()),
-        best_estimate=state.best_estimate,
-        best_fitness=state.best_fitness,
-        stalled=state.stalled,
-        finished=state.finished,
-    )
+    state = dataclasses.replace(state, recordings=tuple(target.recordings()))
     if on_resume is not None:
         on_resume(ResumeInfo(state.passes_done, ledger.count(), cleaned, engine.name, config))
     writer = RunWriter(out, state.passes_done)
