@@ -3,9 +3,11 @@
 No I/O here: the cycle yields one `PassRecord` per pass and reports progress through an
 optional callback; the caller decides what to store and show.
 
-Randomness: pass p's exploration and estimation each draw from their own generator,
-``SeedSequence(seed, spawn_key=(p, phase))``, so results depend on the seed only (not on
-threads, batch sizes or how many passes were asked for).
+Randomness: pass p's exploration, estimation, exploration ensemble and prediction
+ensemble each draw from their own generator, ``SeedSequence(seed, spawn_key=(p, phase))``,
+so results depend on the seed only (not on threads, batch sizes or how many passes were
+asked for), and the paper's plain exploration draws exactly what it drew before
+ensembles existed.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import numpy as np
 
 from eea.config import Config
 from eea.controller import N_WEIGHTS
+from eea.ensemble import EnsembleSpec, aggregate, member_source
 from eea.ga import GeneticAlgorithm
 from eea.metrics import forward_distance, rolling_mean_fitness
 from eea.robot import Robot
@@ -24,7 +27,9 @@ from eea.rollout import Engine, RolloutResult
 from eea.simparams import N_GENES, SimParams
 from eea.target import Recording, Target
 
-EXPLORATION, ESTIMATION = 0, 1
+EXPLORATION, ESTIMATION, ENSEMBLE, PREDICTION = 0, 1, 2, 3
+TOP_ESTIMATES = 10
+"""Best distinct estimation genomes kept after each pass (at least K of an ensemble)."""
 
 
 @dataclass(frozen=True)
@@ -59,6 +64,8 @@ class SearchResult:
         evaluations: genomes evaluated.
         rollouts: rollouts run (estimation runs one per tried controller per genome).
         unstable: evaluations whose physics went unstable (given the worst fitness).
+        population: (pop, n_genes) the final population, best first.
+        population_fitness: (pop,) its fitness.
     """
 
     genome: np.ndarray
@@ -66,6 +73,8 @@ class SearchResult:
     evaluations: int
     rollouts: int
     unstable: int
+    population: np.ndarray
+    population_fitness: np.ndarray
 
 
 def pass_rng(seed: int, pass_index: int, phase: int) -> np.random.Generator:
@@ -92,7 +101,65 @@ def _search(
         ga.evaluations,
         ga.evaluations * rollouts_per_eval,
         unstable,
+        ga.genomes.copy(),
+        ga.fitness.copy(),
     )
+
+
+def distinct_best(keys: np.ndarray, m: int) -> np.ndarray:
+    """Indices of the first ``m`` rows whose keys differ from every earlier kept row.
+
+    Args:
+        keys: (n, q) one key per genome, best genome first.
+        m: how many to keep at most.
+
+    Returns:
+        (<= m,) indices in rank order.
+    """
+    kept: list[int] = []
+    seen: set[bytes] = set()
+    for i, row in enumerate(np.ascontiguousarray(keys)):
+        key = row.tobytes()
+        if key not in seen:
+            seen.add(key)
+            kept.append(i)
+            if len(kept) == m:
+                break
+    return np.array(kept, dtype=np.intp)
+
+
+def top_estimates(config: Config, result: SearchResult) -> np.ndarray:
+    """The best distinct genomes of an estimation's final population, best first.
+
+    Two genomes count as distinct where their decoded simulators differ (masses to
+    1e-3 kg, or any lag).
+
+    Returns:
+        (m, 17) genomes, m <= max(TOP_ESTIMATES, ensemble).
+    """
+    space = config.estimation.space
+    increases, lags = space.decode(result.population)
+    keys = np.concatenate([np.rint(increases * 1000), lags], axis=1).astype(np.int64)
+    m = max(TOP_ESTIMATES, config.exploration.ensemble)
+    return result.population[distinct_best(keys, m)]
+
+
+def ensemble_spec(config: Config, robot: Robot) -> EnsembleSpec:
+    """The exploration ensemble the configuration describes."""
+    exp, est = config.exploration, config.estimation
+    return EnsembleSpec(
+        size=exp.ensemble,
+        source=exp.ensemble_source,
+        mass_sd=exp.ensemble_mass_sd,
+        lag_jitter=exp.ensemble_lag_jitter,
+        low_masses=robot.default_masses,
+        high_masses=robot.default_masses + est.max_mass_increase,
+        max_lag=est.max_lag,
+    )
+
+
+Members = Callable[[], SimParams]
+"""Gives the K simulators of an ensemble for the next generation (`eea.ensemble`)."""
 
 
 def explore(
@@ -102,28 +169,66 @@ def explore(
     simulator: SimParams,
     rng: np.random.Generator,
     report: Callable[[int, float], None] = lambda g, f: None,
+    members: Members | None = None,
 ) -> SearchResult:
-    """Evolve a controller that walks far in one simulator (SPEC §5).
+    """Evolve a controller that walks far in one simulator or an ensemble (SPEC §5).
+
+    With an ensemble, each generation's genomes are run in all K members in one batched
+    engine call (genome-major: genome i's K rollouts are contiguous) and the K distances
+    are aggregated as ``[exploration] aggregate`` says; a genome whose rollout went
+    unstable in any member gets the worst fitness.
 
     Args:
         config: the configuration.
         robot: the robot.
         engine: the rollout engine.
-        simulator: the simulator to explore in, batch 1.
+        simulator: the simulator to explore in, batch 1 (used where ``members`` is None).
         rng: the phase's generator.
         report: called with (generation, best fitness) after each generation.
+        members: gives the ensemble for each generation; None: ``simulator`` alone.
 
     Returns:
-        The best controller genome (68,) and its forward distance (m).
+        The best controller genome (68,) and its fitness (m): its forward distance in the
+        simulator, or its aggregate over the ensemble.
     """
     exp = config.exploration
     ga = GeneticAlgorithm(config.ga, N_WEIGHTS, exp.population, exp.generations, rng)
+    draw = members if members is not None else (lambda: simulator)
+    k = exp.ensemble if members is not None else 1
 
     def evaluate(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        result = engine.rollout(robot, simulator.tile(len(genomes)), genomes, exp.steps)
-        return forward_distance(result.com), result.unstable
+        sims = draw()
+        n = len(genomes)
+        result = engine.rollout(robot, sims.tile(n), np.repeat(genomes, k, axis=0), exp.steps)
+        if k == 1:
+            return forward_distance(result.com), result.unstable
+        distance = forward_distance(result.com).reshape(n, k)
+        score = aggregate(distance, exp.aggregate, exp.aggregate_weight, exp.cvar_fraction)
+        return score, result.unstable.reshape(n, k).any(axis=1)
 
-    return _search(ga, evaluate, 1, report)
+    return _search(ga, evaluate, k, report)
+
+
+def predict(
+    config: Config, robot: Robot, engine: Engine, controller: np.ndarray, members: Members
+) -> tuple[float, float]:
+    """The ensemble's prediction of a controller's distance: mean and SD (ddof 0), m.
+
+    Args:
+        config: the configuration.
+        robot: the robot.
+        engine: the rollout engine.
+        controller: (68,) the controller.
+        members: gives the K simulators to predict with: a fresh draw from its own
+            generator for a noisy ensemble, not the draws the controller was selected on
+            (a noiseless ``estimation`` ensemble has only its fixed members).
+    """
+    sims = members()
+    result = engine.rollout(
+        robot, sims, np.repeat(controller[None], len(sims), axis=0), config.exploration.steps
+    )
+    d = forward_distance(result.com)
+    return float(d.mean()), float(d.std())
 
 
 def estimate(
@@ -187,6 +292,10 @@ class PassRecord:
         increases: (9,) decoded mass increases of the estimate (kg).
         lags: (8,) decoded lags of the estimate (steps).
         target_trials: target trials spent so far.
+        predicted_distance: the exploration ensemble's mean distance of C_i over a fresh
+            draw of K members (m); the simulated distance when K = 1.
+        predicted_sd: their SD (m); 0 when K = 1.
+        top_estimates: (m, 17) the estimation's best distinct genomes, best first.
     """
 
     index: int
@@ -199,6 +308,9 @@ class PassRecord:
     increases: np.ndarray
     lags: np.ndarray
     target_trials: int
+    predicted_distance: float
+    predicted_sd: float
+    top_estimates: np.ndarray
 
     @property
     def sim_distance(self) -> float:
@@ -222,6 +334,8 @@ class CycleState:
         passes_done: passes finished.
         recordings: the target trials of those passes, in order.
         best_estimate: (17,) the last pass's best estimation genome, or None before pass 1.
+        top_estimates: (m, 17) the last estimation's best distinct genomes (the first is
+            ``best_estimate``), or None before pass 1.
         best_fitness: the best estimation fitness so far (for the stall criterion).
         stalled: passes since the estimation fitness last improved.
         finished: whether an early-stop criterion ended the cycle.
@@ -230,6 +344,7 @@ class CycleState:
     passes_done: int = 0
     recordings: tuple[Recording, ...] = ()
     best_estimate: np.ndarray | None = None
+    top_estimates: np.ndarray | None = None
     best_fitness: float = -np.inf
     stalled: int = 0
     finished: bool = False
@@ -246,10 +361,21 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
         passes_done=record.index,
         recordings=(*state.recordings, record.recording),
         best_estimate=record.estimation.genome,
+        top_estimates=record.top_estimates,
         best_fitness=max(state.best_fitness, fitness),
         stalled=stalled,
         finished=transferred or (stall > 0 and stalled >= stall),
     )
+
+
+def _members(
+    spec: EnsembleSpec,
+    simulator: SimParams,
+    candidates: SimParams | None,
+    rng: np.random.Generator,
+) -> Members | None:
+    """The ensemble's member source, or None for the paper's single simulator."""
+    return None if spec.size == 1 else member_source(spec, simulator, candidates, rng)
 
 
 def run_cycle(
@@ -277,6 +403,7 @@ def run_cycle(
     seed = config.run.seed
     space = config.estimation.space
     state = start or CycleState()
+    spec = ensemble_spec(config, robot)
 
     def reporter(p: int, phase: str, generations: int) -> Callable[[int, float], None]:
         def report(generation: int, best: float) -> None:
@@ -292,6 +419,10 @@ def run_cycle(
             simulator = SimParams.default(robot)
         else:
             simulator = space.simulators(robot, state.best_estimate)
+        candidates = None
+        if state.top_estimates is not None:
+            candidates = space.simulators(robot, state.top_estimates)
+
         explored = explore(
             config,
             robot,
@@ -299,8 +430,14 @@ def run_cycle(
             simulator,
             pass_rng(seed, p, EXPLORATION),
             reporter(p, "exploration", config.exploration.generations),
+            _members(spec, simulator, candidates, pass_rng(seed, p, ENSEMBLE)),
         )
         twin = engine.rollout(robot, simulator, explored.genome[None], config.exploration.steps)
+        if spec.size == 1:
+            predicted = float(forward_distance(twin.com[0])), 0.0
+        else:
+            draw = member_source(spec, simulator, candidates, pass_rng(seed, p, PREDICTION))
+            predicted = predict(config, robot, engine, explored.genome, draw)
         recording = target.trial(explored.genome, config.exploration.steps)
         estimated = estimate(
             config,
@@ -323,6 +460,9 @@ def run_cycle(
             increases=increases[0],
             lags=lags[0],
             target_trials=target.trials,
+            predicted_distance=predicted[0],
+            predicted_sd=predicted[1],
+            top_estimates=top_estimates(config, estimated),
         )
         state = _next_state(config, state, record)
         yield record, state

@@ -109,13 +109,16 @@ def read_checkpoint(out: Path) -> dict[str, Any]:
 def resume_state(out: Path, doc: dict[str, Any]) -> CycleState:
     """The cycle state a verified checkpoint describes (recordings left empty)."""
     done = int(doc["passes_done"])
-    best = None
+    best = top = None
     if done > 0:
-        best = np.asarray(load_pass(out, done)["estimate"])
+        arrays = load_pass(out, done)
+        best = np.asarray(arrays["estimate"])
+        top = np.asarray(arrays.get("top_estimates", best[None]))
     fitness = doc["best_fitness"]
     return CycleState(
         passes_done=done,
         best_estimate=best,
+        top_estimates=top,
         best_fitness=-math.inf if fitness is None else float(fitness),
         stalled=int(doc["stalled"]),
         finished=bool(doc["finished"]),

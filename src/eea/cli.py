@@ -72,8 +72,14 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--preset",
         default="quick",
-        choices=("quick", "paper"),
-        help="quick: minutes here; paper: 50 runs at the paper's settings",
+        choices=("quick", "paper", "robust"),
+        help="quick: minutes here; paper: 50 runs at the paper's settings; robust: the "
+        "paper's settings with ensemble exploration",
+    )
+    p.add_argument(
+        "--no-baselines",
+        action="store_true",
+        help="run the EEA only (compare with a replication on the same seeds that has them)",
     )
     p.add_argument("--runs", type=int, help="runs (default: the preset's)")
     p.add_argument("--seed", type=int, default=0, help="seed the runs' seeds derive from")
@@ -84,6 +90,17 @@ def _parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("report", help="figures 4-6, claims and baselines of a run or replication")
     p.add_argument("dir", metavar="DIR", help="a replication or run directory")
+
+    p = sub.add_parser(
+        "sensitivity",
+        help="how much each pass's controller's distance moves under tiny simulator changes",
+    )
+    p.add_argument("dir", metavar="DIR", help="a run directory")
+    p.add_argument("--pass", dest="pass_index", type=int, help="one pass (default: every pass)")
+    p.add_argument("--samples", type=int, default=8, help="perturbed simulators each (>= 2)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the perturbations")
+    p.add_argument("--threads", type=int, default=0, help="physics threads (0: every core)")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
     p = sub.add_parser("config", help="print the complete default configuration as TOML")
     p.add_argument("--config", metavar="FILE", help="print this file's resolved configuration")
@@ -263,7 +280,17 @@ def cmd_replicate(args: argparse.Namespace) -> int:
             flush=True,
         )
 
-    out = replicate(args.out, runs, args.seed, workers, config, spec, args.preset, status)
+    out = replicate(
+        args.out,
+        runs,
+        args.seed,
+        workers,
+        config,
+        spec,
+        args.preset,
+        status,
+        baselines=not args.no_baselines,
+    )
     report = write_report(out)
     if not args.quiet:
         print(("\n" if live else "") + f"report written to {report}", file=sys.stderr)
@@ -278,6 +305,53 @@ def cmd_report(args: argparse.Namespace) -> int:
     if not path.is_dir():
         raise EeaError(f"{str(path)!r} is not a directory")
     print(f"report written to {write_report(path)}", file=sys.stderr)
+    return 0
+
+
+def cmd_sensitivity(args: argparse.Namespace) -> int:
+    """``eea sensitivity``: the spread of each pass's distance under small perturbations."""
+    from eea.checkpoint import read_checkpoint
+    from eea.sensitivity import perturbation_names, run_sensitivity
+
+    out = Path(args.dir)
+    if args.samples < 2 or args.samples > 100_000:
+        raise EeaError(f"--samples must be in [2, 100000], got {args.samples}")
+    if args.seed < 0 or args.threads < 0:
+        raise EeaError("--seed and --threads must be >= 0")
+    if args.pass_index is not None and args.pass_index < 1:
+        raise EeaError(f"--pass must be at least 1, got {args.pass_index}")
+    read_checkpoint(out)  # a run directory, undamaged
+    engine = _engine("auto", args.threads)
+    passes = None if args.pass_index is None else [args.pass_index]
+    spreads = run_sensitivity(out, engine, args.samples, args.seed, passes)
+    if args.json:
+        doc = {
+            "samples": args.samples,
+            "seed": args.seed,
+            "passes": {
+                str(p): {
+                    x.name: {
+                        "distance": x.distance,
+                        "mean": x.mean,
+                        "sd": x.sd,
+                        "relative": x.relative,
+                    }
+                    for x in rows
+                }
+                for p, rows in spreads.items()
+            },
+        }
+        print(json.dumps(doc, indent=1))
+        return 0
+    names = perturbation_names()
+    print(
+        f"distance SD (m) and SD / |distance| of each pass's controller over {args.samples} "
+        "perturbed simulators"
+    )
+    print(f"{'pass':>4} {'distance':>9}" + "".join(f" {n:>18}" for n in names))
+    for p, rows in spreads.items():
+        cells = "".join(f" {x.sd:9.4f} ({x.relative:5.1%})" for x in rows)
+        print(f"{p:>4} {rows[0].distance:9.3f}{cells}")
     return 0
 
 
@@ -340,6 +414,7 @@ COMMANDS = {
     "target": cmd_target,
     "replicate": cmd_replicate,
     "report": cmd_report,
+    "sensitivity": cmd_sensitivity,
     "config": cmd_config,
     "model": cmd_model,
     "bench": cmd_bench,

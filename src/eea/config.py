@@ -1,4 +1,4 @@
-"""The run configuration: one TOML file, five sections, every default from SPEC.
+"""The run configuration: one TOML file, seven sections, every default from SPEC.
 
 ``eea config`` prints the complete default configuration. Unknown sections or keys,
 wrong types and values out of range are refused with a `ConfigError` whose one-line
@@ -15,6 +15,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+from eea.ensemble import AGGREGATES, SOURCES
 from eea.errors import ConfigError
 from eea.ga import GASettings, brood_sizes
 from eea.robot import RobotSpec
@@ -54,11 +55,27 @@ class ExplorationSettings:
         population: genomes per generation.
         generations: generations per pass (the initial population is the first).
         steps: control steps of an evaluation (and of a target trial).
+        ensemble: K, simulators each controller is scored in (1: the paper; see
+            `eea.ensemble`).
+        ensemble_source: where the members come from: ``noise``, ``estimation``, ``both``.
+        ensemble_mass_sd: SD of the Gaussian noise on every body's mass (kg).
+        ensemble_lag_jitter: largest jitter of every lag (steps, uniform in -j..j).
+        aggregate: how K distances become one fitness: ``mean``, ``mean_minus_std``,
+            ``cvar``.
+        aggregate_weight: w in mean - w * SD.
+        cvar_fraction: share of the worst members that ``cvar`` averages.
     """
 
     population: int = 100
     generations: int = 30
     steps: int = 1000
+    ensemble: int = 1
+    ensemble_source: str = "noise"
+    ensemble_mass_sd: float = 0.0
+    ensemble_lag_jitter: int = 0
+    aggregate: str = "mean"
+    aggregate_weight: float = 1.0
+    cvar_fraction: float = 0.5
 
 
 @dataclass(frozen=True)
@@ -146,7 +163,10 @@ _SECTIONS: dict[str, type] = {
 }
 
 _BIG = 10**9
-_CHOICES: dict[str, dict[str, tuple[str, ...]]] = {"run": {"engine": ("auto", "c", "numpy")}}
+_CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
+    "run": {"engine": ("auto", "c", "numpy")},
+    "exploration": {"ensemble_source": SOURCES, "aggregate": AGGREGATES},
+}
 # Allowed closed ranges [low, high]; an open end is marked by a strict flag.
 _RANGES: dict[str, dict[str, tuple[float, float, bool]]] = {
     # name: (low, high, low_is_strict)
@@ -161,6 +181,11 @@ _RANGES: dict[str, dict[str, tuple[float, float, bool]]] = {
         "population": (2, 1_000_000, False),
         "generations": (1, 1_000_000, False),
         "steps": (1, 10_000_000, False),
+        "ensemble": (1, 10_000, False),
+        "ensemble_mass_sd": (0, 1000, False),
+        "ensemble_lag_jitter": (0, 100_000, False),
+        "aggregate_weight": (0, 1000, False),
+        "cvar_fraction": (0, 1, True),
     },
     "estimation": {
         "population": (2, 1_000_000, False),
@@ -364,7 +389,8 @@ def dump_toml(tables: dict[str, dict[str, Any]], comments: dict[str, str] | None
 
 _COMMENTS = {
     "run": "passes, seed, physics threads (0: every core), optional early stops (0: off)",
-    "exploration": "controller search: GA population and generations, steps per trial",
+    "exploration": "controller search: GA population and generations, steps per trial, "
+    "robust ensemble (1: off)",
     "estimation": "simulator search: GA, rolling-mean header and window, gene ranges",
     "ga": "operators of both GAs; fractions, so that any population size works",
     "robot": "the quadruped: sizes (m), masses (kg), servo gains, physics timestep (s)",

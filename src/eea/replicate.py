@@ -36,6 +36,21 @@ from eea.target import SimulatedTarget, TargetSpec
 PRESETS: dict[str, tuple[int, dict[str, dict[str, Any]]]] = {
     # name: (runs, configuration over the defaults)
     "paper": (50, {}),
+    # The paper's settings with robust exploration; chosen from the measurements in
+    # docs/results/README.md (a dev target, not Table 1), see docs/spec.md §12.
+    "robust": (
+        50,
+        {
+            "exploration": {
+                "ensemble": 4,
+                "ensemble_source": "noise",
+                "ensemble_mass_sd": 0.1,
+                "ensemble_lag_jitter": 1,
+                "aggregate": "mean_minus_std",
+                "aggregate_weight": 1.0,
+            }
+        },
+    ),
     "quick": (
         6,
         {
@@ -91,14 +106,21 @@ def _passes_done(run: Path) -> int:
     return int(_checkpoint(run).get("passes_done", 0))
 
 
-def _finished(run: Path, passes: int) -> bool:
-    if not (run / BASELINES).exists():
+def _finished(run: Path, passes: int, baselines: bool = True) -> bool:
+    if baselines and not (run / BASELINES).exists():
         return False
     doc = _checkpoint(run)
     return bool(doc.get("finished")) or doc.get("passes_done") == passes
 
 
-def _one_run(out: str, config_text: str, target_toml: str, target_name: str, index: int) -> int:
+def _one_run(
+    out: str,
+    config_text: str,
+    target_toml: str,
+    target_name: str,
+    index: int,
+    baselines: bool = True,
+) -> int:
     """Worker: run (or resume) run ``index`` and its baselines; one physics thread."""
     from eea.target import parse_target
 
@@ -113,7 +135,7 @@ def _one_run(out: str, config_text: str, target_toml: str, target_name: str, ind
         resume_run(run, make_engine, threads=1)
     else:
         start_run(str(run), config, TargetChoice(spec=spec), engine)
-    if not (run / BASELINES).exists():
+    if baselines and not (run / BASELINES).exists():
         robot = build_robot(config.robot)
         goal = read_passes(run)[-1]["target_distance"]
         results = run_baselines(
@@ -159,8 +181,12 @@ def replicate(
     spec: TargetSpec,
     preset: str,
     status: Callable[[Status], None] | None = None,
+    baselines: bool = True,
 ) -> Path:
     """Run (or continue) a replication into ``out_arg``.
+
+    ``baselines=False`` runs the EEA only (a replication compared with another one on the
+    same seeds, whose baselines serve both: the baselines never use an ensemble).
 
     Raises:
         RunDirError: if the directory holds something else or another replication.
@@ -200,7 +226,7 @@ def replicate(
         atomic_write(out / "config.toml", config_toml(config).encode())
         atomic_write(out / "truth.toml", spec.to_toml().encode())
     dirs = [run_dir(out, i) for i in range(runs)]
-    todo = [i for i, d in enumerate(dirs) if not _finished(d, config.run.passes)]
+    todo = [i for i, d in enumerate(dirs) if not _finished(d, config.run.passes, baselines)]
     total = runs * config.run.passes
     start_passes = sum(_passes_done(d) for d in dirs)
     started = time.monotonic()
@@ -209,7 +235,8 @@ def replicate(
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=max(1, workers), mp_context=context) as pool:
         pending: set[Future[int]] = {
-            pool.submit(_one_run, str(out), text, target_text, spec.name, i) for i in todo
+            pool.submit(_one_run, str(out), text, target_text, spec.name, i, baselines)
+            for i in todo
         }
         while pending:
             finished, pending = wait(pending, timeout=2.0, return_when=FIRST_COMPLETED)
@@ -220,7 +247,7 @@ def replicate(
                 gained = passes - start_passes
                 elapsed = time.monotonic() - started
                 eta = elapsed / gained * (total - passes) if gained > 0 else None
-                done = sum(_finished(d, config.run.passes) for d in dirs)
+                done = sum(_finished(d, config.run.passes, baselines) for d in dirs)
                 running = min(len(pending), max(1, workers))
                 status(Status(done, running, runs, passes, total, eta))
     return out

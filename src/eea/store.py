@@ -35,6 +35,8 @@ PASS_COLUMNS: tuple[str, ...] = (
     "estimation_rollouts",
     "sim_distance",
     "target_distance",
+    "predicted_distance",
+    "predicted_sd",
     "estimation_fitness",
     "unstable_exploration",
     "unstable_estimation",
@@ -43,7 +45,8 @@ PASS_COLUMNS: tuple[str, ...] = (
 )
 """Columns of passes.csv. ``sim_evaluations`` counts the genomes evaluated in simulation
 during the pass (both phases); the estimate columns hold the decoded best estimate after
-the pass."""
+the pass. ``predicted_distance`` and ``predicted_sd`` are the exploration ensemble's mean
+and SD of C_i's distance (``sim_distance`` and 0 without an ensemble)."""
 
 PASS_ARRAYS: dict[str, str] = {
     "controller": "(68,) genome of C_i, the pass's best controller",
@@ -56,6 +59,7 @@ PASS_ARRAYS: dict[str, str] = {
     "target_com": "(steps + 1, 3) centre of mass on the target (absent if not measured)",
     "sim_sensors": "(steps, 8) delivered sensors of C_i in its simulator",
     "sim_com": "(steps + 1, 3) centre of mass of C_i in its simulator",
+    "top_estimates": "(m, 17) the estimation's best distinct genomes, best first",
 }
 """Arrays of pass_NNN.npz."""
 
@@ -130,6 +134,8 @@ def pass_row(record: PassRecord) -> dict[str, object]:
         "estimation_rollouts": est.rollouts,
         "sim_distance": record.sim_distance,
         "target_distance": record.target_distance,
+        "predicted_distance": record.predicted_distance,
+        "predicted_sd": record.predicted_sd,
         "estimation_fitness": est.fitness,
         "unstable_exploration": exp.unstable,
         "unstable_estimation": est.unstable,
@@ -151,6 +157,7 @@ def pass_arrays(record: PassRecord) -> dict[str, np.ndarray]:
         "target_sensors": record.recording.sensors,
         "sim_sensors": record.sim.sensors[0],
         "sim_com": record.sim.com[0],
+        "top_estimates": record.top_estimates,
     }
     if record.recording.com is not None:
         arrays["target_com"] = record.recording.com

@@ -1,0 +1,209 @@
+"""How much a controller's distance depends on the exact physics (docs/spec.md §12).
+
+For a controller and a simulator, the spread of its forward distance over K simulators
+perturbed a little: every body's mass moved by ``+-delta`` kg (sign drawn per body and
+sample), or every sensor's lag moved by -1, 0 or +1 step (drawn per sensor and sample,
+kept >= 0). A gait whose distance is a property of the controller has a spread near 0;
+a chaotic gait, one the simulator's remaining error can overturn, has a spread that is a
+large share of its distance even for deltas far below what the estimation can resolve.
+
+``eea sensitivity RUN_DIR`` measures it for each pass's controller in the simulator it was
+evolved in; ``eea report`` caches the same numbers in ``RUN_DIR/sensitivity.json``.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from eea.config import load_config
+from eea.errors import RunDirError
+from eea.metrics import forward_distance
+from eea.robot import Robot, build_robot
+from eea.rollout import Engine
+from eea.simparams import SimParams
+from eea.store import atomic_write, load_pass, read_passes
+
+MASS_DELTAS: tuple[float, ...] = (1e-4, 1e-3, 1e-2)
+"""Mass perturbations measured by default (kg)."""
+LAG = "lag_1"
+"""Name of the +-1-step lag perturbation."""
+
+
+def perturbation_names(deltas: tuple[float, ...] = MASS_DELTAS) -> tuple[str, ...]:
+    """Names of the perturbations, in table order: ``mass_1e-04`` ..., ``lag_1``."""
+    return (*(f"mass_{d:.0e}" for d in deltas), LAG)
+
+
+def perturbed(
+    simulator: SimParams, name: str, delta: float, k: int, rng: np.random.Generator
+) -> SimParams:
+    """K simulators around one.
+
+    Args:
+        simulator: batch 1.
+        name: ``mass`` (every mass +-delta kg) or ``lag`` (every lag -1, 0 or +1 step).
+        delta: the mass perturbation (kg); ignored for ``lag``.
+        k: samples.
+        rng: the generator.
+
+    Returns:
+        K simulators (delta = 0: K exact copies).
+    """
+    base = simulator.tile(k)
+    if name == "mass":
+        signs = rng.choice(np.array([-1.0, 1.0]), size=base.masses.shape)
+        return SimParams(base.masses + delta * signs, base.lags)
+    if name == "lag":
+        return SimParams(
+            base.masses, np.maximum(base.lags + rng.integers(-1, 2, base.lags.shape), 0)
+        )
+    raise ValueError(f"perturbation must be mass or lag, got {name!r}")
+
+
+@dataclass(frozen=True)
+class Spread:
+    """The distances of one controller under one perturbation.
+
+    Attributes:
+        name: the perturbation (`perturbation_names`).
+        distance: the distance in the unperturbed simulator (m).
+        mean: mean distance over the K perturbed simulators (m).
+        sd: their sample SD (m).
+        relative: sd / max(|distance|, 0.1 m).
+    """
+
+    name: str
+    distance: float
+    mean: float
+    sd: float
+    relative: float
+
+
+def distance_spread(
+    robot: Robot,
+    engine: Engine,
+    controller: np.ndarray,
+    simulator: SimParams,
+    steps: int,
+    samples: int,
+    rng: np.random.Generator,
+    deltas: tuple[float, ...] = MASS_DELTAS,
+) -> list[Spread]:
+    """The spread of a controller's distance under each perturbation, in one batch.
+
+    Args:
+        robot: the robot.
+        engine: the engine.
+        controller: (68,) the controller.
+        simulator: the simulator to perturb, batch 1.
+        steps: control steps of each rollout.
+        samples: K, perturbed simulators per perturbation (>= 2).
+        rng: the generator (draws the mass signs delta by delta, then the lag moves).
+        deltas: mass perturbations (kg).
+
+    Returns:
+        One `Spread` per perturbation, in `perturbation_names` order.
+    """
+    if samples < 2:
+        raise ValueError(f"samples must be at least 2, got {samples}")
+    sims = [simulator] + [perturbed(simulator, "mass", d, samples, rng) for d in deltas]
+    sims.append(perturbed(simulator, "lag", 0.0, samples, rng))
+    batch = SimParams(
+        np.concatenate([s.masses for s in sims]), np.concatenate([s.lags for s in sims])
+    )
+    result = engine.rollout(robot, batch, np.repeat(controller[None], len(batch), 0), steps)
+    d = forward_distance(result.com)
+    base, rest = float(d[0]), d[1:].reshape(len(deltas) + 1, samples)
+    scale = max(abs(base), 0.1)
+    return [
+        Spread(
+            name, base, float(row.mean()), float(row.std(ddof=1)), float(row.std(ddof=1)) / scale
+        )
+        for name, row in zip(perturbation_names(deltas), rest)
+    ]
+
+
+def as_dict(spreads: list[Spread]) -> dict[str, dict[str, float]]:
+    """Spreads as ``{name: {distance, mean, sd, relative}}`` (JSON-ready)."""
+    return {s.name: {k: v for k, v in asdict(s).items() if k != "name"} for s in spreads}
+
+
+def pass_rng(seed: int, pass_index: int) -> np.random.Generator:
+    """The generator of one pass's sensitivity measurement."""
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(pass_index,)))
+
+
+CACHE = "sensitivity.json"
+
+
+def run_sensitivity(
+    out: Path,
+    engine: Engine,
+    samples: int = 8,
+    seed: int = 0,
+    passes: list[int] | None = None,
+    cache: bool = False,
+) -> dict[int, list[Spread]]:
+    """The sensitivity of each pass's controller C_i in the simulator it was evolved in.
+
+    Args:
+        out: a run directory.
+        engine: the engine.
+        samples: K per perturbation.
+        seed: the measurement's seed (pass p draws from ``SeedSequence(seed, (p,))``).
+        passes: which passes (from 1); None: every finished pass.
+        cache: read and extend ``out/sensitivity.json`` (kept per (samples, seed)).
+
+    Returns:
+        ``{pass: spreads}``.
+
+    Raises:
+        RunDirError: if the run has no such pass.
+    """
+    rows = read_passes(out)
+    done = [int(r["pass"]) for r in rows]
+    wanted = done if passes is None else passes
+    missing = [p for p in wanted if p not in done]
+    if missing:
+        raise RunDirError(f"{str(out)!r} has no pass {missing[0]} (finished passes: 1-{len(done)})")
+    key = f"samples={samples},seed={seed}"
+    stored: dict[str, dict] = {}
+    if cache and (out / CACHE).exists():
+        try:
+            stored = json.loads((out / CACHE).read_text()).get(key, {})
+        except (OSError, ValueError):
+            stored = {}  # a damaged cache is recomputed
+    config = load_config(out / "config.toml")
+    robot = None
+    result: dict[int, list[Spread]] = {}
+    for p in wanted:
+        if str(p) in stored:
+            result[p] = [Spread(name, **v) for name, v in stored[str(p)].items()]
+            continue
+        robot = robot or build_robot(config.robot)
+        arrays = load_pass(out, p)
+        sim = SimParams(arrays["simulator_masses"][None], arrays["simulator_lags"][None])
+        result[p] = distance_spread(
+            robot,
+            engine,
+            arrays["controller"],
+            sim,
+            config.exploration.steps,
+            samples,
+            pass_rng(seed, p),
+        )
+        stored[str(p)] = as_dict(result[p])
+    if cache and robot is not None:
+        doc = {}
+        if (out / CACHE).exists():
+            try:
+                doc = json.loads((out / CACHE).read_text())
+            except (OSError, ValueError):
+                doc = {}
+        doc[key] = stored
+        atomic_write(out / CACHE, json.dumps(doc, indent=1).encode())
+    return result
