@@ -67,16 +67,29 @@ def test_claims_on_synthetic_runs_with_known_answers(synthetic):
     assert rep.sim.shape == (5, 4)
     rows = {c[0]: c for c in claims(rep)}
     lag = rows["Lags converge to the true values in all runs"]
-    assert "100% of runs x sensors within 1 step at pass 4 (pass 1: 0%)" in lag[1]
-    assert lag[2] == "yes"
+    assert "100% of runs x sensors within 1 step at pass 4 (pass 1: 0%)" in lag[2]
+    assert lag[3] == "yes"
     masses = rows["Masses converge less well than lags"]
-    assert "masses 0.10 kg" in masses[1] and "lags 0.00 steps" in masses[1]
+    assert "masses 0.10 kg" in masses[2] and "lags 0.00 steps" in masses[2]
     first = rows["Pass 1: the target travels about 50% less than in simulation"]
     _, p1 = welch(rep.sim[:, 0], rep.target[:, 0])
-    assert f"Welch p = {p1:.1e}" in first[1] and first[2] == "yes"
-    assert rep.target[:, 0].mean() / rep.sim[:, 0].mean() < 0.2
-    later = rows["From about pass 5 on: no significant difference (Welch p > 0.05 from then on)"]
-    assert "first such pass: 2" in later[1] and later[2] == "yes"
+    ratio = rep.target[:, 0].mean() / rep.sim[:, 0].mean()
+    assert ratio < 0.2
+    assert f"Welch p = {p1:.1e}" in first[2]
+    assert first[1] == "target / sim in [0.35, 0.65] and Welch p < 0.05"
+    assert first[3] == f"differs (ratio {ratio:.2f})"  # a 90% drop is not "about 50%"
+    later = rows["From about pass 5 on: no significant difference between sim and target"]
+    assert "first such pass: 2" in later[2] and later[3] == "yes"
+    assert "<= 6" in later[1]
+
+
+def test_pass_one_claim_holds_inside_its_band(tmp_path):
+    rng = np.random.default_rng(1)
+    for r in range(4):
+        sim = [float(10 + rng.normal(0, 0.3)), 10.0]
+        synthetic_run(tmp_path / f"run_{r:03d}", sim, [sim[0] * 0.5, 9.0], 0, 0.0)
+    rows = {c[0]: c for c in claims(load_replication(tmp_path))}
+    assert rows["Pass 1: the target travels about 50% less than in simulation"][3] == "yes"
 
 
 def test_report_of_a_single_run_directory(tmp_path):

@@ -60,25 +60,35 @@ def target_evolution(
     settings: BaselineSettings,
     goal: float,
 ) -> dict[str, Any]:
-    """The GA with every evaluation on the target, until it walks ``goal`` metres."""
+    """The GA with every evaluation on the target, until it walks ``goal`` metres.
+
+    Its ``curve`` holds (target trials spent, best distance so far) after every trial of
+    the first generation and after every later generation.
+    """
     exp = config.exploration
     rng = pass_rng(config.run.seed, _TARGET_EVOLUTION, 0)
     ga = GeneticAlgorithm(config.ga, N_WEIGHTS, exp.population, settings.target_generations, rng)
     curve: list[tuple[int, float]] = []
     reached = False
+    best = -np.inf
     while not ga.done and not reached:
+        first = ga.generation == 1
         genomes = ga.ask()
         fitness = []
         for genome in genomes:
             distance = target.trial(genome, exp.steps).distance
             fitness.append(distance)
+            best = max(best, distance)
+            if first:  # trial by trial through the first generation
+                curve.append((target.trials, best))
             if distance >= goal:
                 reached = True
                 break
         record_fitness = np.full(len(genomes), -np.inf)
         record_fitness[: len(fitness)] = fitness
         record = ga.tell(record_fitness)
-        curve.append((target.trials, record.best_fitness))
+        if not first:
+            curve.append((target.trials, record.best_fitness))
     return {
         "trials": target.trials,
         "goal": goal,

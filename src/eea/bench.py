@@ -20,10 +20,14 @@ from mujoco import rollout as mj_rollout
 from eea.algorithm import estimate, explore
 from eea.config import Config
 from eea.controller import N_WEIGHTS
+from eea.replicate import PRESETS
 from eea.robot import ANGLE_SCALE, Robot
 from eea.rollout import Engine
 from eea.simparams import SimParams, apply_to_model
 from eea.target import SimulatedTarget, load_target
+
+ENSEMBLE_K = PRESETS["robust"][1]["exploration"]["ensemble"]
+"""Simulators per controller in the ``ensemble`` case: the robust preset's K."""
 
 
 @dataclass(frozen=True)
@@ -32,8 +36,10 @@ class BenchRow:
 
     Attributes:
         engine: the engine's name.
-        case: ``exploration`` (long rollouts, one simulator) or ``estimation`` (header
-            rollouts, one simulator per candidate of 10 rollouts).
+        case: ``exploration`` (long rollouts, one simulator), ``ensemble`` (long
+            rollouts, population x K simulators in one batch, as robust exploration runs
+            them) or ``estimation`` (header rollouts, one simulator per candidate of 10
+            rollouts).
         threads: threads used by both the engine and the ceiling.
         batch: rollouts per call.
         steps: control steps per rollout.
@@ -67,8 +73,10 @@ def workload(robot: Robot, case: str, batch: int, seed: int = 0) -> tuple[SimPar
 
     Args:
         robot: the robot.
-        case: ``exploration``: every rollout in the default simulator; ``estimation``:
-            a random simulator per group of 10 rollouts, as in the estimation phase.
+        case: ``exploration``: every rollout in the default simulator; ``ensemble``:
+            batch / K controllers, each in the same K = `ENSEMBLE_K` noisy simulators
+            (genome-major, as `eea.algorithm.explore` batches them); ``estimation``: a
+            random simulator per group of 10 rollouts, as in the estimation phase.
         batch: rollouts.
         seed: seed of the random controllers and simulators.
 
@@ -79,6 +87,11 @@ def workload(robot: Robot, case: str, batch: int, seed: int = 0) -> tuple[SimPar
     controllers = rng.uniform(-1, 1, (batch, N_WEIGHTS))
     if case == "exploration":
         return SimParams.default(robot, batch), controllers
+    if case == "ensemble":
+        n = batch // ENSEMBLE_K
+        noise = np.abs(rng.normal(0.0, 0.1, (ENSEMBLE_K, 9)))
+        members = SimParams(robot.default_masses + noise, rng.integers(0, 2, (ENSEMBLE_K, 8)))
+        return members.tile(n), np.repeat(controllers[:n], ENSEMBLE_K, axis=0)
     groups = max(1, batch // 10)
     masses = robot.default_masses + rng.uniform(0, 3, (groups, 9))
     lags = rng.integers(0, 21, (groups, 8))
@@ -162,6 +175,7 @@ def run_bench(
     for n in threads:
         engines = make(n)
         rows += measure(robot, engines, "exploration", 100, steps, n, repeats)
+        rows += measure(robot, engines, "ensemble", 100 * ENSEMBLE_K, steps, n, repeats)
         rows += measure(robot, engines, "estimation", 1000, header, n, repeats)
     return rows
 

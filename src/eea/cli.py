@@ -16,7 +16,7 @@ from typing import TextIO
 
 from eea import __version__
 from eea.algorithm import PassRecord, Progress
-from eea.config import Config, config_toml, load_config
+from eea.config import Config, config_toml, load_config, to_dict
 from eea.errors import EeaError
 from eea.robot import SENSOR_NAMES, build_robot
 from eea.rollout import ENGINES, Engine, make_engine
@@ -90,13 +90,32 @@ def _parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("report", help="figures 4-6, claims and baselines of a run or replication")
     p.add_argument("dir", metavar="DIR", help="a replication or run directory")
+    p.add_argument(
+        "--no-sensitivity",
+        action="store_true",
+        help="leave out the sensitivity of each C_i (measured once, then cached per run)",
+    )
+
+    p = sub.add_parser(
+        "compare", help="two replications on the same seeds side by side (e.g. paper, robust)"
+    )
+    p.add_argument("a", metavar="DIR_A", help="the first replication (e.g. --preset paper)")
+    p.add_argument("b", metavar="DIR_B", help="the second replication (e.g. --preset robust)")
+    p.add_argument("--out", required=True, metavar="DIR", help="where comparison.md goes")
 
     p = sub.add_parser(
         "sensitivity",
         help="how much each pass's controller's distance moves under tiny simulator changes",
     )
-    p.add_argument("dir", metavar="DIR", help="a run directory")
+    p.add_argument("dir", metavar="DIR", nargs="?", help="a run directory")
     p.add_argument("--pass", dest="pass_index", type=int, help="one pass (default: every pass)")
+    p.add_argument(
+        "--random",
+        type=int,
+        metavar="N",
+        help="instead of a run: N random controllers in the default simulator of --config",
+    )
+    p.add_argument("--config", metavar="FILE", help="with --random: whose [robot] to use")
     p.add_argument("--samples", type=int, default=8, help="perturbed simulators each (>= 2)")
     p.add_argument("--seed", type=int, default=0, help="seed of the perturbations")
     p.add_argument("--threads", type=int, default=0, help="physics threads (0: every core)")
@@ -291,7 +310,7 @@ def cmd_replicate(args: argparse.Namespace) -> int:
         status,
         baselines=not args.no_baselines,
     )
-    report = write_report(out)
+    report = write_report(out, engine=_engine(config.run.engine, workers))
     if not args.quiet:
         print(("\n" if live else "") + f"report written to {report}", file=sys.stderr)
     return 0
@@ -304,7 +323,22 @@ def cmd_report(args: argparse.Namespace) -> int:
     path = Path(args.dir)
     if not path.is_dir():
         raise EeaError(f"{str(path)!r} is not a directory")
-    print(f"report written to {write_report(path)}", file=sys.stderr)
+    engine = None if args.no_sensitivity else _engine("auto", 0)
+    print(f"report written to {write_report(path, engine=engine)}", file=sys.stderr)
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    """``eea compare``: two replications side by side."""
+    from eea.compare import compare
+
+    for d in (args.a, args.b):
+        if not Path(d).is_dir():
+            raise EeaError(f"{d!r} is not a directory")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise EeaError(f"--out {args.out!r} exists and is not a directory")
+    print(f"comparison written to {compare(Path(args.a), Path(args.b), out)}", file=sys.stderr)
     return 0
 
 
@@ -313,15 +347,19 @@ def cmd_sensitivity(args: argparse.Namespace) -> int:
     from eea.checkpoint import read_checkpoint
     from eea.sensitivity import perturbation_names, run_sensitivity
 
-    out = Path(args.dir)
+    out = Path(args.dir or ".")
     if args.samples < 2 or args.samples > 100_000:
         raise EeaError(f"--samples must be in [2, 100000], got {args.samples}")
     if args.seed < 0 or args.threads < 0:
         raise EeaError("--seed and --threads must be >= 0")
     if args.pass_index is not None and args.pass_index < 1:
         raise EeaError(f"--pass must be at least 1, got {args.pass_index}")
-    read_checkpoint(out)  # a run directory, undamaged
+    if (args.dir is None) == (args.random is None):
+        raise EeaError("give either a run directory or --random N")
     engine = _engine("auto", args.threads)
+    if args.random is not None:
+        return _random_sensitivity(args, engine)
+    read_checkpoint(out)  # a run directory, undamaged
     passes = None if args.pass_index is None else [args.pass_index]
     spreads = run_sensitivity(out, engine, args.samples, args.seed, passes)
     if args.json:
@@ -352,6 +390,51 @@ def cmd_sensitivity(args: argparse.Namespace) -> int:
     for p, rows in spreads.items():
         cells = "".join(f" {x.sd:9.4f} ({x.relative:5.1%})" for x in rows)
         print(f"{p:>4} {rows[0].distance:9.3f}{cells}")
+    return 0
+
+
+def _random_sensitivity(args: argparse.Namespace, engine: Engine) -> int:
+    """``eea sensitivity --random N``: the robot's defaults judged on random gaits."""
+    import numpy as np
+
+    from eea.sensitivity import random_controllers_sensitivity
+
+    if not 1 <= args.random <= 100_000:
+        raise EeaError(f"--random must be in [1, 100000], got {args.random}")
+    config = load_config(args.config)
+    robot = build_robot(config.robot)
+    distances, relative = random_controllers_sensitivity(
+        robot, engine, args.random, config.exploration.steps, args.samples, args.seed
+    )
+    best = np.argsort(-distances)[: max(1, args.random // 4)]
+    summary = {
+        "controllers": args.random,
+        "samples": args.samples,
+        "seed": args.seed,
+        "robot": to_dict(config)["robot"],
+        "mean_abs_distance": float(np.abs(distances).mean()),
+        "best_quarter_mean_distance": float(distances[best].mean()),
+        "median_relative_sd": {k: float(np.median(v)) for k, v in relative.items()},
+        "best_quarter_median_relative_sd": {
+            k: float(np.median(v[best])) for k, v in relative.items()
+        },
+    }
+    if args.json:
+        print(json.dumps(summary, indent=1))
+        return 0
+    print(
+        f"{args.random} random controllers, {args.samples} perturbed simulators each: median "
+        "distance SD / |distance|"
+    )
+    print(f"{'controllers':<26}" + "".join(f" {k:>11}" for k in relative))
+    for label, key in (
+        (f"all (mean |d| {summary['mean_abs_distance']:.2f} m)", "median_relative_sd"),
+        (
+            f"best quarter ({summary['best_quarter_mean_distance']:.2f} m)",
+            "best_quarter_median_relative_sd",
+        ),
+    ):
+        print(f"{label:<26}" + "".join(f" {v:11.1%}" for v in summary[key].values()))
     return 0
 
 
@@ -414,6 +497,7 @@ COMMANDS = {
     "target": cmd_target,
     "replicate": cmd_replicate,
     "report": cmd_report,
+    "compare": cmd_compare,
     "sensitivity": cmd_sensitivity,
     "config": cmd_config,
     "model": cmd_model,

@@ -187,3 +187,91 @@ def baselines_figure(
     fig.tight_layout()
     fig.savefig(path, dpi=80)
     plt.close(fig)
+
+
+def sensitivity_figure(relative: dict[str, np.ndarray], path: Path) -> None:
+    """Per pass, how much C_i's distance moves under tiny changes of its simulator.
+
+    Args:
+        relative: perturbation name -> (runs, passes) SD of the distance over the
+            perturbed simulators divided by |distance| (`eea.sensitivity`).
+        path: where to write the PNG.
+    """
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    for k, (name, rel) in enumerate(relative.items()):
+        x = np.arange(1, rel.shape[1] + 1)
+        ax.plot(x, 100 * rel.mean(axis=0), marker="o", color=f"C{k}", label=name)
+    ax.set_xlabel("pass")
+    ax.set_ylabel("distance SD / |distance| (%)")
+    ax.set_ylim(bottom=0)
+    ax.set_title("Sensitivity of C_i in its simulator: masses +-delta kg, lags +-1 step")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def comparison_figure(
+    sides: dict[str, tuple[np.ndarray, np.ndarray]],
+    curves: list[list[tuple[int, float]]],
+    path: Path,
+) -> None:
+    """Two replications on the same seeds: transfer per pass, target distance per trial.
+
+    Args:
+        sides: label -> ((runs, passes) predicted distance, (runs, passes) target
+            distance).
+        curves: evolution on the target, per run: (trials, best distance so far) points.
+        path: where to write the PNG.
+    """
+    fig, (left, right) = plt.subplots(1, 2, figsize=(14, 4.8))
+    for k, (label, (predicted, target)) in enumerate(sides.items()):
+        x = np.arange(1, target.shape[1] + 1)
+        ratio = target.mean(axis=0) / predicted.mean(axis=0)
+        left.plot(x, ratio, marker="o", color=f"C{k}", label=label)
+        mean, sd = mean_sd(target)
+        right.errorbar(x, mean, yerr=sd, marker="o", capsize=2, color=f"C{k}", label=label)
+    left.axhline(1.0, color="k", lw=0.5)
+    left.axhline(0.9, color="k", lw=0.5, ls=":")
+    left.set_xlabel("pass")
+    left.set_ylabel("mean target / mean predicted distance")
+    left.set_title("Transfer: target against the simulator's prediction")
+    left.legend(fontsize=8)
+    passes = next(iter(sides.values()))[1].shape[1]
+    best = curve_at(curves, np.arange(1, passes + 1))
+    if best is not None:
+        right.plot(
+            np.arange(1, passes + 1),
+            best.mean(axis=0),
+            color="C3",
+            ls="--",
+            label="evolution on the target (best so far, mean)",
+        )
+    right.axhline(0, color="k", lw=0.5)
+    right.set_xlabel("target trials spent")
+    right.set_ylabel("target distance (m), mean and 1 SD")
+    right.set_title("Target distance against target trials")
+    right.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def curve_at(curves: list[list[tuple[int, float]]], trials: np.ndarray) -> np.ndarray | None:
+    """Best-so-far target distance of each run's target evolution after ``trials`` trials.
+
+    A curve records (trials, best) after each generation; between two records the best
+    so far is the earlier one's, and before the first record there is none (NaN).
+
+    Returns:
+        (runs, len(trials)) distances, or None without curves.
+    """
+    rows = []
+    for curve in curves:
+        if not curve:
+            continue
+        t = np.array([c[0] for c in curve])
+        d = np.array([c[1] for c in curve])
+        idx = np.searchsorted(t, trials, side="right") - 1
+        rows.append(np.where(idx >= 0, d[np.clip(idx, 0, None)], np.nan))
+    return np.array(rows) if rows else None

@@ -2,7 +2,8 @@
 
 ``DIR/replication.json`` records what was asked (runs, seed, preset, target);
 ``DIR/config.toml`` the resolved configuration shared by every run; ``DIR/run_NNN/`` is
-an ordinary run directory (seed `run_seed(S, N)`) plus ``baselines.json``. A replication
+an ordinary run directory (seed `run_seed(S, N)`) plus ``baselines.json`` and
+``timing.json`` (wall seconds of the run and of its baselines, on one worker). A replication
 that is stopped and started again skips finished runs, resumes interrupted ones from
 their checkpoints, and computes missing baselines; asked for more runs, it adds them
 (run N's seed depends on N only).
@@ -67,6 +68,7 @@ PRESETS: dict[str, tuple[int, dict[str, dict[str, Any]]]] = {
 }
 META = "replication.json"
 BASELINES = "baselines.json"
+TIMING = "timing.json"
 
 
 def run_seed(seed: int, index: int) -> int:
@@ -131,10 +133,13 @@ def _one_run(
     if run.exists() and not (run / "checkpoint.json").exists():
         shutil.rmtree(run)  # stopped before its first checkpoint: nothing was made
     engine = make_engine(config.run.engine, 1)
+    started = time.monotonic()
     if (run / "checkpoint.json").exists():
         resume_run(run, make_engine, threads=1)
     else:
         start_run(str(run), config, TargetChoice(spec=spec), engine)
+    _add_time(run, "eea_s", time.monotonic() - started)
+    started = time.monotonic()
     if baselines and not (run / BASELINES).exists():
         robot = build_robot(config.robot)
         goal = read_passes(run)[-1]["target_distance"]
@@ -148,7 +153,24 @@ def _one_run(
         )
         results["seed"] = config.run.seed
         atomic_write(run / BASELINES, json.dumps(results, indent=1).encode())
+        _add_time(run, "baselines_s", time.monotonic() - started)
     return index
+
+
+def _add_time(run: Path, key: str, seconds: float) -> None:
+    """Add wall time to ``run/timing.json`` (summed over every sitting; one worker each)."""
+    doc = read_timing(run)
+    doc[key] = doc.get(key, 0.0) + seconds
+    atomic_write(run / TIMING, json.dumps(doc, indent=1).encode())
+
+
+def read_timing(run: Path) -> dict[str, float]:
+    """A run's wall times (``eea_s``, ``baselines_s``), empty where none was recorded."""
+    try:
+        doc = json.loads((run / TIMING).read_text())
+    except (OSError, ValueError):
+        return {}
+    return {k: float(v) for k, v in doc.items() if isinstance(v, (int, float))}
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,8 @@ import numpy as np
 from eea import plots
 from eea.config import load_config, read_toml
 from eea.errors import RunDirError
+from eea.rollout import Engine
+from eea.sensitivity import perturbation_names, run_sensitivity
 from eea.simparams import LAG_NAMES, MASS_NAMES
 from eea.stats import (
     first_pass_not_significant,
@@ -26,6 +28,10 @@ from eea.stats import (
 )
 from eea.store import load_pass, read_passes
 from eea.target import parse_target
+
+SENSITIVITY_SAMPLES = 8
+SENSITIVITY_COLUMN = "mass_1e-03"
+"""The perturbation the per-pass table shows."""
 
 BASELINE_NAMES = ("no_estimation", "target_evolution", "noise_injection", "random_prior")
 
@@ -42,6 +48,9 @@ class Replication:
         increases: (runs, passes, 9) estimated mass increases.
         lags: (runs, passes, 8) estimated lags.
         fitness: (runs, passes) estimation fitness.
+        predicted: (runs, passes) the exploration ensemble's predicted distance of C_i
+            (the simulated distance without an ensemble, and in runs from before it).
+        predicted_sd: (runs, passes) the prediction's SD (0 without an ensemble).
         true_increases: (9,) the truth, or None for a target without one (a real robot).
         true_lags: (8,) the truth, or None.
         baselines: per run, its baselines.json (or None).
@@ -54,6 +63,8 @@ class Replication:
     increases: np.ndarray
     lags: np.ndarray
     fitness: np.ndarray
+    predicted: np.ndarray
+    predicted_sd: np.ndarray
     true_increases: np.ndarray | None
     true_lags: np.ndarray | None
     baselines: list[dict | None]
@@ -83,7 +94,9 @@ def load_replication(path: Path) -> Replication:
         dirs, rows = [dirs[i] for i in complete], [rows[i] for i in complete]
     n = min(len(r) for r in rows)
 
-    def col(name: str) -> np.ndarray:
+    def col(name: str, fallback: str | None = None) -> np.ndarray:
+        if fallback is not None and name not in rows[0][0]:
+            return col(fallback) * (0.0 if fallback == "pass" else 1.0)
         return np.array([[row[name] for row in r[:n]] for r in rows])
 
     config = load_config(dirs[0] / "config.toml")
@@ -102,6 +115,8 @@ def load_replication(path: Path) -> Replication:
         increases=np.stack([col(m) for m in MASS_NAMES], axis=2),
         lags=np.stack([col(lag) for lag in LAG_NAMES], axis=2),
         fitness=col("estimation_fitness"),
+        predicted=col("predicted_distance", "sim_distance"),
+        predicted_sd=col("predicted_sd", "pass"),
         true_increases=None if truth is None else truth.masses - config.robot.default_masses,
         true_lags=None if truth is None else truth.lags,
         baselines=baselines,
@@ -112,38 +127,66 @@ def _fmt(x: float, digits: int = 2) -> str:
     return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{digits}f}"
 
 
+def _ratio(a: float, b: float) -> str:
+    return "n/a" if b == 0 else f"{a / b:.2f}"
+
+
 def _p(x: float) -> str:
     return "n/a" if math.isnan(x) else (f"{x:.3f}" if x >= 0.001 else f"{x:.1e}")
 
 
-def claims(rep: Replication) -> list[tuple[str, str, str]]:
-    """The paper's claims (SPEC §10), each with what was measured and whether it holds."""
+Claim = tuple[str, str, str, str]
+"""(claim, the tolerance within which it holds, what was measured, verdict)."""
+
+PASS1_BAND = (0.35, 0.65)
+"""Target / sim at pass 1 for "about 50% less" to hold."""
+CLOSE_BY = 6
+"""The latest first pass without a significant difference for "from about pass 5" to hold."""
+
+
+def _verdict(holds: bool, number: str) -> str:
+    return "yes" if holds else f"differs ({number})"
+
+
+def claims(rep: Replication) -> list[Claim]:
+    """The paper's claims (SPEC §10), each with its tolerance, the measurement and a verdict.
+
+    A claim holds only inside its stated tolerance; otherwise the verdict reads "differs"
+    with the number measured.
+    """
     runs, passes = rep.sim.shape
     p = welch_per_pass(rep.sim, rep.target)
     first = first_pass_not_significant(p)
     ratio1 = rep.target[:, 0].mean() / rep.sim[:, 0].mean()
     rows = _truth_claims(rep)
+    low, high = PASS1_BAND
+    significant = math.isnan(p[0]) or p[0] < 0.05
     rows.append(
         (
             "Pass 1: the target travels about 50% less than in simulation",
+            f"target / sim in [{low}, {high}] and Welch p < 0.05",
             f"target / sim = {ratio1:.2f} (means over runs); Welch p = {_p(p[0])}",
-            "yes" if ratio1 <= 0.6 and (math.isnan(p[0]) or p[0] < 0.05) else "no",
+            _verdict(low <= ratio1 <= high and significant, f"ratio {ratio1:.2f}"),
         )
     )
     one = "" if runs > 1 else " (one run: no test possible)"
     rows.append(
         (
-            "From about pass 5 on: no significant difference (Welch p > 0.05 from then on)",
+            "From about pass 5 on: no significant difference between sim and target",
+            f"Welch p > 0.05 in every pass from some pass <= {CLOSE_BY} on",
             f"first such pass: {first if first else 'none'}{one}",
-            "yes" if first is not None and first <= 6 and runs > 1 else "no",
+            _verdict(
+                first is not None and first <= CLOSE_BY and runs > 1,
+                f"first pass {first}" if first else "no such pass",
+            ),
         )
     )
     return rows + _baseline_claims(rep, int(rep.trials[0, (first or passes) - 1]))
 
 
-def _truth_claims(rep: Replication) -> list[tuple[str, str, str]]:
+def _truth_claims(rep: Replication) -> list[Claim]:
     if rep.true_lags is None or rep.true_increases is None:
-        return [("Estimates converge to the hidden values", "this target has no truth", "n/a")]
+        return [("Estimates converge to the hidden values", "-", "this target has no truth", "n/a")]
     passes = rep.sim.shape[1]
     recovered = lag_recovery(rep.lags, rep.true_lags)
     errors = mass_error(rep.increases, rep.true_increases)[-1]
@@ -156,27 +199,30 @@ def _truth_claims(rep: Replication) -> list[tuple[str, str, str]]:
     return [
         (
             "Lags converge to the true values in all runs",
+            f"every run x sensor within 1 step at pass {passes}",
             f"{recovered[-1]:.0%} of runs x sensors within 1 step at pass {passes} "
             f"(pass 1: {recovered[0]:.0%})",
-            "yes" if recovered[-1] == 1.0 else "no",
+            _verdict(recovered[-1] == 1.0, f"{recovered[-1]:.0%}"),
         ),
         (
             "Masses converge less well than lags",
+            "final mean error as a share of the range: masses > lags",
             f"final mean error: masses {errors.mean():.2f} kg ({mass_rel:.0%} of range), "
             f"lags {lag_err:.2f} steps ({lag_rel:.0%} of range)",
-            "yes" if mass_rel > lag_rel else "no",
+            _verdict(mass_rel > lag_rel, f"masses {mass_rel:.0%}, lags {lag_rel:.0%}"),
         ),
         (
             "Masses converge best for bodies 1, 2, 4 and 8",
+            "mean final error of bodies 1, 2, 4, 8 below that of the others",
             f"final mean error {in_best:.2f} kg for bodies 1, 2, 4, 8 vs {others:.2f} kg for "
             f"the others; smallest errors: bodies {order}",
-            "yes" if in_best < others else "no",
+            _verdict(in_best < others, f"{in_best:.2f} vs {others:.2f} kg"),
         ),
     ]
 
 
-def _baseline_claims(rep: Replication, trials: int) -> list[tuple[str, str, str]]:
-    rows: list[tuple[str, str, str]] = []
+def _baseline_claims(rep: Replication, trials: int) -> list[Claim]:
+    rows: list[Claim] = []
     evo = [b["target_evolution"] for b in rep.baselines if b]
     if evo:
         evo_trials = np.mean([e["trials"] for e in evo])
@@ -184,10 +230,14 @@ def _baseline_claims(rep: Replication, trials: int) -> list[tuple[str, str, str]
         rows.append(
             (
                 "About 5 target trials, against thousands when evolving on the target",
+                "EEA <= 6 trials to the pass above; evolution on the target >= 1000 trials",
                 f"EEA: {trials} trials (to the pass above); evolution on the target: "
                 f"{evo_trials:.0f} trials on average, reached the EEA's final distance in "
                 f"{reached}/{len(evo)} runs",
-                "yes" if trials <= 6 and evo_trials >= 100 * trials else "no",
+                _verdict(
+                    trials <= 6 and evo_trials >= 1000,
+                    f"{trials} vs {evo_trials:.0f} trials",
+                ),
             )
         )
     prior = [b["random_prior"]["target_distance"] for b in rep.baselines if b]
@@ -197,9 +247,10 @@ def _baseline_claims(rep: Replication, trials: int) -> list[tuple[str, str, str]
         rows.append(
             (
                 "The EEA beats a random simulator from the prior (SPEC §11's control)",
+                "final target distance higher, Welch p < 0.05",
                 f"final target distance {final:.2f} m vs {np.mean(prior):.2f} m; "
                 f"Welch p = {_p(pv)}",
-                "yes" if final > np.mean(prior) and pv < 0.05 else "no",
+                _verdict(final > np.mean(prior) and pv < 0.05, f"p = {_p(pv)}"),
             )
         )
     return rows
@@ -217,8 +268,39 @@ def _table(head: list[str], rows: list[list[str]]) -> str:
     return "\n".join(lines)
 
 
-def write_report(path: Path, title: str = "eea report") -> Path:
-    """Write ``path/report.md`` and its figures; return the report's path."""
+def sensitivity_arrays(
+    rep: Replication, engine: Engine, samples: int = SENSITIVITY_SAMPLES
+) -> dict[str, np.ndarray]:
+    """Relative distance spread of every run's C_i per perturbation (cached per run).
+
+    Returns:
+        perturbation name -> (runs, passes) SD / |distance| (`eea.sensitivity`).
+    """
+    passes = rep.sim.shape[1]
+    names = perturbation_names()
+    out = {n: np.zeros((len(rep.dirs), passes)) for n in names}
+    for r, d in enumerate(rep.dirs):
+        spreads = run_sensitivity(d, engine, samples, 0, list(range(1, passes + 1)), cache=True)
+        for p, rows in spreads.items():
+            for x in rows:
+                out[x.name][r, p - 1] = x.relative
+    return out
+
+
+def _inside(rep: Replication) -> np.ndarray:
+    """(passes,) share of runs whose target distance lies within the prediction +-2 SD."""
+    return (np.abs(rep.target - rep.predicted) <= 2 * rep.predicted_sd).mean(axis=0)
+
+
+def write_report(path: Path, title: str = "eea report", engine: Engine | None = None) -> Path:
+    """Write ``path/report.md`` and its figures; return the report's path.
+
+    Args:
+        path: a replication or a run directory.
+        title: the report's title (a replication's is made from replication.json).
+        engine: measures the sensitivity of every C_i (`eea.sensitivity`, cached in each
+            run's sensitivity.json); None leaves the sensitivity out.
+    """
     rep = load_replication(path)
     meta = path / "replication.json"
     if title == "eea report" and meta.exists():
@@ -249,14 +331,24 @@ def write_report(path: Path, title: str = "eea report") -> Path:
         errors = np.full((passes, 9), np.nan)
     sim_m, sim_sd = mean_sd(rep.sim)
     tgt_m, tgt_sd = mean_sd(rep.target)
+    pred_m, _ = mean_sd(rep.predicted)
+    ensemble = bool((rep.predicted_sd > 0).any())
+    inside = _inside(rep)
+    sens = None if engine is None else sensitivity_arrays(rep, engine)
+    if sens is not None:
+        plots.sensitivity_figure(sens, path / "sensitivity.png")
     per_pass = [
         [
             str(i + 1),
             str(int(rep.trials[0, i])),
             f"{sim_m[i]:.2f} ± {sim_sd[i]:.2f}",
             f"{tgt_m[i]:.2f} ± {tgt_sd[i]:.2f}",
-            _fmt(tgt_m[i] / sim_m[i]),
+            _ratio(tgt_m[i], sim_m[i]),
             _p(p[i]),
+            f"{pred_m[i]:.2f}",
+            _ratio(tgt_m[i], pred_m[i]),
+            f"{inside[i]:.0%}" if ensemble else "n/a",
+            "n/a" if sens is None else f"{sens[SENSITIVITY_COLUMN][:, i].mean():.1%}",
             "n/a" if math.isnan(recovered[i]) else f"{recovered[i]:.0%}",
             f"{errors[i].mean():.2f}",
             " ".join(f"{e:.2f}" for e in errors[i]),
@@ -267,11 +359,13 @@ def write_report(path: Path, title: str = "eea report") -> Path:
         f"# {title}",
         "",
         f"{runs} runs x {passes} passes, from `{path}`. Distances in metres (mean ± 1 SD over "
-        "runs); Welch's t-test between simulated and target distances of the same controllers.",
+        "runs); Welch's t-test between simulated and target distances of the same controllers. "
+        "Predicted: the exploration ensemble's mean distance of C_i over a fresh draw of its "
+        "members (the simulated distance without an ensemble).",
         "",
         "## Claims of the paper",
         "",
-        _table(["claim", "measured", "holds"], [list(c) for c in claims(rep)]),
+        _table(["claim", "holds if", "measured", "holds"], [list(c) for c in claims(rep)]),
         "",
         "## Per pass",
         "",
@@ -283,6 +377,10 @@ def write_report(path: Path, title: str = "eea report") -> Path:
                 "target distance",
                 "target / sim",
                 "Welch p",
+                "predicted",
+                "target / predicted",
+                "target inside predicted ± 2 SD",
+                f"distance SD at {SENSITIVITY_COLUMN}",
                 "lags within 1 step",
                 "mean mass error (kg)",
                 "mass error per body 1-9 (kg)",
@@ -305,6 +403,14 @@ def write_report(path: Path, title: str = "eea report") -> Path:
         " (light) and on the target (dark), error bars 2 SD.",
         "",
     ]
+    if sens is not None:
+        parts += [
+            "![Sensitivity](sensitivity.png)\n\nSensitivity: per pass, the SD of C_i's"
+            f" distance over {SENSITIVITY_SAMPLES} copies of its simulator with every mass"
+            " moved by +-delta kg (or every lag by -1, 0 or +1 step), as a share of its"
+            " distance, mean over runs (`eea sensitivity`).",
+            "",
+        ]
     if any(rep.baselines):
         parts += _baselines_section(rep, path)
     out = path / "report.md"

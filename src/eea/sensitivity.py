@@ -119,12 +119,12 @@ def distance_spread(
     d = forward_distance(result.com)
     base, rest = float(d[0]), d[1:].reshape(len(deltas) + 1, samples)
     scale = max(abs(base), 0.1)
-    return [
-        Spread(
-            name, base, float(row.mean()), float(row.std(ddof=1)), float(row.std(ddof=1)) / scale
-        )
-        for name, row in zip(perturbation_names(deltas), rest)
-    ]
+    spreads = []
+    for name, row in zip(perturbation_names(deltas), rest):
+        rel = row - base  # exactly 0 for exact copies, whatever the summation order
+        sd = float(rel.std(ddof=1))
+        spreads.append(Spread(name, base, base + float(rel.mean()), sd, sd / scale))
+    return spreads
 
 
 def as_dict(spreads: list[Spread]) -> dict[str, dict[str, float]]:
@@ -207,3 +207,42 @@ def run_sensitivity(
         doc[key] = stored
         atomic_write(out / CACHE, json.dumps(doc, indent=1).encode())
     return result
+
+
+def random_controllers_sensitivity(
+    robot: Robot,
+    engine: Engine,
+    n: int,
+    steps: int,
+    samples: int,
+    seed: int = 0,
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The sensitivity of ``n`` random controllers in the robot's default simulator.
+
+    For judging a robot's physical defaults: a robot whose walk is needlessly chaotic
+    shows a large spread already for random gaits.
+
+    Args:
+        robot: the robot.
+        engine: the engine.
+        n: controllers, genes uniform in [-1, 1] from ``SeedSequence(seed, (0,))``.
+        steps: control steps of each rollout.
+        samples: K per perturbation.
+        seed: the seed (controller c's perturbations come from ``SeedSequence(seed, (c + 1,))``).
+
+    Returns:
+        ``(distances, relative)``: (n,) distances in the default simulator and, per
+        perturbation name, (n,) SD / max(|distance|, 0.1 m).
+    """
+    genomes = pass_rng(seed, 0).uniform(-1.0, 1.0, (n, 68))
+    default = SimParams.default(robot)
+    distances = np.empty(n)
+    relative = {name: np.empty(n) for name in perturbation_names()}
+    for c in range(n):
+        spreads = distance_spread(
+            robot, engine, genomes[c], default, steps, samples, pass_rng(seed, c + 1)
+        )
+        distances[c] = spreads[0].distance
+        for s in spreads:
+            relative[s.name][c] = s.relative
+    return distances, relative
