@@ -12,8 +12,9 @@ from eea.rollout import make_engine
 from eea.simparams import SimParams
 from eea.store import read_passes
 
-# Servos 20 times stiffer than the default at a 0.01 s step: many random controllers blow up.
-UNSTABLE = {"kp": 3000.0}
+# Servos 13 times stiffer than eea 0.1's (25 times the default), with that version's
+# torque limit, at a 0.01 s step: many random controllers blow up.
+UNSTABLE = {"kp": 2000.0, "max_torque": 60.0}
 
 
 def test_unstable_rollouts_are_flagged_by_every_engine():
@@ -46,7 +47,7 @@ def test_a_run_with_unstable_physics_goes_on_and_reports_it(tmp_path, capsys, mo
     cfg.write_text(
         "[run]\npasses = 2\nthreads = 1\n[exploration]\npopulation = 10\ngenerations = 2\n"
         "steps = 100\n[estimation]\npopulation = 10\ngenerations = 2\n[robot]\n"
-        "kp = 3000.0\n"
+        + "".join(f"{k} = {v!r}\n" for k, v in UNSTABLE.items())
     )
     out = tmp_path / "run"
     assert main(["run", "--out", str(out), "--config", str(cfg), "--quiet"]) == 0

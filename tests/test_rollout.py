@@ -69,7 +69,11 @@ def test_step_zero_sees_the_standing_robot(robot, engine, rng):
     np.testing.assert_array_equal(result.sensors[:, 0, :4], 1.0)  # all feet touch at t = 0
     stand = robot.model.key("stand").qpos[robot.hip_qpos] / ANGLE_SCALE
     np.testing.assert_array_equal(result.sensors[:, 0, 4:], np.tile(stand, (4, 1)))
-    assert np.abs(stand).max() < 0.05  # hips start near 0, sagging slightly under load
+    # hips start near 0, sagging under the legs' weight: a servo at rest holds torque
+    # kp * angle, so the sag is load / kp (about 4.7 N m / 80 N m/rad = 0.059 rad here)
+    sag = np.abs(stand * ANGLE_SCALE)
+    assert np.allclose(sag, sag[0]) and 0.01 < sag[0] * robot.spec.kp < 10.0
+    assert np.abs(stand).max() < 0.1
 
 
 @given(st.integers(0, 12), st.integers(1, 30), st.integers(0, 3))

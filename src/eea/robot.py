@@ -71,7 +71,9 @@ class RobotSpec:
         leg_radius: capsule radius of every leg part (m).
         torso_mass: default torso mass (kg), body 1.
         leg_mass: default mass of every leg part (kg), bodies 2-9.
-        kp: servo stiffness (N m / rad).
+        kp: servo stiffness (N m / rad). The paper gives no motor strength; 80 with a
+            30 N m limit makes evolved gaits 3-4x less sensitive to tiny mass changes than
+            eea 0.1's 150 / 60 N m, at similar speeds (SPEC §12).
         kv: servo damping (N m s / rad).
         max_torque: torque limit of every motor (N m).
         friction: sliding friction coefficient of the ground contact.
@@ -85,9 +87,9 @@ class RobotSpec:
     leg_radius: float = 0.04
     torso_mass: float = 5.0
     leg_mass: float = 1.0
-    kp: float = 150.0
+    kp: float = 80.0
     kv: float = 5.0
-    max_torque: float = 60.0
+    max_torque: float = 30.0
     friction: float = 1.0
 
     @cached_property
@@ -187,7 +189,7 @@ def robot_mjcf(spec: RobotSpec, stand: np.ndarray | None = None) -> str:
 """
 
 
-def settled_state(spec: RobotSpec, steps: int = 1000) -> np.ndarray:
+def settled_state(spec: RobotSpec, steps: int = 3000) -> np.ndarray:
     """Qpos (15,) of the default robot at rest on its feet with zero motor commands.
 
     Args:
