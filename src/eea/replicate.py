@@ -37,18 +37,21 @@ from eea.target import SimulatedTarget, TargetSpec
 PRESETS: dict[str, tuple[int, dict[str, dict[str, Any]]]] = {
     # name: (runs, configuration over the defaults)
     "paper": (50, {}),
-    # The paper's settings with robust exploration; chosen from the measurements in
-    # docs/results/README.md (a dev target, not Table 1), see docs/spec.md §12.
+    # The paper's settings with robust exploration (SPEC §12). Chosen by
+    # examples/experiments/transfer_test.py against examples/targets/dev.toml (not Table 1):
+    # exploring in a simulator whose masses are off by N(0, 0.3 kg), cvar over 4 members with
+    # 0.3 kg noise transferred at 0.97-1.12 of its prediction and walked furthest on the
+    # target (docs/results/README.md).
     "robust": (
         50,
         {
             "exploration": {
                 "ensemble": 4,
                 "ensemble_source": "noise",
-                "ensemble_mass_sd": 0.1,
+                "ensemble_mass_sd": 0.3,
                 "ensemble_lag_jitter": 1,
-                "aggregate": "mean_minus_std",
-                "aggregate_weight": 1.0,
+                "aggregate": "cvar",
+                "cvar_fraction": 0.5,
             }
         },
     ),
