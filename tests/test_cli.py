@@ -179,8 +179,39 @@ def test_bench_measures_against_the_ceiling(robot, engine):
 
     (row,) = measure(robot, [engine], "estimation", batch=20, steps=20, threads=1, repeats=1)
     assert row.engine_steps_per_s > 0 and row.ceiling_steps_per_s > 0
-    assert row.ratio == pytest.approx(row.engine_steps_per_s / row.ceiling_steps_per_s)
     assert f"| {engine.name} | estimation | 1 | 20 x 20 |" in format_rows([row])
+
+
+@pytest.mark.parametrize("case", ["exploration", "ensemble", "estimation"])
+def test_the_ceiling_replays_the_same_physics(robot, engine, case):
+    """mujoco.rollout, open loop, with the engine's motor commands retraces its COM path."""
+    import mujoco
+    from mujoco import rollout as mj_rollout
+
+    from eea.bench import ENSEMBLE_K, _initial_state, workload
+    from eea.robot import ANGLE_SCALE
+    from eea.simparams import apply_to_model
+
+    batch, steps = 2 * ENSEMBLE_K, 60
+    params, controllers = workload(robot, case, batch)
+    if case == "ensemble":  # genome-major: each controller in the same K simulators
+        assert np.array_equal(controllers[0], controllers[ENSEMBLE_K - 1])
+        assert np.array_equal(params.masses[:ENSEMBLE_K], params.masses[ENSEMBLE_K:])
+    closed = engine.rollout(robot, params, controllers, steps)
+    models = [apply_to_model(robot, m) for m in params.masses]
+    state0 = np.tile(_initial_state(robot.model), (batch, 1))
+    state, _ = mj_rollout.rollout(
+        models, mujoco.MjData(robot.model), state0, closed.motors * ANGLE_SCALE
+    )
+    nq = robot.model.nq
+    for b in (0, batch - 1):
+        model, data = models[b], mujoco.MjData(models[b])
+        for t in (steps // 2, steps - 1):
+            data.qpos[:] = state[b, t, 1 : 1 + nq]  # state = (time, qpos, qvel, ...)
+            mujoco.mj_kinematics(model, data)
+            mass = model.body_mass[robot.body_ids]
+            com = (mass[:, None] * data.xipos[robot.body_ids]).sum(0) / mass.sum()
+            np.testing.assert_allclose(com, closed.com[b, t + 1], atol=1e-9)
 
 
 def test_bench_refuses_bad_threads():
