@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from eea.cli import main
+from eea.errors import EeaError
 from eea.target_cmd import CommandTarget, TrialError, make_request, parse_request
 from tests.helpers import eea
 
@@ -164,7 +165,13 @@ def test_retries_recover_from_a_flaky_robot(tmp_path, setup):
 
 
 def test_a_missing_program_is_reported(tmp_path):
-    target = CommandTarget("/nonexistent/robot-driver --port 3")
+    with pytest.raises(EeaError, match="program '/nonexistent/robot-driver' not found"):
+        CommandTarget("/nonexistent/robot-driver --port 3")  # refused before any trial
+    driver = tmp_path / "driver"
+    driver.write_text("#!/bin/sh\nexit 0\n")
+    driver.chmod(0o755)
+    target = CommandTarget(f"{driver} --port 3")
+    driver.unlink()  # the program vanishes between two trials
     with pytest.raises(TrialError, match="not found"):
         target.trial(np.zeros(68), 10)
     assert target.trials == 0

@@ -55,7 +55,6 @@ def no_estimation(
 
 def target_evolution(
     config: Config,
-    robot: Robot,
     target: Target,
     settings: BaselineSettings,
     goal: float,
@@ -156,7 +155,7 @@ def run_baselines(
     """
     return {
         "no_estimation": no_estimation(config, robot, engine, make_target(), settings),
-        "target_evolution": target_evolution(config, robot, make_target(), settings, goal),
+        "target_evolution": target_evolution(config, make_target(), settings, goal),
         "noise_injection": noise_injection(config, robot, engine, make_target(), settings),
         "random_prior": random_prior(config, robot, engine, make_target()),
     }

@@ -22,7 +22,7 @@ from eea.robot import SENSOR_NAMES, build_robot
 from eea.rollout import ENGINES, Engine, make_engine
 from eea.runner import ResumeInfo, TargetChoice, resume_run, start_run
 from eea.target import SimulatedTarget, load_target
-from eea.target_cmd import TrialError, parse_request, recording_json
+from eea.target_cmd import TrialError, check_command, parse_request, recording_json
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -39,9 +39,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--config", metavar="FILE", help="TOML configuration (default: SPEC)")
     p.add_argument(
         "--target",
-        default="paper",
         metavar="paper|FILE",
-        help="hidden target: the paper's Table 1 or a target TOML file",
+        help="hidden target: the paper's Table 1 (default) or a target TOML file",
     )
     p.add_argument("--seed", type=int, help="overrides [run] seed")
     p.add_argument("--passes", type=int, help="overrides [run] passes")
@@ -146,7 +145,7 @@ def _resolve_config(args: argparse.Namespace) -> Config:
     config = load_config(args.config)
     overrides = {
         k: getattr(args, k)
-        for k in ("seed", "passes", "threads")
+        for k in ("seed", "passes", "threads", "engine")
         if getattr(args, k, None) is not None
     }
     return config.replace("run", **overrides) if overrides else config
@@ -183,14 +182,22 @@ class _Display:
         self.stream.flush()
 
 
-def _engine(name: str, threads: int) -> Engine:
-    """The engine, with a missing compiled engine reported as one clear line."""
+def _engine(name: str, threads: int, source: str = "") -> Engine:
+    """The engine, with a missing compiled engine reported as one clear line.
+
+    Args:
+        name: the engine's name.
+        threads: its threads.
+        source: where the name came from, for the message (default: the configuration's
+            ``[run] engine``).
+    """
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             engine = make_engine(name, threads)
     except RuntimeError as err:
-        raise EeaError(f"--engine c: {err}") from None
+        where = source or f"[run] engine = {name!r}"
+        raise EeaError(f"{where}: {err}") from None
     for w in caught:
         print(f"eea: warning: {w.message}", file=sys.stderr)
     return engine
@@ -204,10 +211,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     """``eea run``: the cycle against a target, written to a run directory."""
     config = _resolve_config(args)
     if args.target_cmd is not None:
+        if args.target is not None:
+            raise EeaError("give either --target or --target-cmd, not both")
+        check_command(args.target_cmd)  # before anything is written
         choice = TargetChoice(command=args.target_cmd)
     else:
-        choice = TargetChoice(spec=load_target(args.target, config.estimation.max_lag))
-    engine = _engine(config.run.engine, config.run.threads)
+        choice = TargetChoice(spec=load_target(args.target or "paper", config.estimation.max_lag))
+    source = f"--engine {args.engine}" if args.engine else ""
+    engine = _engine(config.run.engine, config.run.threads, source)
     display = _Display(sys.stderr, config.run.passes, args.quiet)
     try:
         out = start_run(args.out, config, choice, engine, display.progress, display.finished)
@@ -233,10 +244,17 @@ def cmd_resume(args: argparse.Namespace) -> int:
                 file=sys.stderr,
             )
 
+    def engine(name: str, threads: int) -> Engine:
+        if args.engine:
+            return _engine(name, threads, f"--engine {args.engine}")
+        return _engine(
+            name, threads, f"this run's engine {name!r} (continue on another with --engine)"
+        )
+
     try:
         state = resume_run(
             out,
-            _engine,
+            engine,
             args.threads,
             args.engine,
             args.target_cmd,

@@ -165,16 +165,12 @@ class GenerationRecord:
     Attributes:
         generation: its number, 1 for the initial population.
         best_fitness: the best fitness in the population after it.
-        mean_fitness: the mean finite fitness of the population after it.
         evaluations: evaluations spent so far in this optimiser.
-        invalid: genomes of this generation whose fitness was NaN or -inf.
     """
 
     generation: int
     best_fitness: float
-    mean_fitness: float
     evaluations: int
-    invalid: int
 
 
 class GeneticAlgorithm:
@@ -256,13 +252,10 @@ class GeneticAlgorithm:
         self._pending = None
         order = rank(self.fitness)
         self.genomes, self.fitness = self.genomes[order], self.fitness[order]
-        finite = self.fitness[np.isfinite(self.fitness)]
         record = GenerationRecord(
             generation=self.generation,
             best_fitness=float(self.fitness[0]),
-            mean_fitness=float(finite.mean()) if finite.size else float("-inf"),
             evaluations=self.evaluations,
-            invalid=int((~np.isfinite(fitness)).sum()),
         )
         self.generation += 1
         if not self.done:

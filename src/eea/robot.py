@@ -92,11 +92,6 @@ class RobotSpec:
     max_torque: float = 30.0
     friction: float = 1.0
 
-    @cached_property
-    def stand_key(self) -> int:
-        """Id of the keyframe every rollout starts from."""
-        return int(self.model.key("stand").id)
-
     @property
     def default_masses(self) -> np.ndarray:
         """Default masses of bodies 1-9 (kg), shape (9,)."""

@@ -28,7 +28,7 @@ from eea.robot import Robot, build_robot
 from eea.rollout import Engine
 from eea.store import RunWriter, atomic_write, fault, prepare_run_dir, remove_partial_writes
 from eea.target import SimulatedTarget, Target, TargetSpec, parse_target
-from eea.target_cmd import CommandTarget
+from eea.target_cmd import CommandTarget, check_command
 
 RUN_META = "run.json"
 
@@ -187,16 +187,18 @@ def resume_run(
         EeaError: if a target trial fails.
     """
     config, meta, doc = read_run(out)
+    if target_cmd is not None and meta["target"].get("kind") != "command":
+        raise EeaError(
+            "--target-cmd: this run's target is simulated (truth.toml), not a program; "
+            "resume it without --target-cmd"
+        )
+    if target_cmd is not None:
+        check_command(target_cmd)
     cleaned = remove_partial_writes(out)
     if threads is not None:
         config = config.replace("run", threads=threads)
     name = engine_name or meta["engine"]
-    engine = make_engine(name, config.run.threads)
-    if engine.name != meta["engine"] and engine_name is None:
-        raise EeaError(
-            f"this run used the {meta['engine']!r} engine, which is unavailable here; "
-            "pass --engine to continue on another (results then differ by rounding)"
-        )
+    engine = make_engine(name, config.run.threads)  # raises where that engine is unavailable
     robot = build_robot(config.robot)
     described = meta["target"]
     if described.get("kind") == "simulated":

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import json
 import shlex
+import shutil
 import subprocess
 from typing import Any
 
@@ -126,6 +127,26 @@ def recording_json(recording: Recording) -> dict[str, Any]:
     return doc
 
 
+def check_command(command: str) -> list[str]:
+    """The argument vector of a target command line, checked before anything is written.
+
+    Raises:
+        EeaError: for an empty or unparsable command line, or a program that is neither
+            on PATH nor an executable file.
+    """
+    try:
+        argv = shlex.split(command)
+    except ValueError as err:
+        raise EeaError(f"--target-cmd {command!r} cannot be parsed: {err}") from None
+    if not argv:
+        raise EeaError("--target-cmd must name a program, got an empty command line")
+    if shutil.which(argv[0]) is None:
+        raise EeaError(
+            f"--target-cmd: program {argv[0]!r} not found (neither on PATH nor an executable file)"
+        )
+    return argv
+
+
 class CommandTarget:
     """A target run by an external program, one process per trial.
 
@@ -136,9 +157,7 @@ class CommandTarget:
     """
 
     def __init__(self, command: str, timeout: float = 600.0, retries: int = 0) -> None:
-        self.argv = shlex.split(command)
-        if not self.argv:
-            raise EeaError("--target-cmd must name a program")
+        self.argv = check_command(command)
         self.command = command
         self.timeout = timeout
         self.retries = retries
@@ -172,7 +191,8 @@ class CommandTarget:
             TrialError: if every attempt failed (the message of the last one).
         """
         request = json.dumps(make_request(controller, steps, self.trials + 1)).encode()
-        for attempt in range(self.retries + 1):
+        attempt = 0
+        while True:
             try:
                 recording = self._attempt(request, controller, steps)
                 self.trials += 1
@@ -183,4 +203,4 @@ class CommandTarget:
                     raise TrialError(
                         f"target trial {self.trials + 1} failed{tries}: {err}"
                     ) from None
-        raise AssertionError("unreachable")  # pragma: no cover
+                attempt += 1

@@ -1,0 +1,77 @@
+"""Error paths that must leave nothing behind, flags that must not be silently ignored."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from eea.cli import main
+
+TINY = (
+    "[run]\npasses = 1\nthreads = 1\n[exploration]\npopulation = 8\ngenerations = 1\n"
+    "steps = 30\n[estimation]\npopulation = 8\ngenerations = 1\n"
+)
+
+
+@pytest.fixture
+def cfg(tmp_path):
+    path = tmp_path / "tiny.toml"
+    path.write_text(TINY)
+    return str(path)
+
+
+@pytest.mark.parametrize(
+    ("command", "message"),
+    [
+        ("", "--target-cmd must name a program"),
+        ("no-such-robot-program-xyz --port 1", "program 'no-such-robot-program-xyz' not found"),
+        ("robot 'unbalanced", "cannot be parsed"),
+    ],
+)
+def test_bad_target_command_leaves_no_debris(tmp_path, cfg, capsys, command, message):
+    out = tmp_path / "run"
+    assert main(["run", "--out", str(out), "--config", cfg, "--target-cmd", command]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()  # nothing was created: the directory can be used right away
+    assert main(["run", "--out", str(out), "--config", cfg, "--quiet"]) == 0
+
+
+def test_target_and_target_cmd_together_are_refused(tmp_path, cfg, capsys):
+    out = tmp_path / "run"
+    args = ["run", "--out", str(out), "--config", cfg, "--target", "paper", "--target-cmd", "ls"]
+    assert main(args) == 2
+    assert "either --target or --target-cmd" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_resume_refuses_a_target_command_for_a_simulated_run(tmp_path, cfg, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "--out", str(out), "--config", cfg, "--quiet"]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    assert main(["resume", str(out), "--target-cmd", "eea target", "--quiet"]) == 2
+    assert "this run's target is simulated" in capsys.readouterr().err
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before
+
+
+def test_run_engine_flag_is_used(tmp_path, cfg):
+    out = tmp_path / "run"
+    assert main(["run", "--out", str(out), "--config", cfg, "--engine", "numpy", "--quiet"]) == 0
+    assert json.loads((out / "run.json").read_text())["engine"] == "numpy"
+    assert 'engine = "numpy"' in (out / "config.toml").read_text()
+
+
+def test_resume_names_the_runs_engine_when_it_cannot_load(tmp_path, cfg, capsys, monkeypatch):
+    from eea.rollout import c_engine
+
+    out = tmp_path / "run"
+    assert main(["run", "--out", str(out), "--config", cfg, "--engine", "numpy", "--quiet"]) == 0
+    meta = json.loads((out / "run.json").read_text())
+    meta["engine"] = "c"  # as if the run had been made where the compiled engine was built
+    (out / "run.json").write_text(json.dumps(meta))
+    monkeypatch.setattr(c_engine, "_load", lambda: (None, "the compiled engine was not built"))
+    assert main(["resume", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "this run's engine 'c'" in err and "--engine c:" not in err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1
