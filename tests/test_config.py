@@ -81,7 +81,7 @@ def test_unreadable_and_malformed_files(tmp_path):
 
 @given(st.integers(-(2**70), 2**70), st.sampled_from(["passes", "seed", "threads"]))
 def test_integer_fields_accept_exactly_their_range(value, key):
-    low, high = {"passes": (1, 100_000), "seed": (0, 2**63 - 1), "threads": (0, 4096)}[key]
+    low, high = {"passes": (1, 9_999), "seed": (0, 2**63 - 1), "threads": (0, 4096)}[key]
     if low <= value <= high:
         assert getattr(from_dict({"run": {key: value}}).run, key) == value
     else:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import pytest
 
@@ -75,3 +76,64 @@ def test_resume_names_the_runs_engine_when_it_cannot_load(tmp_path, cfg, capsys,
     err = capsys.readouterr().err
     assert "this run's engine 'c'" in err and "--engine c:" not in err
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+REPLICATE_TINY = TINY + "[baselines]\nno_estimation_trials = 1\ntarget_generations = 1\n"
+
+
+def test_replicate_fails_fast_in_one_line_and_resumes(tmp_path, capsys, monkeypatch):
+    cfg = tmp_path / "rep.toml"
+    cfg.write_text(REPLICATE_TINY)
+    out = tmp_path / "rep"
+    args = [
+        "replicate",
+        "--out",
+        str(out),
+        "--config",
+        str(cfg),
+        "--runs",
+        "4",
+        "--workers",
+        "1",
+        "--quiet",
+    ]
+    monkeypatch.setenv("EEA_FAULT", "exploration:1:1")  # every worker dies in its first pass
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert re.search(r"run \d \(.*run_00\d\) failed: its worker process died", err)
+    assert "same command resumes" in err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert not (out / "run_003").exists()  # queued runs were cancelled, not run
+    monkeypatch.delenv("EEA_FAULT")
+    assert main(args) == 0
+    assert all((out / f"run_00{i}" / "baselines.json").exists() for i in range(4))
+
+
+def test_a_damaged_baselines_file_is_one_line(tmp_path, capsys, monkeypatch):
+    cfg = tmp_path / "rep.toml"
+    cfg.write_text(REPLICATE_TINY)
+    out = tmp_path / "rep"
+    args = ["replicate", "--out", str(out), "--config", str(cfg), "--runs", "1", "--quiet"]
+    assert main(args) == 0
+    (out / "run_000" / "baselines.json").write_text('{"no_estimation": ')
+    assert main(["report", str(out), "--no-sensitivity"]) == 2
+    err = capsys.readouterr().err
+    assert "baselines.json' is damaged" in err and "Traceback" not in err
+
+
+def test_atomic_writes_flush_the_directory(tmp_path, monkeypatch):
+    import os
+    import stat
+
+    from eea.store import atomic_write
+
+    synced = []
+    real = os.fsync
+
+    def spy(fd):
+        synced.append(stat.S_ISDIR(os.fstat(fd).st_mode))
+        real(fd)
+
+    monkeypatch.setattr(os, "fsync", spy)
+    atomic_write(tmp_path / "trial.npz", b"data")
+    assert synced == [False, True]  # the file, then the directory holding its new name

@@ -30,7 +30,8 @@ from eea.rollout import Engine
 from eea.simparams import N_GENES, SimParams
 from eea.target import Target
 
-# Pass indices of the baselines' generators: far from the EEA's 1..passes.
+# Pass indices of the baselines' generators: above the EEA's 1..passes, which the
+# configuration caps at 9,999 ([run] passes), so the streams never collide.
 _NO_ESTIMATION, _TARGET_EVOLUTION, _NOISE, _PRIOR = 10_000, 20_000, 30_000, 40_000
 
 

@@ -19,7 +19,7 @@ from eea.algorithm import PassRecord, Progress
 from eea.config import Config, config_toml, load_config, to_dict
 from eea.errors import EeaError
 from eea.robot import SENSOR_NAMES, build_robot
-from eea.rollout import ENGINES, Engine, make_engine
+from eea.rollout import ENGINES, Engine, make_engine, quiet_mujoco_warnings
 from eea.runner import ResumeInfo, TargetChoice, resume_run, start_run
 from eea.target import SimulatedTarget, load_target
 from eea.target_cmd import TrialError, check_command, parse_request, recording_json
@@ -526,6 +526,7 @@ COMMANDS = {
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``eea`` command."""
     args = _parser().parse_args(argv)
+    quiet_mujoco_warnings()  # stdout carries data (eea target's JSON): warnings stay off it
     try:
         return COMMANDS[args.command](args)
     except EeaError as err:

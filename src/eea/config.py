@@ -171,7 +171,7 @@ _CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
 _RANGES: dict[str, dict[str, tuple[float, float, bool]]] = {
     # name: (low, high, low_is_strict)
     "run": {
-        "passes": (1, 100_000, False),
+        "passes": (1, 9_999, False),  # baselines draw from pass indices 10,000 and up
         "seed": (0, 2**63 - 1, False),
         "threads": (0, 4096, False),
         "transfer_tolerance": (0, 1, False),

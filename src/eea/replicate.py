@@ -18,6 +18,7 @@ import time
 import tomllib
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -27,7 +28,7 @@ import numpy as np
 from eea import __version__
 from eea.baselines import run_baselines
 from eea.config import Config, config_toml, from_dict, read_toml, to_dict
-from eea.errors import ConfigError, RunDirError
+from eea.errors import ConfigError, EeaError, RunDirError
 from eea.robot import build_robot
 from eea.rollout import make_engine
 from eea.runner import TargetChoice, resume_run, start_run
@@ -92,6 +93,20 @@ def resolve(preset: str, config_path: str | None) -> tuple[int, Config]:
                 raise ConfigError(f"config [{section}] must be a table, got {values!r}")
             merged.setdefault(section, {}).update(values)
     return runs, from_dict(merged)
+
+
+def _run_failed(out: Path, index: int, err: BaseException) -> EeaError:
+    """One line for a run that failed in a worker (never a worker's traceback)."""
+    if isinstance(err, EeaError):
+        why = str(err)
+    elif isinstance(err, BrokenProcessPool):
+        why = "its worker process died (killed, or out of memory)"
+    else:
+        why = f"{type(err).__name__}: {err}"
+    return EeaError(
+        f"run {index} ({run_dir(out, index)}) failed: {why}; finished runs are kept, and the "
+        "same command resumes the others"
+    )
 
 
 def run_dir(out: Path, index: int) -> Path:
@@ -259,14 +274,18 @@ def replicate(
     target_text = spec.to_toml()
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=max(1, workers), mp_context=context) as pool:
-        pending: set[Future[int]] = {
-            pool.submit(_one_run, str(out), text, target_text, spec.name, i, baselines)
+        index: dict[Future[int], int] = {
+            pool.submit(_one_run, str(out), text, target_text, spec.name, i, baselines): i
             for i in todo
         }
+        pending: set[Future[int]] = set(index)
         while pending:
             finished, pending = wait(pending, timeout=2.0, return_when=FIRST_COMPLETED)
             for future in finished:
-                future.result()  # a failed run stops the replication with its error
+                err = future.exception()
+                if err is not None:  # fail fast: drop what has not started, keep the rest
+                    pool.shutdown(wait=True, cancel_futures=True)
+                    raise _run_failed(out, index[future], err)
             if status is not None:
                 passes = sum(_passes_done(d) for d in dirs)
                 gained = passes - start_passes

@@ -106,7 +106,13 @@ def load_replication(path: Path) -> Replication:
     baselines = []
     for d in dirs:
         file = d / "baselines.json"
-        baselines.append(json.loads(file.read_text()) if file.exists() else None)
+        try:
+            baselines.append(json.loads(file.read_text()) if file.exists() else None)
+        except (OSError, ValueError) as err:
+            raise RunDirError(
+                f"{str(file)!r} is damaged ({err}); delete it and run eea replicate again "
+                "to recompute it"
+            ) from None
     return Replication(
         dirs=dirs,
         sim=col("sim_distance"),

@@ -8,7 +8,8 @@ Layout of ``DIR``:
 * ``pass_NNN.npz``: that pass's arrays (`PASS_ARRAYS`), no pickled objects.
 
 Every file is written to a temporary name in the same directory, flushed to disk and then
-renamed over its final name, so a reader never sees half a file.
+renamed over its final name, so a reader never sees half a file; the directory is then
+flushed too, so that the rename itself survives a power cut.
 """
 
 from __future__ import annotations
@@ -95,6 +96,21 @@ def atomic_write(path: Path, data: bytes) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+    fsync_dir(path.parent)
+
+
+def fsync_dir(path: Path) -> None:
+    """Flush a directory's entries to disk, so that a rename in it survives a power cut."""
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:  # pragma: no cover - platforms without directory handles
+        return
+    try:
+        os.fsync(fd)
+    except OSError:  # pragma: no cover - file systems that cannot sync a directory
+        pass
+    finally:
+        os.close(fd)
 
 
 def prepare_run_dir(path: str | Path) -> Path:

@@ -16,7 +16,6 @@ from eea.rollout.numpy_engine import NumpyEngine
 ENGINES = ("auto", "c", "numpy")
 
 _fallback_warned = False
-quiet_mujoco_warnings()  # instability is counted per rollout, not printed (see _fastloop.c)
 
 
 def make_engine(name: str = "auto", threads: int = 0) -> Engine:

@@ -16,7 +16,7 @@ import importlib.machinery
 from functools import cache
 from pathlib import Path
 
-import mujoco  # noqa: F401  (loads libmujoco, which the C library links against)
+import mujoco  # (also loads libmujoco, which the C library links against)
 import numpy as np
 
 from eea.robot import ANGLE_SCALE, N_BODIES, N_SENSORS, N_TOUCH, Robot
@@ -79,15 +79,27 @@ def _load() -> tuple[ctypes.CDLL | None, str]:
     return lib, ""
 
 
+def _silent(message: str) -> None:
+    """A MuJoCo warning handler that drops the message (instability is counted anyway)."""
+
+
 def quiet_mujoco_warnings() -> bool:
-    """Stop MuJoCo printing warnings and writing MUJOCO_LOG.TXT (they are counted anyway).
+    """Stop MuJoCo printing warnings and writing MUJOCO_LOG.TXT, whatever the engine.
+
+    Every engine calls it when it is made (not ``import eea``): a warning printed on
+    stdout would corrupt ``eea target``'s JSON, and instability is flagged per rollout
+    from MuJoCo's warning counters, which the handler does not touch. With the compiled
+    library the handler is a C function; without it, ``mujoco.set_mju_user_warning``
+    installs a Python one.
 
     Returns:
-        Whether it could (it needs the compiled library).
+        Whether the C handler was installed.
     """
     lib, _ = _load()
     if lib is not None:
         lib.eea_quiet_warnings()
+    else:
+        mujoco.set_mju_user_warning(_silent)
     return lib is not None
 
 

@@ -13,6 +13,7 @@ from mujoco.batch import Batch
 from eea.controller import N_HIDDEN, network_step, unpack
 from eea.robot import ANGLE_SCALE, N_SENSORS, N_TOUCH, Robot
 from eea.rollout.base import RolloutResult, check_batch, default_threads
+from eea.rollout.c_engine import quiet_mujoco_warnings
 from eea.simparams import SimParams, scaled_inertia
 
 
@@ -27,6 +28,7 @@ class NumpyEngine:
 
     def __init__(self, threads: int = 0) -> None:
         self.threads = threads if threads > 0 else default_threads()
+        quiet_mujoco_warnings()
 
     def rollout(
         self, robot: Robot, params: SimParams, controllers: np.ndarray, steps: int
