@@ -86,6 +86,7 @@ def _common(a: Replication, b: Replication) -> tuple[Replication, Replication]:
             true_increases=rep.true_increases,
             true_lags=rep.true_lags,
             baselines=[rep.baselines[i] for i in idx],
+            config=rep.config,
             **arrays,
         )
 

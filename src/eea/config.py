@@ -18,7 +18,8 @@ from typing import Any
 from eea.ensemble import AGGREGATES, SOURCES
 from eea.errors import ConfigError
 from eea.ga import GASettings, brood_sizes
-from eea.robot import RobotSpec
+from eea.robot import MAX_MASS, RobotSpec
+from eea.rollout import ENGINES
 from eea.simparams import EstimationSpace
 
 
@@ -164,7 +165,7 @@ _SECTIONS: dict[str, type] = {
 
 _BIG = 10**9
 _CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
-    "run": {"engine": ("auto", "c", "numpy")},
+    "run": {"engine": ENGINES},
     "exploration": {"ensemble_source": SOURCES, "aggregate": AGGREGATES},
 }
 # Allowed closed ranges [low, high]; an open end is marked by a strict flag.
@@ -210,8 +211,8 @@ _RANGES: dict[str, dict[str, tuple[float, float, bool]]] = {
         "upper_length": (0, 10, True),
         "lower_length": (0, 10, True),
         "leg_radius": (0, 1, True),
-        "torso_mass": (0, 10_000, True),
-        "leg_mass": (0, 10_000, True),
+        "torso_mass": (0, MAX_MASS, True),
+        "leg_mass": (0, MAX_MASS, True),
         "kp": (0, 1e7, False),
         "kv": (0, 1e7, False),
         "max_torque": (0, 1e7, True),

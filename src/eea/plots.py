@@ -1,23 +1,25 @@
-"""The report's figures (matplotlib, written as PNG files; no screen needed)."""
+"""The report's figures (matplotlib, written as PNG files; no screen needed).
+
+Each figure is a `matplotlib.figure.Figure` of its own, drawn without pyplot, so nothing
+here switches the user's global backend or keeps figures alive.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from eea.robot import SENSOR_NAMES  # noqa: E402
-from eea.stats import mean_sd  # noqa: E402
+from eea.robot import SENSOR_NAMES
+from eea.stats import mean_sd
 
 LIGHT, DARK = "#bbbbbb", "#555555"
 
 
 def _panel(
-    ax: plt.Axes, x: np.ndarray, series: np.ndarray, truth: float | None, title: str, top: float
+    ax: Axes, x: np.ndarray, series: np.ndarray, truth: float | None, title: str, top: float
 ) -> None:
     """One unknown: every run's estimate (runs, passes) per pass, the truth circled.
 
@@ -51,7 +53,8 @@ def figure4(
     """
     runs, passes, _ = increases.shape
     x = np.arange(1, passes + 1)
-    fig, axes = plt.subplots(2, 9, figsize=(22, 5.5), sharex=True)
+    fig = Figure(figsize=(22, 5.5))
+    axes = fig.subplots(2, 9, sharex=True)
     for b in range(9):
         truth = None if true_inc is None else float(true_inc[b])
         _panel(axes[0, b], x, increases[:, :, b], truth, f"body {b + 1}: mass +kg", ranges[0])
@@ -63,7 +66,6 @@ def figure4(
     fig.suptitle(f"Figure 4: best estimate per pass, {runs} runs (lines); truth dashed")
     fig.tight_layout()
     fig.savefig(path, dpi=80)
-    plt.close(fig)
 
 
 def figure5(
@@ -77,7 +79,8 @@ def figure5(
         passes: the numbers of those passes.
         path: where to write the PNG.
     """
-    fig, axes = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
+    fig = Figure(figsize=(10, 6))
+    axes = fig.subplots(2, 1, sharex=True)
     for ax, arrays, p in zip(axes, (first, last), passes):
         for key, lw, color, label in (
             ("sim_com", 0.8, "C0", "simulated robot"),
@@ -92,7 +95,6 @@ def figure5(
     fig.suptitle("Figure 5: centre of mass with the same controller")
     fig.tight_layout()
     fig.savefig(path, dpi=80)
-    plt.close(fig)
 
 
 def figure6(sim: np.ndarray, target: np.ndarray, path: Path) -> None:
@@ -105,7 +107,8 @@ def figure6(sim: np.ndarray, target: np.ndarray, path: Path) -> None:
     """
     runs, passes = sim.shape
     x = np.arange(1, passes + 1)
-    fig, ax = plt.subplots(figsize=(11, 4.5))
+    fig = Figure(figsize=(11, 4.5))
+    ax = fig.subplots()
     for shift, series, color, label in (
         (-0.2, sim, LIGHT, "simulated robot"),
         (0.2, target, DARK, "target robot"),
@@ -120,7 +123,6 @@ def figure6(sim: np.ndarray, target: np.ndarray, path: Path) -> None:
     ax.legend()
     fig.tight_layout()
     fig.savefig(path, dpi=80)
-    plt.close(fig)
 
 
 def baselines_figure(
@@ -137,13 +139,15 @@ def baselines_figure(
         curves: per run, evolution on the target: (trials, best distance so far) points.
         path: where to write the PNG.
     """
-    fig, ax = plt.subplots(figsize=(9, 5))
+    fig = Figure(figsize=(9, 5))
+    ax = fig.subplots()
     passes = eea_target.shape[1]
     x = np.arange(1, passes + 1)
+    eea_mean, eea_sd = mean_sd(eea_target)
     ax.errorbar(
         x,
-        eea_target.mean(axis=0),
-        yerr=eea_target.std(axis=0, ddof=1) if eea_target.shape[0] > 1 else None,
+        eea_mean,
+        yerr=eea_sd if eea_target.shape[0] > 1 else None,
         color="C0",
         marker="o",
         capsize=2,
@@ -170,7 +174,7 @@ def baselines_figure(
         ax.errorbar(
             [trials.mean()],
             [dist.mean()],
-            yerr=[dist.std(ddof=1)] if dist.size > 1 else None,
+            yerr=mean_sd(dist[:, None])[1] if dist.size > 1 else None,
             color=f"C{k + 2}",
             marker=markers.get(name, "o"),
             ms=9,
@@ -186,7 +190,6 @@ def baselines_figure(
     ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
     fig.savefig(path, dpi=80)
-    plt.close(fig)
 
 
 def sensitivity_figure(relative: dict[str, np.ndarray], path: Path) -> None:
@@ -197,7 +200,8 @@ def sensitivity_figure(relative: dict[str, np.ndarray], path: Path) -> None:
             perturbed simulators divided by |distance| (`eea.sensitivity`).
         path: where to write the PNG.
     """
-    fig, ax = plt.subplots(figsize=(9, 4.5))
+    fig = Figure(figsize=(9, 4.5))
+    ax = fig.subplots()
     for k, (name, rel) in enumerate(relative.items()):
         x = np.arange(1, rel.shape[1] + 1)
         ax.plot(x, 100 * rel.mean(axis=0), marker="o", color=f"C{k}", label=name)
@@ -208,7 +212,6 @@ def sensitivity_figure(relative: dict[str, np.ndarray], path: Path) -> None:
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=80)
-    plt.close(fig)
 
 
 def comparison_figure(
@@ -224,7 +227,8 @@ def comparison_figure(
         curves: evolution on the target, per run: (trials, best distance so far) points.
         path: where to write the PNG.
     """
-    fig, (left, right) = plt.subplots(1, 2, figsize=(14, 4.8))
+    fig = Figure(figsize=(14, 4.8))
+    (left, right) = fig.subplots(1, 2)
     for k, (label, (predicted, target)) in enumerate(sides.items()):
         x = np.arange(1, target.shape[1] + 1)
         ratio = target.mean(axis=0) / predicted.mean(axis=0)
@@ -254,7 +258,6 @@ def comparison_figure(
     right.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=80)
-    plt.close(fig)
 
 
 def curve_at(curves: list[list[tuple[int, float]]], trials: np.ndarray) -> np.ndarray | None:

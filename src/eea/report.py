@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from eea import plots
-from eea.config import load_config, read_toml
+from eea.config import Config, load_config, read_toml
 from eea.errors import RunDirError
 from eea.rollout import Engine
 from eea.sensitivity import perturbation_names, run_sensitivity
@@ -54,6 +54,8 @@ class Replication:
         true_increases: (9,) the truth, or None for a target without one (a real robot).
         true_lags: (8,) the truth, or None.
         baselines: per run, its baselines.json (or None).
+        config: the first run's configuration (every run of a replication shares it, but
+            for the seed).
     """
 
     dirs: list[Path]
@@ -68,6 +70,7 @@ class Replication:
     true_increases: np.ndarray | None
     true_lags: np.ndarray | None
     baselines: list[dict | None]
+    config: Config
 
 
 def load_replication(path: Path) -> Replication:
@@ -88,7 +91,8 @@ def load_replication(path: Path) -> Replication:
     rows = [r for r in rows if r]
     if not rows:
         raise RunDirError(f"{str(path)!r} holds no finished pass to report")
-    passes = load_config(dirs[0] / "config.toml").run.passes
+    config = load_config(dirs[0] / "config.toml")
+    passes = config.run.passes
     complete = [i for i, r in enumerate(rows) if len(r) == passes]
     if complete and len(complete) < len(rows):
         dirs, rows = [dirs[i] for i in complete], [rows[i] for i in complete]
@@ -99,7 +103,6 @@ def load_replication(path: Path) -> Replication:
             return col(fallback) * (0.0 if fallback == "pass" else 1.0)
         return np.array([[row[name] for row in r[:n]] for r in rows])
 
-    config = load_config(dirs[0] / "config.toml")
     truth = None
     if (dirs[0] / "truth.toml").exists():
         truth = parse_target(read_toml(dirs[0] / "truth.toml", "target"), "truth.toml", 10**6)
@@ -126,6 +129,7 @@ def load_replication(path: Path) -> Replication:
         true_increases=None if truth is None else truth.masses - config.robot.default_masses,
         true_lags=None if truth is None else truth.lags,
         baselines=baselines,
+        config=config,
     )
 
 
@@ -316,7 +320,7 @@ def write_report(path: Path, title: str = "eea report", engine: Engine | None = 
             f"seed {info.get('seed')}"
         )
     runs, passes = rep.sim.shape
-    est = load_config(rep.dirs[0] / "config.toml").estimation
+    est = rep.config.estimation
     plots.figure4(
         rep.increases,
         rep.lags,

@@ -50,6 +50,8 @@ N_BODIES = len(BODY_NAMES)
 N_MOTORS = len(MOTOR_NAMES)
 N_SENSORS = len(SENSOR_NAMES)
 N_TOUCH = 4
+MAX_MASS = 10_000.0
+"""The largest body mass (kg) a configuration or a target file may give."""
 ANGLE_SCALE = math.pi / 4
 """Joint range half-width (rad); angle sensors and motor commands are scaled by it."""
 

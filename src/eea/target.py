@@ -22,10 +22,10 @@ from typing import Protocol
 
 import numpy as np
 
-from eea.config import read_toml
+from eea.config import dump_toml, read_toml
 from eea.errors import ConfigError
 from eea.metrics import forward_distance
-from eea.robot import N_BODIES, N_SENSORS, Robot
+from eea.robot import MAX_MASS, N_BODIES, N_SENSORS, Robot
 from eea.rollout import Engine
 from eea.simparams import SimParams
 
@@ -79,9 +79,11 @@ class TargetSpec:
 
     def to_toml(self) -> str:
         """The spec as a target file."""
-        masses = ", ".join(repr(float(m)) for m in self.masses)
-        lags = ", ".join(str(int(x)) for x in self.lags)
-        return f"# hidden target: {self.name}\n[target]\nmasses = [{masses}]\nlags = [{lags}]\n"
+        table = {
+            "masses": [float(m) for m in self.masses],
+            "lags": [int(x) for x in self.lags],
+        }
+        return dump_toml({"target": table}, {"target": f"hidden target: {self.name}"})
 
 
 def parse_target(raw: object, name: str, max_lag: int = 20) -> TargetSpec:
@@ -110,9 +112,10 @@ def parse_target(raw: object, name: str, max_lag: int = 20) -> TargetSpec:
         raise ConfigError(f"{where} [target] masses must be a list of {N_BODIES} numbers (kg)")
     for i, m in enumerate(masses):
         ok = isinstance(m, (int, float)) and not isinstance(m, bool) and math.isfinite(m)
-        if not ok or m <= 0 or m > 10_000:
+        if not ok or m <= 0 or m > MAX_MASS:
             raise ConfigError(
-                f"{where} [target] masses[{i}] must be a finite number in (0, 10000] kg, got {m!r}"
+                f"{where} [target] masses[{i}] must be a finite number in (0, {MAX_MASS:g}] kg, "
+                f"got {m!r}"
             )
     if not isinstance(lags, list) or len(lags) != N_SENSORS:
         raise ConfigError(f"{where} [target] lags must be a list of {N_SENSORS} whole numbers")
