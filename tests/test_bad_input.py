@@ -8,13 +8,14 @@ from __future__ import annotations
 
 import math
 import tempfile
+import tomllib
 from pathlib import Path
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from eea.config import ConfigError, from_dict
+from eea.config import ConfigError, config_toml, from_dict
 from eea.target import parse_target
 from tests.helpers import eea
 
@@ -184,6 +185,9 @@ def test_bad_inputs_to_resume_and_bench(tmp_path):
 
 values = st.one_of(
     st.none(),
+    st.integers(0, 200),
+    st.floats(0.0, 1.0),
+    st.sampled_from(["auto", "numpy", "noise", "both", "mean", "cvar"]),
     st.booleans(),
     st.integers(-(10**20), 10**20),
     st.floats(allow_nan=True, allow_infinity=True),
@@ -210,13 +214,27 @@ keys = st.sampled_from(
 )
 
 
-@given(
-    st.dictionaries(
-        st.sampled_from(["run", "exploration", "estimation", "ga", "robot", "trial", "other"]),
-        st.dictionaries(keys, values, max_size=4),
-        max_size=4,
-    )
+def _section_keys(name: str) -> st.SearchStrategy[str]:
+    """Keys of one section: mostly its own fields, sometimes a stranger."""
+    from dataclasses import fields
+
+    from eea.config import _SECTIONS
+
+    own = [f.name for f in fields(_SECTIONS[name])]
+    return st.one_of(st.sampled_from(own), st.sampled_from(own), st.just("bogus"))
+
+
+SECTION_NAMES = ["run", "exploration", "estimation", "ga", "robot", "trial", "baselines"]
+documents = st.fixed_dictionaries(
+    {},
+    optional={
+        **{n: st.dictionaries(_section_keys(n), values, max_size=4) for n in SECTION_NAMES},
+        "other": st.dictionaries(keys, values, max_size=2),
+    },
 )
+
+
+@given(documents)
 @settings(max_examples=300, deadline=None)
 def test_config_parser_accepts_or_refuses_cleanly(raw):
     try:
@@ -225,6 +243,8 @@ def test_config_parser_accepts_or_refuses_cleanly(raw):
         assert "\n" not in str(err) and str(err).startswith("config")
     else:
         assert config.estimation.window % 2 == 1
+        again = from_dict(tomllib.loads(config_toml(config)))  # what eea config prints
+        assert again == config
 
 
 @given(st.dictionaries(st.sampled_from(["masses", "lags", "other"]), values, max_size=3))

@@ -10,6 +10,8 @@ import pytest
 from eea.cli import main
 from eea.plots import curve_at
 
+pytestmark = pytest.mark.slow  # real runs end to end
+
 TINY = """
 [run]
 passes = 2

@@ -81,6 +81,7 @@ def test_resume_names_the_runs_engine_when_it_cannot_load(tmp_path, cfg, capsys,
 REPLICATE_TINY = TINY + "[baselines]\nno_estimation_trials = 1\ntarget_generations = 1\n"
 
 
+@pytest.mark.slow
 def test_replicate_fails_fast_in_one_line_and_resumes(tmp_path, capsys, monkeypatch):
     cfg = tmp_path / "rep.toml"
     cfg.write_text(REPLICATE_TINY)
@@ -109,6 +110,7 @@ def test_replicate_fails_fast_in_one_line_and_resumes(tmp_path, capsys, monkeypa
     assert all((out / f"run_00{i}" / "baselines.json").exists() for i in range(4))
 
 
+@pytest.mark.slow
 def test_a_damaged_baselines_file_is_one_line(tmp_path, capsys, monkeypatch):
     cfg = tmp_path / "rep.toml"
     cfg.write_text(REPLICATE_TINY)

@@ -11,6 +11,7 @@ from eea.robot import RobotSpec, build_robot
 from eea.rollout import make_engine
 from eea.simparams import SimParams
 from eea.store import read_passes
+from tests.conftest import ENGINE_NAMES
 
 # Servos 13 times stiffer than eea 0.1's (25 times the default), with that version's
 # torque limit, at a 0.01 s step: many random controllers blow up.
@@ -22,7 +23,7 @@ def test_unstable_rollouts_are_flagged_by_every_engine():
     rng = np.random.default_rng(0)
     params = SimParams.default(robot, 20)
     controllers = rng.uniform(-1, 1, (20, 68))
-    for name in ("numpy", "c"):
+    for name in ENGINE_NAMES:  # the compiled engine where it was built
         result = make_engine(name, 2).rollout(robot, params, controllers, 100)
         assert 0 < result.unstable.sum() < 20
         assert np.isfinite(result.com).all()  # MuJoCo reset them: finite, but not meaningful

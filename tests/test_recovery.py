@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from eea.algorithm import run_cycle
 from eea.target import SimulatedTarget, TargetSpec
+
+pytestmark = pytest.mark.slow  # real runs end to end
 
 
 def test_recovers_hidden_touch_lags_within_one_step(robot, engine, tiny_config):

@@ -118,7 +118,8 @@ noise_simulators = 2
 """
 
 
-def test_tiny_replication_reports_everything_and_resumes_without_redoing(tmp_path):
+@pytest.mark.slow
+def test_tiny_replication_reports_everything_and_resumes_without_redoing(tmp_path, monkeypatch):
     cfg = tmp_path / "tiny.toml"
     cfg.write_text(TINY)
     out = tmp_path / "rep"
@@ -160,14 +161,21 @@ def test_tiny_replication_reports_everything_and_resumes_without_redoing(tmp_pat
     assert seeds[0] != seeds[1]
     first = {p: p.stat().st_mtime_ns for p in (out / "run_000").rglob("*") if p.is_file()}
     finished_csv = (out / "run_001" / "passes.csv").read_bytes()
-    # stop run 1 as if killed after its first pass: keep pass 1, drop the rest
+    # run 1 again, killed right after its first pass was written: pass 1 is kept
     import shutil
 
     shutil.rmtree(out / "run_001")
+    monkeypatch.setenv("EEA_FAULT", "written:1")
+    assert main(args) == 2  # the killed worker fails the replication, in one line
+    monkeypatch.delenv("EEA_FAULT")
+    kept = out / "run_001" / "pass_001.npz"
+    assert kept.exists() and not (out / "run_001" / "pass_002.npz").exists()
+    kept_at = kept.stat().st_mtime_ns
     assert main(args) == 0
+    assert kept.stat().st_mtime_ns == kept_at  # resumed: only the missing pass computed
     again = {p: p.stat().st_mtime_ns for p in (out / "run_000").rglob("*") if p.is_file()}
     assert again == first  # the finished run was not touched
-    assert (out / "run_001" / "passes.csv").read_bytes() == finished_csv  # redone, same
+    assert (out / "run_001" / "passes.csv").read_bytes() == finished_csv  # same results
     more = [*args]
     more[more.index("--runs") + 1] = "3"
     assert main(more) == 0  # one more run: the first two are kept as they are

@@ -14,6 +14,8 @@ from eea.checkpoint import NAME as CHECKPOINT
 from eea.cli import main
 from tests.helpers import eea
 
+pytestmark = pytest.mark.slow  # runs, kills and resumes real runs
+
 TINY = """
 [run]
 passes = 3

@@ -123,6 +123,7 @@ def test_eea_target_refuses_a_bad_request():
         ("range", "touch values (T1-T4) must lie in [0, 1]"),
     ],
 )
+@pytest.mark.slow
 def test_a_failing_robot_stops_the_run_cleanly_keeping_what_it_had(tmp_path, setup, mode, message):
     config, cmd = setup(mode)
     out = tmp_path / "run"
