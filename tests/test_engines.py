@@ -114,3 +114,21 @@ def test_engine_names():
     assert isinstance(make_engine("numpy", 1), NumpyEngine)
     with pytest.raises(ValueError, match="engine must be one of"):
         make_engine("gpu")
+
+
+@needs_c
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("touch_adr", [0, 1, 2, 10_000]),  # a sensor the model does not have
+        ("hip_qpos", [-1, 8, 9, 10]),  # a joint address before the first
+        ("body_ids", [1, 2, 3, 4, 5, 6, 7, 8, -1]),  # NumPy reads -1 as the last body; C must not
+    ],
+)
+def test_compiled_engine_refuses_a_job_that_does_not_fit_the_model(field, value):
+    from eea.robot import build_robot
+
+    bad = build_robot()
+    bad.__dict__[field] = np.array(value, dtype=np.intp)  # as a stale or foreign robot
+    with pytest.raises(ValueError, match="does not fit the robot's model"):
+        CEngine(1).rollout(bad, SimParams.default(bad), np.zeros((1, N_WEIGHTS)), 5)

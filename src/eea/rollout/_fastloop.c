@@ -183,8 +183,32 @@ static void* worker(void* arg) {
   return NULL;
 }
 
-/* Run every rollout of job on nthread threads. Returns 0 on success. */
+/* Whether every index and size of job fits the model, so that no simulation reads or
+ * writes out of bounds: the Python side builds the job from the same model, and this
+ * catches any mismatch (another model, a changed robot) as an error instead. */
+static int job_fits_model(const mjModel* m, const eea_job* job) {
+  if (job->n < 0 || job->steps < 0 || job->substeps < 1) return 0;
+  if (m->nu != NM || job->key < 0 || job->key >= m->nkey) return 0;
+  if (job->root < 1 || job->root >= m->nbody) return 0;
+  for (int b = 0; b < NB; b++) {
+    if (job->body_ids[b] < 1 || job->body_ids[b] >= m->nbody) return 0;
+    if (!(job->default_masses[b] > 0.0)) return 0;
+  }
+  for (int j = 0; j < 4; j++)
+    if (job->hip_qpos[j] < 0 || job->hip_qpos[j] >= m->nq) return 0;
+  for (int j = 0; j < NT; j++)
+    if (job->touch_adr[j] < 0 || job->touch_adr[j] >= m->nsensordata) return 0;
+  for (size_t k = 0; k < (size_t)job->n * NS; k++)
+    if (job->lags[k] < 0) return 0;
+  return 1;
+}
+
+/* Run every rollout of job on nthread threads. Returns 0 on success, EEA_NOMEM when
+ * memory could not be had, EEA_BADJOB when the job does not fit the model (nothing run). */
+#define EEA_NOMEM 1
+#define EEA_BADJOB 2
 int eea_rollout(const mjModel* base, const eea_job* job, int nthread) {
+  if (!job_fits_model(base, job)) return EEA_BADJOB;
   shared_t sh;
   sh.base = base;
   sh.job = job;
@@ -195,6 +219,7 @@ int eea_rollout(const mjModel* base, const eea_job* job, int nthread) {
   sh.chunk = job->n / (16 * nthread);
   if (sh.chunk < 1) sh.chunk = 1;
   pthread_t* threads = calloc((size_t)nthread, sizeof(pthread_t));
+  if (!threads) return EEA_NOMEM;
   int started = 0;
   for (int k = 1; k < nthread; k++) {
     if (pthread_create(&threads[k], NULL, worker, &sh) != 0) break;
@@ -203,7 +228,7 @@ int eea_rollout(const mjModel* base, const eea_job* job, int nthread) {
   worker(&sh);
   for (int k = 1; k <= started; k++) pthread_join(threads[k], NULL);
   free(threads);
-  return atomic_load(&sh.failed);
+  return atomic_load(&sh.failed) ? EEA_NOMEM : 0;
 }
 
 /* Size of eea_job, so that the caller can check its mirror of the struct. */

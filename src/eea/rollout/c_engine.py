@@ -24,6 +24,8 @@ from eea.rollout.base import RolloutResult, check_batch, default_threads
 from eea.simparams import SimParams
 
 _P = ctypes.POINTER
+_BADJOB = 2
+"""eea_rollout's code for a job that does not fit the model (EEA_BADJOB in _fastloop.c)."""
 
 
 class _Job(ctypes.Structure):
@@ -174,6 +176,12 @@ class CEngine:
         job.touch_adr[:] = [int(i) for i in robot.touch_adr]
         job.default_masses[:] = [float(m) for m in robot.default_masses]
         job.default_inertia[:] = [float(v) for v in model.body_inertia[robot.body_ids].ravel()]
-        if n and self._lib.eea_rollout(model._address, ctypes.byref(job), self.threads) != 0:
+        code = self._lib.eea_rollout(model._address, ctypes.byref(job), self.threads) if n else 0
+        if code == _BADJOB:
+            raise ValueError(
+                "the compiled engine refused a job that does not fit the robot's model "
+                "(actuator count, keyframe, body, joint or sensor index, or a negative lag)"
+            )
+        if code != 0:
             raise MemoryError("the compiled engine could not allocate its MuJoCo data")
         return RolloutResult(sensors=sensors, com=com, motors=motors, unstable=unstable > 0)
