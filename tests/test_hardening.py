@@ -139,3 +139,15 @@ def test_atomic_writes_flush_the_directory(tmp_path, monkeypatch):
     monkeypatch.setattr(os, "fsync", spy)
     atomic_write(tmp_path / "trial.npz", b"data")
     assert synced == [False, True]  # the file, then the directory holding its new name
+
+
+def test_a_replication_continues_after_a_new_config_field():
+    from eea.config import Config, to_dict
+    from eea.replicate import _same_config
+
+    old = to_dict(Config())
+    del old["exploration"]["cvar_fraction"]  # as written by an eea without that field
+    assert _same_config(old, Config())
+    old["run"]["passes"] = 3
+    assert not _same_config(old, Config())
+    assert not _same_config({"run": {"passes": "x"}}, Config())

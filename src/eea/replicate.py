@@ -109,6 +109,19 @@ def _run_failed(out: Path, index: int, err: BaseException) -> EeaError:
     )
 
 
+def _same_config(found: Any, config: Config) -> bool:
+    """Whether a recorded configuration is this one, fields added since taking defaults.
+
+    A replication made before a new configuration field existed continues under a
+    later eea as long as that field keeps its default (which reproduces the old
+    behaviour).
+    """
+    try:
+        return from_dict(found) == config
+    except (ConfigError, TypeError):
+        return False
+
+
 def run_dir(out: Path, index: int) -> Path:
     """The directory of run ``index`` of a replication."""
     return out / f"run_{index:03d}"
@@ -246,7 +259,9 @@ def replicate(
             found = json.loads((out / META).read_text())
         except (OSError, ValueError) as err:
             raise RunDirError(f"{str(out / META)!r} is damaged ({err})") from None
-        mismatch = [k for k in ("seed", "target", "config") if found.get(k) != asked[k]]
+        mismatch = [k for k in ("seed", "target") if found.get(k) != asked[k]]
+        if not _same_config(found.get("config"), config):
+            mismatch.append("config")
         if mismatch:
             raise RunDirError(
                 f"{str(out)!r} holds a replication with other {', '.join(mismatch)}; "
