@@ -17,12 +17,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from eea.cmaes_search import cmaes_budget, cmaes_search
 from eea.config import Config
 from eea.controller import N_WEIGHTS
 from eea.ensemble import EnsembleSpec, aggregate, member_source
 from eea.ga import GeneticAlgorithm
 from eea.metrics import forward_distance, rolling_mean_fitness
-from eea.robot import Robot
+from eea.robot import N_BODIES, N_SENSORS, Robot
 from eea.rollout import Engine, RolloutResult
 from eea.simparams import N_GENES, SimParams
 from eea.target import Recording, Target
@@ -239,11 +240,15 @@ def estimate(
     rng: np.random.Generator,
     seed_genome: np.ndarray | None = None,
     report: Callable[[int, float], None] = lambda g, f: None,
+    carried: np.ndarray | None = None,
 ) -> SearchResult:
-    """Evolve simulator modifications that reproduce every recording (SPEC §7).
+    """Search simulator modifications that reproduce every recording (SPEC §7).
 
     Each candidate runs every tried controller for only ``header`` steps: nothing later
-    enters the rolling mean metric.
+    enters the rolling mean metric. ``[estimation] optimizer`` picks the search, each with
+    the same evaluation budget: ``ga`` (the paper: random genomes plus one copy of the
+    previous best), ``ga_carry`` (the paper's GA starting from the previous pass's whole
+    final population) or ``cmaes`` (`eea.cmaes_search`, from the previous best).
 
     Args:
         config: the configuration.
@@ -253,6 +258,7 @@ def estimate(
         rng: the phase's generator.
         seed_genome: (17,) the previous pass's best, placed once in the initial population.
         report: called with (generation, best fitness) after each generation.
+        carried: (pop, 17) the previous pass's final population (``ga_carry``), or None.
 
     Returns:
         The best estimation genome (17,) and its rolling mean fitness.
@@ -262,9 +268,6 @@ def estimate(
     controllers = np.stack([r.controller for r in recordings])  # (c, 68)
     actual = np.stack([r.sensors[: est.header] for r in recordings])  # (c, h, 8)
     c = len(recordings)
-    ga = GeneticAlgorithm(
-        config.ga, N_GENES, est.population, est.generations, rng, seeds=seed_genome
-    )
 
     def evaluate(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         k = len(genomes)
@@ -274,6 +277,31 @@ def estimate(
         fitness = rolling_mean_fitness(actual, observed, est.header, est.window)
         return fitness, result.unstable.reshape(k, c).any(axis=1)
 
+    if est.optimizer == "cmaes":
+        lam, generations = cmaes_budget(config.ga, est.population, est.generations)
+        genomes, fitness, evaluations, unstable = cmaes_search(
+            evaluate,
+            N_BODIES,
+            N_SENSORS,
+            est.max_lag,
+            lam,
+            generations,
+            est.population,
+            rng,
+            seed_genome,
+            report,
+        )
+        return SearchResult(
+            genomes[0].copy(),
+            float(fitness[0]),
+            evaluations,
+            evaluations * c,
+            unstable,
+            genomes,
+            fitness,
+        )
+    seeds = carried if est.optimizer == "ga_carry" and carried is not None else seed_genome
+    ga = GeneticAlgorithm(config.ga, N_GENES, est.population, est.generations, rng, seeds=seeds)
     return _search(ga, evaluate, c, report)
 
 
@@ -336,6 +364,8 @@ class CycleState:
         best_estimate: (17,) the last pass's best estimation genome, or None before pass 1.
         top_estimates: (m, 17) the last estimation's best distinct genomes (the first is
             ``best_estimate``), or None before pass 1.
+        estimation_population: (pop, 17) the last estimation's final population, best
+            first (``ga_carry`` starts from it), or None before pass 1.
         best_fitness: the best estimation fitness so far (for the stall criterion).
         stalled: passes since the estimation fitness last improved.
         finished: whether an early-stop criterion ended the cycle.
@@ -345,6 +375,7 @@ class CycleState:
     recordings: tuple[Recording, ...] = ()
     best_estimate: np.ndarray | None = None
     top_estimates: np.ndarray | None = None
+    estimation_population: np.ndarray | None = None
     best_fitness: float = -np.inf
     stalled: int = 0
     finished: bool = False
@@ -362,6 +393,7 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
         recordings=(*state.recordings, record.recording),
         best_estimate=record.estimation.genome,
         top_estimates=record.top_estimates,
+        estimation_population=record.estimation.population,
         best_fitness=max(state.best_fitness, fitness),
         stalled=stalled,
         finished=transferred or (stall > 0 and stalled >= stall),
@@ -447,6 +479,7 @@ def run_cycle(
             pass_rng(seed, p, ESTIMATION),
             state.best_estimate,
             reporter(p, "estimation", config.estimation.generations),
+            state.estimation_population,
         )
         increases, lags = space.decode(estimated.genome)
         record = PassRecord(

@@ -109,16 +109,18 @@ def read_checkpoint(out: Path) -> dict[str, Any]:
 def resume_state(out: Path, doc: dict[str, Any]) -> CycleState:
     """The cycle state a verified checkpoint describes (recordings left empty)."""
     done = int(doc["passes_done"])
-    best = top = None
+    best = top = population = None
     if done > 0:
         arrays = load_pass(out, done)
         best = np.asarray(arrays["estimate"])
         top = np.asarray(arrays.get("top_estimates", best[None]))
+        population = arrays.get("estimation_population")
     fitness = doc["best_fitness"]
     return CycleState(
         passes_done=done,
         best_estimate=best,
         top_estimates=top,
+        estimation_population=population,
         best_fitness=-math.inf if fitness is None else float(fitness),
         stalled=int(doc["stalled"]),
         finished=bool(doc["finished"]),

@@ -16,7 +16,7 @@ from typing import TextIO
 
 from eea import __version__
 from eea.algorithm import PassRecord, Progress
-from eea.config import Config, config_toml, load_config, to_dict
+from eea.config import OPTIMIZERS, Config, config_toml, load_config, to_dict
 from eea.errors import EeaError
 from eea.robot import SENSOR_NAMES, build_robot
 from eea.rollout import ENGINES, Engine, make_engine, quiet_mujoco_warnings
@@ -94,6 +94,17 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="leave out the sensitivity of each C_i (measured once, then cached per run)",
     )
+
+    p = sub.add_parser(
+        "estimate", help="re-run a pass's estimation offline on a run's recorded trials"
+    )
+    p.add_argument("dir", metavar="DIR", help="a run directory")
+    p.add_argument("--pass", dest="pass_index", type=int, help="the pass (default: the last)")
+    p.add_argument("--optimizer", choices=OPTIMIZERS, help="overrides [estimation] optimizer")
+    p.add_argument("--config", metavar="FILE", help="TOML laid over the run's configuration")
+    p.add_argument("--seed", type=int, help="seed of the search (default: the run's)")
+    p.add_argument("--threads", type=int, default=0, help="physics threads (0: every core)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
 
     p = sub.add_parser(
         "compare", help="two replications on the same seeds side by side (e.g. paper, robust)"
@@ -346,6 +357,23 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_estimate(args: argparse.Namespace) -> int:
+    """``eea estimate``: the estimation of one pass re-run on the run's recordings."""
+    from eea.offline import dumps, estimate_offline, format_estimate
+    from eea.runner import read_run
+
+    if args.seed is not None and not 0 <= args.seed < 2**63:
+        raise EeaError(f"--seed must be in [0, 2^63 - 1], got {args.seed}")
+    if args.threads < 0:
+        raise EeaError(f"--threads must be >= 0, got {args.threads}")
+    out = Path(args.dir)
+    _, meta, _ = read_run(out)
+    engine = _engine(meta["engine"], args.threads, f"this run's engine {meta['engine']!r}")
+    result = estimate_offline(out, engine, args.pass_index, args.config, args.optimizer, args.seed)
+    print(dumps(result) if args.json else format_estimate(result))
+    return 0
+
+
 def cmd_compare(args: argparse.Namespace) -> int:
     """``eea compare``: two replications side by side."""
     from eea.compare import compare
@@ -515,6 +543,7 @@ COMMANDS = {
     "target": cmd_target,
     "replicate": cmd_replicate,
     "report": cmd_report,
+    "estimate": cmd_estimate,
     "compare": cmd_compare,
     "sensitivity": cmd_sensitivity,
     "config": cmd_config,

@@ -90,6 +90,9 @@ class EstimationSettings:
         window: width of the rolling window (odd).
         max_mass_increase: largest mass increase a gene encodes (kg).
         max_lag: largest sensor lag a gene encodes (steps).
+        optimizer: the search: ``ga`` (the paper), ``ga_carry`` (the paper's GA from the
+            previous pass's whole final population) or ``cmaes`` (CMA-ES from the previous
+            estimate); the same evaluation budget each (SPEC §7).
     """
 
     population: int = 100
@@ -98,6 +101,7 @@ class EstimationSettings:
     window: int = 5
     max_mass_increase: float = 3.0
     max_lag: int = 20
+    optimizer: str = "ga"
 
     @property
     def space(self) -> EstimationSpace:
@@ -163,10 +167,12 @@ _SECTIONS: dict[str, type] = {
     "baselines": BaselineSettings,
 }
 
+OPTIMIZERS = ("ga", "ga_carry", "cmaes")
 _BIG = 10**9
 _CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
     "run": {"engine": ENGINES},
     "exploration": {"ensemble_source": SOURCES, "aggregate": AGGREGATES},
+    "estimation": {"optimizer": OPTIMIZERS},
 }
 # Allowed closed ranges [low, high]; an open end is marked by a strict flag.
 _RANGES: dict[str, dict[str, tuple[float, float, bool]]] = {

@@ -61,6 +61,7 @@ PASS_ARRAYS: dict[str, str] = {
     "sim_sensors": "(steps, 8) delivered sensors of C_i in its simulator",
     "sim_com": "(steps + 1, 3) centre of mass of C_i in its simulator",
     "top_estimates": "(m, 17) the estimation's best distinct genomes, best first",
+    "estimation_population": "(pop, 17) the estimation's final population, best first",
 }
 """Arrays of pass_NNN.npz."""
 
@@ -174,6 +175,7 @@ def pass_arrays(record: PassRecord) -> dict[str, np.ndarray]:
         "sim_sensors": record.sim.sensors[0],
         "sim_com": record.sim.com[0],
         "top_estimates": record.top_estimates,
+        "estimation_population": record.estimation.population,
     }
     if record.recording.com is not None:
         arrays["target_com"] = record.recording.com

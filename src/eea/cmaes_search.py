@@ -1,0 +1,101 @@
+"""CMA-ES for the estimation phase (``[estimation] optimizer = "cmaes"``, docs/spec.md §7).
+
+The paper's GA restarts all but one genome at random every pass and its nudge does
+nothing measurable, so its estimates stall; CMA-ES from a well-kept library (`cmaes`'s
+CMA-ES with margin, which handles the integer lag genes on their grid) searches the same
+genome space with the same evaluation budget, started from the previous pass's estimate.
+
+* genes in [-1, 1]; the 9 mass genes continuous, the 8 lag genes on the grid of their
+  ``max_lag + 1`` values (step 2 / max_lag), so each candidate decodes to whole lags;
+* population lambda = the GA's children per generation (50 at the defaults), generations
+  = budget / lambda, rounded, budget = the GA's evaluations per pass (1550): 31 x 50;
+* the mean starts at the previous estimate (the middle of the range in pass 1), the step
+  size at 0.3 (0.5 in pass 1): a third of the gene range around a known estimate;
+* the library's seed comes from the pass's generator, so runs are reproducible;
+* the "final population" (for the next pass and for the best distinct estimates) is the
+  best ``population`` genomes evaluated in the pass, best first.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from cmaes import CMAwM
+
+from eea.ga import GASettings, brood_sizes, evaluations_per_pass, rank
+
+STEP_SIZE = 0.3
+"""Initial step size around the previous estimate (gene units; the range is 2 wide)."""
+FIRST_STEP_SIZE = 0.5
+"""Initial step size in pass 1, from the middle of the range."""
+
+
+def cmaes_budget(settings: GASettings, population: int, generations: int) -> tuple[int, int]:
+    """CMA-ES's (population, generations) for the GA's evaluation budget per pass."""
+    _, children, _ = brood_sizes(settings, population)
+    lam = max(4, children)
+    budget = evaluations_per_pass(population, generations, settings)
+    return lam, max(1, round(budget / lam))
+
+
+def cmaes_search(
+    evaluate: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
+    n_continuous: int,
+    n_lags: int,
+    max_lag: int,
+    lam: int,
+    generations: int,
+    keep: int,
+    rng: np.random.Generator,
+    start: np.ndarray | None = None,
+    report: Callable[[int, float], None] = lambda g, f: None,
+) -> tuple[np.ndarray, np.ndarray, int, int]:
+    """Maximise ``evaluate`` over genomes in [-1, 1] with CMA-ES (integer lag genes).
+
+    Args:
+        evaluate: (k, n) genomes -> ((k,) fitness, (k,) unstable flags); higher is better.
+        n_continuous: leading continuous genes (the masses).
+        n_lags: trailing genes on the lag grid.
+        max_lag: the largest lag (the grid has max_lag + 1 points).
+        lam: genomes per generation.
+        generations: generations.
+        keep: how many of the best evaluated genomes to return.
+        rng: the pass's generator (seeds the library).
+        start: (n,) the mean to start from, or None for the middle of the range.
+        report: called with (generation, best fitness) after each generation.
+
+    Returns:
+        ``(genomes, fitness, evaluations, unstable)``: the best ``keep`` genomes evaluated,
+        (keep, n) best first, their fitness (keep,), evaluations spent and how many of them
+        were unstable.
+    """
+    n = n_continuous + n_lags
+    step = 2.0 / max_lag if max_lag > 0 else 0.0
+    steps = np.concatenate([np.zeros(n_continuous), np.full(n_lags, step)])
+    if start is None:
+        mean, sigma = np.zeros(n), FIRST_STEP_SIZE
+    else:
+        mean, sigma = np.clip(np.asarray(start, dtype=np.float64), -1.0, 1.0), STEP_SIZE
+    bounds = np.tile([-1.0, 1.0], (n, 1))
+    if max_lag == 0:  # a single lag value: nothing to search there
+        steps[n_continuous:] = 0.0
+    seed = int(rng.integers(0, 2**31 - 1))
+    optimizer = CMAwM(mean, sigma, bounds, steps, seed=seed, population_size=lam)
+    genomes, fitness = [], []
+    unstable = 0
+    for generation in range(1, generations + 1):
+        asked = [optimizer.ask() for _ in range(lam)]
+        x_eval = np.array([a[0] for a in asked])
+        f, bad = evaluate(np.clip(x_eval, -1.0, 1.0))
+        f = np.where(bad | ~np.isfinite(f), -np.inf, f)
+        unstable += int(bad.sum())
+        worst = np.min(f[np.isfinite(f)]) - 1.0 if np.isfinite(f).any() else -1.0
+        optimizer.tell([(a[1], -(v if np.isfinite(v) else worst)) for a, v in zip(asked, f)])
+        genomes.append(x_eval)
+        fitness.append(f)
+        best = float(np.max(np.concatenate(fitness)))
+        report(generation, best)
+    all_g, all_f = np.concatenate(genomes), np.concatenate(fitness)
+    order = rank(all_f)[:keep]
+    return np.clip(all_g[order], -1.0, 1.0), all_f[order], len(all_f), unstable

@@ -1,0 +1,179 @@
+"""``eea estimate RUN_DIR``: the estimation re-run offline on a run's recorded trials.
+
+The benchmark every estimation change is compared on: the same recordings (the run's
+ledger, no new target trial), the same budget, another optimizer or setting. With the
+run's own configuration, seed and engine it reproduces the run's estimate of that pass bit
+for bit: pass N's estimation draws from ``SeedSequence(seed, (N, 1))``, starts from pass
+N - 1's estimate (and, for ``ga_carry``, its final population) and sees trials 1..N.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from eea.algorithm import ESTIMATION, estimate, pass_rng
+from eea.config import Config, from_dict, read_toml, to_dict
+from eea.errors import ConfigError, RunDirError
+from eea.ledger import Ledger
+from eea.robot import build_robot
+from eea.rollout import Engine
+from eea.runner import read_run
+from eea.simparams import LAG_NAMES, MASS_NAMES
+from eea.store import load_pass, read_passes
+from eea.target import parse_target
+
+
+@dataclass(frozen=True)
+class OfflineEstimate:
+    """What an offline estimation found.
+
+    Attributes:
+        pass_index: the pass whose recordings (1..pass) were used.
+        optimizer: the search.
+        seed: the seed of its generator.
+        fitness: the best rolling mean fitness.
+        parameters: name (as in passes.csv) -> decoded value.
+        errors: name -> absolute error against truth.toml (empty without a truth).
+        mean_mass_error: mean absolute mass error (kg), or None without a truth.
+        evaluations: candidates evaluated.
+        seconds: wall time of the search.
+        genome: (17,) the best genome.
+    """
+
+    pass_index: int
+    optimizer: str
+    seed: int
+    fitness: float
+    parameters: dict[str, float]
+    errors: dict[str, float]
+    mean_mass_error: float | None
+    evaluations: int
+    seconds: float
+    genome: np.ndarray
+
+    def as_json(self) -> dict[str, Any]:
+        """JSON-ready: every attribute but the genome, which becomes a list."""
+        return {
+            "pass": self.pass_index,
+            "optimizer": self.optimizer,
+            "seed": self.seed,
+            "fitness": self.fitness,
+            "parameters": self.parameters,
+            "errors": self.errors,
+            "mean_mass_error": self.mean_mass_error,
+            "evaluations": self.evaluations,
+            "seconds": self.seconds,
+            "genome": [float(g) for g in self.genome],
+        }
+
+
+def offline_config(run_config: Config, config_path: str | None, optimizer: str | None) -> Config:
+    """The run's configuration with a file's sections and an optimizer laid over it."""
+    raw = to_dict(run_config)
+    if config_path is not None:
+        for section, values in read_toml(config_path, "config").items():
+            if not isinstance(values, dict):
+                raise ConfigError(f"config [{section}] must be a table, got {values!r}")
+            raw.setdefault(section, {}).update(values)
+    if optimizer is not None:
+        raw["estimation"]["optimizer"] = optimizer
+    return from_dict(raw)
+
+
+def estimate_offline(
+    out: Path,
+    engine: Engine,
+    pass_index: int | None = None,
+    config_path: str | None = None,
+    optimizer: str | None = None,
+    seed: int | None = None,
+) -> OfflineEstimate:
+    """Re-run pass ``pass_index``'s estimation of the run in ``out``.
+
+    Args:
+        out: the run directory.
+        engine: the engine (the run's own reproduces its estimate bit for bit).
+        pass_index: the pass (default: the last finished).
+        config_path: a TOML file laid over the run's configuration (e.g. [estimation]).
+        optimizer: overrides ``[estimation] optimizer``.
+        seed: the seed of the estimation's generator (default: the run's).
+
+    Raises:
+        RunDirError, ConfigError: for a directory, pass or configuration that cannot be used.
+    """
+    run_config, _, _ = read_run(out)
+    config = offline_config(run_config, config_path, optimizer)
+    done = len(read_passes(out))
+    p = done if pass_index is None else pass_index
+    if not 1 <= p <= done:
+        raise RunDirError(f"--pass must be in [1, {done}] (the run's finished passes), got {p}")
+    ledger = Ledger(out)
+    recordings = [ledger.read(i)[0] for i in range(1, p + 1)]
+    header = config.estimation.header
+    if any(len(r.sensors) < header for r in recordings):
+        raise ConfigError(f"config [estimation] header {header} is longer than the recordings")
+    previous = load_pass(out, p - 1) if p > 1 else {}
+    robot = build_robot(config.robot)
+    s = run_config.run.seed if seed is None else seed
+    started = time.perf_counter()
+    result = estimate(
+        config,
+        robot,
+        engine,
+        recordings,
+        pass_rng(s, p, ESTIMATION),
+        previous.get("estimate"),
+        carried=previous.get("estimation_population"),
+    )
+    seconds = time.perf_counter() - started
+    increases, lags = config.estimation.space.decode(result.genome)
+    parameters = {n: float(v) for n, v in zip(MASS_NAMES, increases[0])}
+    parameters.update({n: int(v) for n, v in zip(LAG_NAMES, lags[0])})
+    errors: dict[str, float] = {}
+    mean_mass_error = None
+    if (out / "truth.toml").exists():
+        truth = parse_target(read_toml(out / "truth.toml", "target"), "truth.toml", 10**6)
+        true_inc = truth.masses - robot.default_masses
+        errors = {n: abs(parameters[n] - float(t)) for n, t in zip(MASS_NAMES, true_inc)}
+        errors.update({n: abs(parameters[n] - int(t)) for n, t in zip(LAG_NAMES, truth.lags)})
+        mean_mass_error = float(np.mean([errors[n] for n in MASS_NAMES]))
+    return OfflineEstimate(
+        pass_index=p,
+        optimizer=config.estimation.optimizer,
+        seed=s,
+        fitness=result.fitness,
+        parameters=parameters,
+        errors=errors,
+        mean_mass_error=mean_mass_error,
+        evaluations=result.evaluations,
+        seconds=seconds,
+        genome=result.genome,
+    )
+
+
+def format_estimate(e: OfflineEstimate) -> str:
+    """A human-readable account of an offline estimate."""
+    lines = [
+        f"pass {e.pass_index} ({e.pass_index} recordings), optimizer {e.optimizer}, seed "
+        f"{e.seed}: fitness {e.fitness:.6f}, {e.evaluations} evaluations, {e.seconds:.1f} s",
+        f"{'parameter':<18} {'estimate':>9} {'error':>8}",
+    ]
+    for name, value in e.parameters.items():
+        err = f"{e.errors[name]:8.3f}" if name in e.errors else f"{'n/a':>8}"
+        val = f"{value:9.3f}" if isinstance(value, float) else f"{value:9d}"
+        lines.append(f"{name:<18} {val} {err}")
+    if e.mean_mass_error is not None:
+        lags = np.mean([e.errors[n] for n in LAG_NAMES])
+        lines.append(f"mean mass error {e.mean_mass_error:.3f} kg, mean lag error {lags:.2f} steps")
+    return "\n".join(lines)
+
+
+def dumps(e: OfflineEstimate) -> str:
+    """The estimate as one JSON object."""
+    return json.dumps(e.as_json(), indent=1)

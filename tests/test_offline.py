@@ -1,0 +1,125 @@
+"""The offline estimation benchmark and the optimizers beyond the paper's GA."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from eea.cli import main
+from eea.cmaes_search import cmaes_budget
+from eea.config import Config
+from eea.ga import evaluations_per_pass
+from eea.store import load_pass, read_passes
+
+TINY = (
+    "[run]\npasses = 3\nseed = 3\nthreads = 1\n[exploration]\npopulation = 12\n"
+    "generations = 3\nsteps = 80\n[estimation]\npopulation = 12\ngenerations = 4\n"
+)
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    root = tmp_path_factory.mktemp("offline")
+    (root / "c.toml").write_text(TINY)
+    out = root / "run"
+    assert main(["run", "--out", str(out), "--config", str(root / "c.toml"), "--quiet"]) == 0
+    return out
+
+
+def offline(capsys, *args: str) -> dict:
+    assert main(["estimate", *args, "--json", "--threads", "1"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+@pytest.mark.parametrize("p", [1, 2, 3])
+def test_estimate_reproduces_the_runs_own_estimate_bit_for_bit(run, capsys, p):
+    doc = offline(capsys, str(run), "--pass", str(p))
+    row = read_passes(run)[p - 1]
+    assert doc["fitness"] == row["estimation_fitness"]
+    assert np.array_equal(doc["genome"], load_pass(run, p)["estimate"])
+    for name, value in doc["parameters"].items():
+        assert value == row[name]
+    assert doc["evaluations"] == row["estimation_evaluations"]
+    truth_keys = {f"mass_increase_{b}" for b in range(1, 10)} | {f"lag_{j}" for j in range(1, 9)}
+    assert set(doc["errors"]) == truth_keys  # the run has a truth.toml
+    assert doc["mean_mass_error"] == pytest.approx(
+        np.mean([doc["errors"][f"mass_increase_{b}"] for b in range(1, 10)])
+    )
+
+
+@pytest.mark.parametrize("optimizer", ["ga_carry", "cmaes"])
+def test_other_optimizers_are_deterministic_and_spend_the_budget(run, capsys, optimizer):
+    a = offline(capsys, str(run), "--optimizer", optimizer, "--seed", "9")
+    b = offline(capsys, str(run), "--optimizer", optimizer, "--seed", "9")
+    c = offline(capsys, str(run), "--optimizer", optimizer, "--seed", "10")
+    assert a["genome"] == b["genome"] and a["fitness"] == b["fitness"]
+    assert a["genome"] != c["genome"]
+    budget = evaluations_per_pass(12, 4, Config().ga)  # the GA's: 12 + 3 x 6 = 30
+    assert a["evaluations"] == budget
+    assert a["optimizer"] == optimizer
+    assert all(isinstance(a["parameters"][f"lag_{j}"], int) for j in range(1, 9))
+
+
+def test_cmaes_budget_matches_the_gas_at_the_papers_settings():
+    lam, generations = cmaes_budget(Config().ga, 100, 30)
+    assert (lam, generations) == (50, 31) and lam * generations == 1550
+
+
+def test_cmaes_finds_a_known_optimum_on_the_lag_grid():
+    from eea.cmaes_search import cmaes_search
+
+    target = np.concatenate([np.full(3, 0.37), np.array([-0.4, 0.8])])  # lags on the grid
+
+    def evaluate(g):
+        return -np.abs(g - target).sum(axis=1), np.zeros(len(g), bool)
+
+    genomes, fitness, evaluations, _ = cmaes_search(
+        evaluate, 3, 2, 20, 12, 60, 5, np.random.default_rng(0)
+    )
+    assert evaluations == 720 and genomes.shape == (5, 5)
+    assert np.allclose(genomes[0], target, atol=1e-2)
+    assert fitness[0] == max(fitness)
+
+
+def test_estimate_refuses_bad_input_in_one_line(run, capsys, tmp_path):
+    for args, message in (
+        (["--pass", "9"], "--pass must be in [1, 3]"),
+        (["--seed", "-1"], "--seed must be in"),
+    ):
+        assert main(["estimate", str(run), *args]) == 2
+        err = capsys.readouterr().err
+        assert message in err and len(err.strip().splitlines()) == 1
+    with pytest.raises(SystemExit) as stop:  # argparse: an optimizer that does not exist
+        main(["estimate", str(run), "--optimizer", "sgd"])
+    assert stop.value.code == 2 and "invalid choice" in capsys.readouterr().err
+    assert main(["estimate", str(tmp_path / "missing")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+
+
+def test_bad_optimizer_in_a_config_is_one_line():
+    from eea.config import from_dict
+    from eea.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="optimizer must be one of ga, ga_carry, cmaes"):
+        from_dict({"estimation": {"optimizer": "sgd"}})
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("optimizer", ["ga_carry", "cmaes"])
+def test_a_resumed_run_carries_the_population_as_an_uninterrupted_one(tmp_path, optimizer):
+    import signal
+
+    from tests.helpers import eea
+
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(TINY.replace("generations = 4", f'generations = 4\noptimizer = "{optimizer}"'))
+    whole, cut = tmp_path / "whole", tmp_path / "cut"
+    assert main(["run", "--out", str(whole), "--config", str(cfg), "--quiet"]) == 0
+    killed = eea(
+        "run", "--out", str(cut), "--config", str(cfg), "--quiet", env={"EEA_FAULT": "written:2"}
+    )
+    assert killed.returncode == -signal.SIGKILL
+    assert eea("resume", str(cut), "--quiet").returncode == 0
+    assert (cut / "passes.csv").read_bytes() == (whole / "passes.csv").read_bytes()
