@@ -27,6 +27,7 @@ from eea.robot import N_BODIES, N_SENSORS, Robot
 from eea.rollout import Engine, RolloutResult
 from eea.simparams import N_GENES, SimParams
 from eea.target import Recording, Target
+from eea.trial_choice import disagreement, pick
 
 EXPLORATION, ESTIMATION, ENSEMBLE, PREDICTION = 0, 1, 2, 3
 TOP_ESTIMATES = 10
@@ -311,7 +312,8 @@ class PassRecord:
 
     Attributes:
         index: the pass, from 1.
-        controller: (68,) C_i, the best controller of this pass's exploration.
+        controller: (68,) C_i, the controller tried on the target (the exploration's best
+            unless ``[exploration] trial_choice`` says otherwise).
         exploration: that search's outcome (fitness: simulated distance in the GA).
         simulator: the simulator the exploration used (batch 1).
         sim: the rollout of C_i in that simulator (its "simulated twin").
@@ -324,6 +326,8 @@ class PassRecord:
             draw of K members (m); the simulated distance when K = 1.
         predicted_sd: their SD (m); 0 when K = 1.
         top_estimates: (m, 17) the estimation's best distinct genomes, best first.
+        trial_rank: the rank of C_i in the exploration's final population (0: the best;
+            other trial choices may try another, `eea.trial_choice`).
     """
 
     index: int
@@ -339,6 +343,7 @@ class PassRecord:
     predicted_distance: float
     predicted_sd: float
     top_estimates: np.ndarray
+    trial_rank: int = 0
 
     @property
     def sim_distance(self) -> float:
@@ -398,6 +403,38 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
         stalled=stalled,
         finished=transferred or (stall > 0 and stalled >= stall),
     )
+
+
+def choose_trial(
+    config: Config,
+    robot: Robot,
+    engine: Engine,
+    explored: SearchResult,
+    candidates: SimParams | None,
+) -> int:
+    """The rank, in the exploration's final population, of the controller to try.
+
+    Args:
+        config: the configuration (``[exploration] trial_choice``).
+        robot: the robot.
+        engine: the engine.
+        explored: the exploration's outcome (population best first).
+        candidates: the last estimation's best distinct simulators, or None in pass 1.
+
+    Returns:
+        0 for the best (always with ``best``, and before the first estimation).
+    """
+    exp = config.exploration
+    if exp.trial_choice == "best" or candidates is None:
+        return 0
+    models = SimParams(
+        candidates.masses[: exp.disagreement_models], candidates.lags[: exp.disagreement_models]
+    )
+    n, k, h = len(explored.population), len(models), config.estimation.header
+    result = engine.rollout(robot, models.tile(n), np.repeat(explored.population, k, 0), h)
+    series = result.sensors.reshape(n, k, h, -1)
+    spread = np.where(result.unstable.reshape(n, k).any(axis=1), -np.inf, disagreement(series))
+    return pick(exp.trial_choice, explored.population_fitness, spread)
 
 
 def _members(
@@ -464,13 +501,15 @@ def run_cycle(
             reporter(p, "exploration", config.exploration.generations),
             _members(spec, simulator, candidates, pass_rng(seed, p, ENSEMBLE)),
         )
-        twin = engine.rollout(robot, simulator, explored.genome[None], config.exploration.steps)
+        rank = choose_trial(config, robot, engine, explored, candidates)
+        controller = explored.population[rank]
+        twin = engine.rollout(robot, simulator, controller[None], config.exploration.steps)
         if spec.size == 1:
             predicted = float(forward_distance(twin.com[0])), 0.0
         else:
             draw = member_source(spec, simulator, candidates, pass_rng(seed, p, PREDICTION))
-            predicted = predict(config, robot, engine, explored.genome, draw)
-        recording = target.trial(explored.genome, config.exploration.steps)
+            predicted = predict(config, robot, engine, controller, draw)
+        recording = target.trial(controller, config.exploration.steps)
         estimated = estimate(
             config,
             robot,
@@ -484,7 +523,7 @@ def run_cycle(
         increases, lags = space.decode(estimated.genome)
         record = PassRecord(
             index=p,
-            controller=explored.genome,
+            controller=controller,
             exploration=explored,
             simulator=simulator,
             sim=twin,
@@ -496,6 +535,7 @@ def run_cycle(
             predicted_distance=predicted[0],
             predicted_sd=predicted[1],
             top_estimates=top_estimates(config, estimated),
+            trial_rank=rank,
         )
         state = _next_state(config, state, record)
         yield record, state

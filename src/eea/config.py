@@ -21,6 +21,7 @@ from eea.ga import GASettings, brood_sizes
 from eea.robot import MAX_MASS, RobotSpec
 from eea.rollout import ENGINES
 from eea.simparams import EstimationSpace
+from eea.trial_choice import RULES as TRIAL_RULES
 
 
 @dataclass(frozen=True)
@@ -65,6 +66,11 @@ class ExplorationSettings:
             ``cvar``.
         aggregate_weight: w in mean - w * SD.
         cvar_fraction: share of the worst members that ``cvar`` averages.
+        trial_choice: which controller of the final population is tried on the target:
+            ``best`` (the paper), ``disagreement`` or ``best_informative``
+            (`eea.trial_choice`).
+        disagreement_models: K, the best distinct estimation models whose predictions of
+            the first ``header`` steps are compared.
     """
 
     population: int = 100
@@ -77,6 +83,8 @@ class ExplorationSettings:
     aggregate: str = "mean"
     aggregate_weight: float = 1.0
     cvar_fraction: float = 0.5
+    trial_choice: str = "best"
+    disagreement_models: int = 5
 
 
 @dataclass(frozen=True)
@@ -171,7 +179,11 @@ OPTIMIZERS = ("ga", "ga_carry", "cmaes")
 _BIG = 10**9
 _CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
     "run": {"engine": ENGINES},
-    "exploration": {"ensemble_source": SOURCES, "aggregate": AGGREGATES},
+    "exploration": {
+        "ensemble_source": SOURCES,
+        "aggregate": AGGREGATES,
+        "trial_choice": TRIAL_RULES,
+    },
     "estimation": {"optimizer": OPTIMIZERS},
 }
 # Allowed closed ranges [low, high]; an open end is marked by a strict flag.
@@ -193,6 +205,7 @@ _RANGES: dict[str, dict[str, tuple[float, float, bool]]] = {
         "ensemble_lag_jitter": (0, 100_000, False),
         "aggregate_weight": (0, 1000, False),
         "cvar_fraction": (0, 1, True),
+        "disagreement_models": (2, 10_000, False),
     },
     "estimation": {
         "population": (2, 1_000_000, False),

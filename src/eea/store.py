@@ -38,6 +38,7 @@ PASS_COLUMNS: tuple[str, ...] = (
     "target_distance",
     "predicted_distance",
     "predicted_sd",
+    "trial_rank",
     "estimation_fitness",
     "unstable_exploration",
     "unstable_estimation",
@@ -153,6 +154,7 @@ def pass_row(record: PassRecord) -> dict[str, object]:
         "target_distance": record.target_distance,
         "predicted_distance": record.predicted_distance,
         "predicted_sd": record.predicted_sd,
+        "trial_rank": record.trial_rank,
         "estimation_fitness": est.fitness,
         "unstable_exploration": exp.unstable,
         "unstable_estimation": est.unstable,
@@ -186,11 +188,13 @@ def _format(value: object) -> str:
     return repr(value) if isinstance(value, float) else str(value)
 
 
-def write_passes_csv(out: Path, lines: list[list[str]]) -> None:
-    """Replace passes.csv with these formatted rows."""
+def write_passes_csv(
+    out: Path, lines: list[list[str]], columns: tuple[str, ...] = PASS_COLUMNS
+) -> None:
+    """Replace passes.csv with these formatted rows under these columns."""
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(PASS_COLUMNS)
+    writer.writerow(columns)
     writer.writerows(lines)
     atomic_write(out / "passes.csv", buf.getvalue().encode())
 
@@ -229,17 +233,21 @@ class RunWriter:
     Args:
         out: a directory from `prepare_run_dir`.
         passes_done: passes already in its passes.csv (a resumed run keeps those rows
-            exactly as written).
+            exactly as written, and the columns it was started with: a run begun by an
+            earlier eea, before some column existed, goes on without that column).
     """
 
     def __init__(self, out: Path, passes_done: int = 0) -> None:
         self.out = out
         self.lines: list[list[str]] = []
+        self.columns: tuple[str, ...] = PASS_COLUMNS
         if passes_done:
             with open(out / "passes.csv", newline="") as fh:
                 rows = list(csv.reader(fh))
-            if tuple(rows[0]) != PASS_COLUMNS or len(rows) < passes_done + 1:
+            known = bool(rows) and set(rows[0]) <= set(PASS_COLUMNS)
+            if not known or len(rows) < passes_done + 1:
                 raise RunDirError(f"{str(out / 'passes.csv')!r} does not match this eea")
+            self.columns = tuple(rows[0])
             self.lines = rows[1 : passes_done + 1]
 
     def write_text(self, name: str, text: str) -> None:
@@ -254,5 +262,5 @@ class RunWriter:
         """Store one finished pass: its arrays first, then its passes.csv row."""
         write_pass_npz(self.out, record.index, pass_arrays(record))
         row = pass_row(record)
-        self.lines = self.lines[: record.index - 1] + [[_format(row[c]) for c in PASS_COLUMNS]]
-        write_passes_csv(self.out, self.lines)
+        self.lines = self.lines[: record.index - 1] + [[_format(row[c]) for c in self.columns]]
+        write_passes_csv(self.out, self.lines, self.columns)
