@@ -28,6 +28,7 @@ from eea.rollout import Engine, RolloutResult
 from eea.simparams import N_GENES, SimParams
 from eea.target import Recording, Target
 from eea.trial_choice import disagreement, pick
+from eea.uncertainty import parameter_spreads
 
 EXPLORATION, ESTIMATION, ENSEMBLE, PREDICTION = 0, 1, 2, 3
 TOP_ESTIMATES = 10
@@ -233,6 +234,51 @@ def predict(
     return float(d.mean()), float(d.std())
 
 
+def estimation_fitness(
+    config: Config, robot: Robot, engine: Engine, recordings: list[Recording]
+) -> Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]:
+    """The estimation's fitness: (k, 17) genomes -> ((k,) fitness, (k,) unstable).
+
+    Each candidate runs every tried controller for ``header`` steps in one batched call,
+    and its delivered sensors are scored against the recordings by the rolling mean
+    metric (SPEC §7).
+    """
+    est = config.estimation
+    space = est.space
+    controllers = np.stack([r.controller for r in recordings])  # (c, 68)
+    actual = np.stack([r.sensors[: est.header] for r in recordings])  # (c, h, 8)
+    c = len(recordings)
+
+    def evaluate(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        k = len(genomes)
+        params = space.simulators(robot, genomes).repeat(c)  # candidate-major: (k * c)
+        result = engine.rollout(robot, params, np.tile(controllers, (k, 1)), est.header)
+        observed = result.sensors.reshape(k, c, est.header, -1)
+        fitness = rolling_mean_fitness(actual, observed, est.header, est.window)
+        return fitness, result.unstable.reshape(k, c).any(axis=1)
+
+    return evaluate
+
+
+def estimate_spreads(
+    config: Config,
+    robot: Robot,
+    engine: Engine,
+    recordings: list[Recording],
+    genome: np.ndarray,
+) -> tuple[np.ndarray, int]:
+    """Each parameter's spread around an estimate (`eea.uncertainty`): (17,), evaluations."""
+    est = config.estimation
+    return parameter_spreads(
+        estimation_fitness(config, robot, engine, recordings),
+        genome,
+        N_BODIES,
+        est.max_mass_increase,
+        est.max_lag,
+        est.uncertainty_tolerance,
+    )
+
+
 def estimate(
     config: Config,
     robot: Robot,
@@ -265,19 +311,8 @@ def estimate(
         The best estimation genome (17,) and its rolling mean fitness.
     """
     est = config.estimation
-    space = est.space
-    controllers = np.stack([r.controller for r in recordings])  # (c, 68)
-    actual = np.stack([r.sensors[: est.header] for r in recordings])  # (c, h, 8)
     c = len(recordings)
-
-    def evaluate(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        k = len(genomes)
-        params = space.simulators(robot, genomes).repeat(c)  # candidate-major: (k * c)
-        result = engine.rollout(robot, params, np.tile(controllers, (k, 1)), est.header)
-        observed = result.sensors.reshape(k, c, est.header, -1)
-        fitness = rolling_mean_fitness(actual, observed, est.header, est.window)
-        return fitness, result.unstable.reshape(k, c).any(axis=1)
-
+    evaluate = estimation_fitness(config, robot, engine, recordings)
     if est.optimizer == "cmaes":
         lam, generations = cmaes_budget(config.ga, est.population, est.generations)
         genomes, fitness, evaluations, unstable = cmaes_search(
@@ -328,6 +363,9 @@ class PassRecord:
         top_estimates: (m, 17) the estimation's best distinct genomes, best first.
         trial_rank: the rank of C_i in the exploration's final population (0: the best;
             other trial choices may try another, `eea.trial_choice`).
+        spreads: (17,) each parameter's spread around the estimate (kg, steps), from a
+            profile of the estimation fitness (`eea.uncertainty`).
+        spread_evaluations: candidates that profile evaluated.
     """
 
     index: int
@@ -344,6 +382,8 @@ class PassRecord:
     predicted_sd: float
     top_estimates: np.ndarray
     trial_rank: int = 0
+    spreads: np.ndarray | None = None
+    spread_evaluations: int = 0
 
     @property
     def sim_distance(self) -> float:
@@ -521,6 +561,9 @@ def run_cycle(
             state.estimation_population,
         )
         increases, lags = space.decode(estimated.genome)
+        spreads, spread_evaluations = estimate_spreads(
+            config, robot, engine, [*state.recordings, recording], estimated.genome
+        )
         record = PassRecord(
             index=p,
             controller=controller,
@@ -536,6 +579,8 @@ def run_cycle(
             predicted_sd=predicted[1],
             top_estimates=top_estimates(config, estimated),
             trial_rank=rank,
+            spreads=spreads,
+            spread_evaluations=spread_evaluations,
         )
         state = _next_state(config, state, record)
         yield record, state

@@ -81,6 +81,7 @@ def _common(a: Replication, b: Replication) -> tuple[Replication, Replication]:
         }
         arrays["predicted"] = rep.predicted[idx][:, :passes]
         arrays["predicted_sd"] = rep.predicted_sd[idx][:, :passes]
+        arrays["spreads"] = None if rep.spreads is None else rep.spreads[idx][:, :passes]
         return Replication(
             dirs=[rep.dirs[i] for i in idx],
             true_increases=rep.true_increases,

@@ -101,6 +101,9 @@ class EstimationSettings:
         optimizer: the search: ``ga`` (the paper), ``ga_carry`` (the paper's GA from the
             previous pass's whole final population) or ``cmaes`` (CMA-ES from the previous
             estimate); the same evaluation budget each (SPEC §7).
+        uncertainty_tolerance: how far below the best fitness a parameter value still
+            counts as consistent with the recordings, for each parameter's spread
+            (`eea.uncertainty`).
     """
 
     population: int = 100
@@ -110,6 +113,7 @@ class EstimationSettings:
     max_mass_increase: float = 3.0
     max_lag: int = 20
     optimizer: str = "ga"
+    uncertainty_tolerance: float = 1e-4
 
     @property
     def space(self) -> EstimationSpace:
@@ -214,6 +218,7 @@ _RANGES: dict[str, dict[str, tuple[float, float, bool]]] = {
         "window": (1, 10_000_000, False),
         "max_mass_increase": (0, 1000, True),
         "max_lag": (0, 100_000, False),
+        "uncertainty_tolerance": (0, 1, False),
     },
     "ga": {
         "survivor_fraction": (0, 1, True),

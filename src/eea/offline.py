@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from eea.algorithm import ESTIMATION, estimate, pass_rng
+from eea.algorithm import ESTIMATION, estimate, estimate_spreads, pass_rng
 from eea.config import Config, from_dict, read_toml, to_dict
 from eea.errors import ConfigError, RunDirError
 from eea.ledger import Ledger
@@ -40,6 +40,7 @@ class OfflineEstimate:
         fitness: the best rolling mean fitness.
         parameters: name (as in passes.csv) -> decoded value.
         errors: name -> absolute error against truth.toml (empty without a truth).
+        spreads: name -> the parameter's spread around the estimate (`eea.uncertainty`).
         mean_mass_error: mean absolute mass error (kg), or None without a truth.
         evaluations: candidates evaluated.
         seconds: wall time of the search.
@@ -52,6 +53,7 @@ class OfflineEstimate:
     fitness: float
     parameters: dict[str, float]
     errors: dict[str, float]
+    spreads: dict[str, float]
     mean_mass_error: float | None
     evaluations: int
     seconds: float
@@ -66,6 +68,7 @@ class OfflineEstimate:
             "fitness": self.fitness,
             "parameters": self.parameters,
             "errors": self.errors,
+            "spreads": self.spreads,
             "mean_mass_error": self.mean_mass_error,
             "evaluations": self.evaluations,
             "seconds": self.seconds,
@@ -132,6 +135,8 @@ def estimate_offline(
         carried=previous.get("estimation_population"),
     )
     seconds = time.perf_counter() - started
+    sd, _ = estimate_spreads(config, robot, engine, recordings, result.genome)
+    spreads = {n: float(v) for n, v in zip((*MASS_NAMES, *LAG_NAMES), sd)}
     increases, lags = config.estimation.space.decode(result.genome)
     parameters = {n: float(v) for n, v in zip(MASS_NAMES, increases[0])}
     parameters.update({n: int(v) for n, v in zip(LAG_NAMES, lags[0])})
@@ -150,6 +155,7 @@ def estimate_offline(
         fitness=result.fitness,
         parameters=parameters,
         errors=errors,
+        spreads=spreads,
         mean_mass_error=mean_mass_error,
         evaluations=result.evaluations,
         seconds=seconds,
@@ -162,12 +168,12 @@ def format_estimate(e: OfflineEstimate) -> str:
     lines = [
         f"pass {e.pass_index} ({e.pass_index} recordings), optimizer {e.optimizer}, seed "
         f"{e.seed}: fitness {e.fitness:.6f}, {e.evaluations} evaluations, {e.seconds:.1f} s",
-        f"{'parameter':<18} {'estimate':>9} {'error':>8}",
+        f"{'parameter':<18} {'estimate':>9} {'spread':>8} {'error':>8}",
     ]
     for name, value in e.parameters.items():
         err = f"{e.errors[name]:8.3f}" if name in e.errors else f"{'n/a':>8}"
         val = f"{value:9.3f}" if isinstance(value, float) else f"{value:9d}"
-        lines.append(f"{name:<18} {val} {err}")
+        lines.append(f"{name:<18} {val} {e.spreads[name]:8.3f} {err}")
     if e.mean_mass_error is not None:
         lags = np.mean([e.errors[n] for n in LAG_NAMES])
         lines.append(f"mean mass error {e.mean_mass_error:.3f} kg, mean lag error {lags:.2f} steps")

@@ -19,12 +19,22 @@ LIGHT, DARK = "#bbbbbb", "#555555"
 
 
 def _panel(
-    ax: Axes, x: np.ndarray, series: np.ndarray, truth: float | None, title: str, top: float
+    ax: Axes,
+    x: np.ndarray,
+    series: np.ndarray,
+    truth: float | None,
+    title: str,
+    top: float,
+    spread: np.ndarray | None = None,
 ) -> None:
     """One unknown: every run's estimate (runs, passes) per pass, the truth circled.
 
-    The y axis spans the whole range [0, top] that the estimation searches.
+    The y axis spans the whole range [0, top] that the estimation searches; ``spread``
+    (runs, passes) draws each run's estimate +- its spread as a faint band.
     """
+    if spread is not None:
+        for run, sd in zip(series, spread):
+            ax.fill_between(x, run - sd, run + sd, color="C0", alpha=0.08, lw=0)
     ax.plot(x, series.T, color=DARK, alpha=0.5, lw=0.8)
     if truth is not None:
         ax.axhline(truth, color="C3", ls="--", lw=1)
@@ -40,6 +50,7 @@ def figure4(
     true_lags: np.ndarray | None,
     path: Path,
     ranges: tuple[float, float] = (3.0, 20.0),
+    spreads: np.ndarray | None = None,
 ) -> None:
     """Every run's best estimate per pass, for each of the 17 unknowns, truth marked.
 
@@ -50,6 +61,8 @@ def figure4(
         true_lags: (8,) true lags, or None.
         path: where to write the PNG.
         ranges: the largest mass increase and lag the estimation can encode.
+        spreads: (runs, passes, 17) each estimate's spread (`eea.uncertainty`), drawn as
+            bands, or None.
     """
     runs, passes, _ = increases.shape
     x = np.arange(1, passes + 1)
@@ -57,10 +70,14 @@ def figure4(
     axes = fig.subplots(2, 9, sharex=True)
     for b in range(9):
         truth = None if true_inc is None else float(true_inc[b])
-        _panel(axes[0, b], x, increases[:, :, b], truth, f"body {b + 1}: mass +kg", ranges[0])
+        sd = None if spreads is None else spreads[:, :, b]
+        _panel(axes[0, b], x, increases[:, :, b], truth, f"body {b + 1}: mass +kg", ranges[0], sd)
     for j in range(8):
         truth = None if true_lags is None else float(true_lags[j])
-        _panel(axes[1, j], x, lags[:, :, j], truth, f"{SENSOR_NAMES[j]}: lag (steps)", ranges[1])
+        sd = None if spreads is None else spreads[:, :, 9 + j]
+        _panel(
+            axes[1, j], x, lags[:, :, j], truth, f"{SENSOR_NAMES[j]}: lag (steps)", ranges[1], sd
+        )
         axes[1, j].set_xlabel("pass")
     axes[1, 8].axis("off")
     fig.suptitle(f"Figure 4: best estimate per pass, {runs} runs (lines); truth dashed")

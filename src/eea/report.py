@@ -51,6 +51,8 @@ class Replication:
         predicted: (runs, passes) the exploration ensemble's predicted distance of C_i
             (the simulated distance without an ensemble, and in runs from before it).
         predicted_sd: (runs, passes) the prediction's SD (0 without an ensemble).
+        spreads: (runs, passes, 17) each estimate's spread, or None for runs made before
+            eea recorded it.
         true_increases: (9,) the truth, or None for a target without one (a real robot).
         true_lags: (8,) the truth, or None.
         baselines: per run, its baselines.json (or None).
@@ -67,6 +69,7 @@ class Replication:
     fitness: np.ndarray
     predicted: np.ndarray
     predicted_sd: np.ndarray
+    spreads: np.ndarray | None
     true_increases: np.ndarray | None
     true_lags: np.ndarray | None
     baselines: list[dict | None]
@@ -126,6 +129,11 @@ def load_replication(path: Path) -> Replication:
         fitness=col("estimation_fitness"),
         predicted=col("predicted_distance", "sim_distance"),
         predicted_sd=col("predicted_sd", "pass"),
+        spreads=(
+            np.stack([col(f"{n}_sd") for n in (*MASS_NAMES, *LAG_NAMES)], axis=2)
+            if all(f"{n}_sd" in r[0] for r in rows for n in (*MASS_NAMES, *LAG_NAMES))
+            else None
+        ),
         true_increases=None if truth is None else truth.masses - config.robot.default_masses,
         true_lags=None if truth is None else truth.lags,
         baselines=baselines,
@@ -328,6 +336,7 @@ def write_report(path: Path, title: str = "eea report", engine: Engine | None = 
         rep.true_lags,
         path / "figure4.png",
         (est.max_mass_increase, float(est.max_lag)),
+        rep.spreads,
     )
     first_pass, last_pass = load_pass(rep.dirs[0], 1), load_pass(rep.dirs[0], passes)
     plots.figure5(first_pass, last_pass, (1, passes), path / "figure5.png")
@@ -403,7 +412,8 @@ def write_report(path: Path, title: str = "eea report", engine: Engine | None = 
         "![Figure 4](figure4.png)",
         "",
         "Figure 4: each run's best estimate of the 9 mass increases and 8 lags after each pass;"
-        " the truth dashed, circled.",
+        " the truth dashed, circled; bands: each estimate +- its spread (the values the"
+        " recordings cannot tell from it, `eea.uncertainty`).",
         "",
         f"![Figure 5](figure5.png)\n\nFigure 5: run `{rep.dirs[0].name}`, centre of mass"
         f" (forward against height) of C_1 and C_{passes} in simulation (thin) and on the"

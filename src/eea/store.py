@@ -44,11 +44,16 @@ PASS_COLUMNS: tuple[str, ...] = (
     "unstable_estimation",
     *MASS_NAMES,
     *LAG_NAMES,
+    "spread_evaluations",
+    *(f"{n}_sd" for n in MASS_NAMES),
+    *(f"{n}_sd" for n in LAG_NAMES),
 )
 """Columns of passes.csv. ``sim_evaluations`` counts the genomes evaluated in simulation
 during the pass (both phases); the estimate columns hold the decoded best estimate after
 the pass. ``predicted_distance`` and ``predicted_sd`` are the exploration ensemble's mean
-and SD of C_i's distance (``sim_distance`` and 0 without an ensemble)."""
+and SD of C_i's distance (``sim_distance`` and 0 without an ensemble); ``NAME_sd`` the
+spread of each estimated parameter (`eea.uncertainty`), ``spread_evaluations`` the
+candidates its profile cost."""
 
 PASS_ARRAYS: dict[str, str] = {
     "controller": "(68,) genome of C_i, the pass's best controller",
@@ -161,6 +166,9 @@ def pass_row(record: PassRecord) -> dict[str, object]:
     }
     row.update({n: float(v) for n, v in zip(MASS_NAMES, record.increases)})
     row.update({n: int(v) for n, v in zip(LAG_NAMES, record.lags)})
+    row["spread_evaluations"] = record.spread_evaluations
+    spreads = record.spreads if record.spreads is not None else np.full(17, np.nan)
+    row.update({f"{n}_sd": float(v) for n, v in zip((*MASS_NAMES, *LAG_NAMES), spreads)})
     return row
 
 
