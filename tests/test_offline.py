@@ -123,3 +123,10 @@ def test_a_resumed_run_carries_the_population_as_an_uninterrupted_one(tmp_path, 
     assert killed.returncode == -signal.SIGKILL
     assert eea("resume", str(cut), "--quiet").returncode == 0
     assert (cut / "passes.csv").read_bytes() == (whole / "passes.csv").read_bytes()
+
+
+def test_chained_estimation_with_the_runs_settings_retraces_every_pass(run, capsys):
+    doc = offline(capsys, str(run), "--chain")
+    assert np.array_equal(doc["genome"], load_pass(run, 3)["estimate"])  # the run's chain
+    carry = offline(capsys, str(run), "--chain", "--optimizer", "ga_carry")
+    assert carry["genome"] != doc["genome"]  # carrying the population changes the search

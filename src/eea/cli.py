@@ -103,6 +103,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--optimizer", choices=OPTIMIZERS, help="overrides [estimation] optimizer")
     p.add_argument("--config", metavar="FILE", help="TOML laid over the run's configuration")
     p.add_argument("--seed", type=int, help="seed of the search (default: the run's)")
+    p.add_argument(
+        "--chain",
+        action="store_true",
+        help="re-estimate passes 1..N in turn, each from the last (as a run with these "
+        "settings would on the same trials)",
+    )
     p.add_argument("--threads", type=int, default=0, help="physics threads (0: every core)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -369,7 +375,9 @@ def cmd_estimate(args: argparse.Namespace) -> int:
     out = Path(args.dir)
     _, meta, _ = read_run(out)
     engine = _engine(meta["engine"], args.threads, f"this run's engine {meta['engine']!r}")
-    result = estimate_offline(out, engine, args.pass_index, args.config, args.optimizer, args.seed)
+    result = estimate_offline(
+        out, engine, args.pass_index, args.config, args.optimizer, args.seed, args.chain
+    )
     print(dumps(result) if args.json else format_estimate(result))
     return 0
 

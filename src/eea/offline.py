@@ -42,8 +42,8 @@ class OfflineEstimate:
         errors: name -> absolute error against truth.toml (empty without a truth).
         spreads: name -> the parameter's spread around the estimate (`eea.uncertainty`).
         mean_mass_error: mean absolute mass error (kg), or None without a truth.
-        evaluations: candidates evaluated.
-        seconds: wall time of the search.
+        evaluations: candidates evaluated in the last pass's search.
+        seconds: wall time of the search (all passes when chained).
         genome: (17,) the best genome.
     """
 
@@ -96,8 +96,14 @@ def estimate_offline(
     config_path: str | None = None,
     optimizer: str | None = None,
     seed: int | None = None,
+    chain: bool = False,
 ) -> OfflineEstimate:
     """Re-run pass ``pass_index``'s estimation of the run in ``out``.
+
+    Alone, the pass starts from the run's own estimate of the pass before (as the run
+    did). Chained, every pass 1..N is re-estimated in turn, each from the previous one's
+    result: what a run with these estimation settings would have estimated from the same
+    trials (an optimizer that carries its population shows its effect only so).
 
     Args:
         out: the run directory.
@@ -106,6 +112,7 @@ def estimate_offline(
         config_path: a TOML file laid over the run's configuration (e.g. [estimation]).
         optimizer: overrides ``[estimation] optimizer``.
         seed: the seed of the estimation's generator (default: the run's).
+        chain: re-estimate passes 1..N in turn instead of pass N alone.
 
     Raises:
         RunDirError, ConfigError: for a directory, pass or configuration that cannot be used.
@@ -121,19 +128,25 @@ def estimate_offline(
     header = config.estimation.header
     if any(len(r.sensors) < header for r in recordings):
         raise ConfigError(f"config [estimation] header {header} is longer than the recordings")
-    previous = load_pass(out, p - 1) if p > 1 else {}
     robot = build_robot(config.robot)
     s = run_config.run.seed if seed is None else seed
     started = time.perf_counter()
-    result = estimate(
-        config,
-        robot,
-        engine,
-        recordings,
-        pass_rng(s, p, ESTIMATION),
-        previous.get("estimate"),
-        carried=previous.get("estimation_population"),
-    )
+    if chain:  # passes 1..p in turn, each from this search's own previous result
+        first, start, carried = 1, None, None
+    else:  # pass p alone, from the run's own estimate of pass p - 1
+        previous = load_pass(out, p - 1) if p > 1 else {}
+        first, start, carried = p, previous.get("estimate"), previous.get("estimation_population")
+    for q in range(first, p + 1):
+        result = estimate(
+            config,
+            robot,
+            engine,
+            recordings[:q],
+            pass_rng(s, q, ESTIMATION),
+            start,
+            carried=carried,
+        )
+        start, carried = result.genome, result.population
     seconds = time.perf_counter() - started
     sd, _ = estimate_spreads(config, robot, engine, recordings, result.genome)
     spreads = {n: float(v) for n, v in zip((*MASS_NAMES, *LAG_NAMES), sd)}
