@@ -112,6 +112,11 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--threads", type=int, default=0, help="physics threads (0: every core)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
+    p = sub.add_parser("export", help="a pass's estimated simulator as a standalone MJCF file")
+    p.add_argument("dir", metavar="DIR", help="a run directory")
+    p.add_argument("--pass", dest="pass_index", type=int, help="the pass (default: the last)")
+    p.add_argument("--out", required=True, metavar="FILE.xml", help="where to write the MJCF")
+
     p = sub.add_parser(
         "compare", help="two replications on the same seeds side by side (e.g. paper, robust)"
     )
@@ -382,6 +387,22 @@ def cmd_estimate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    """``eea export``: the estimated simulator of a pass as MJCF."""
+    from eea.export import export_pass
+    from eea.store import atomic_write
+
+    target = Path(args.out)
+    if not target.parent.is_dir():
+        raise EeaError(f"--out {args.out!r}: directory {str(target.parent)!r} does not exist")
+    if target.is_dir():
+        raise EeaError(f"--out {args.out!r} is a directory; give a file name")
+    document, p = export_pass(Path(args.dir), args.pass_index)
+    atomic_write(target, document.encode())
+    print(f"pass {p}'s estimated simulator written to {target}", file=sys.stderr)
+    return 0
+
+
 def cmd_compare(args: argparse.Namespace) -> int:
     """``eea compare``: two replications side by side."""
     from eea.compare import compare
@@ -552,6 +573,7 @@ COMMANDS = {
     "replicate": cmd_replicate,
     "report": cmd_report,
     "estimate": cmd_estimate,
+    "export": cmd_export,
     "compare": cmd_compare,
     "sensitivity": cmd_sensitivity,
     "config": cmd_config,
