@@ -94,6 +94,11 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="leave out the sensitivity of each C_i (measured once, then cached per run)",
     )
+    p.add_argument(
+        "--no-video",
+        action="store_true",
+        help="do not render the first run's first and last pass as MP4 (eea video)",
+    )
 
     p = sub.add_parser(
         "estimate", help="re-run a pass's estimation offline on a run's recorded trials"
@@ -116,6 +121,14 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("dir", metavar="DIR", help="a run directory")
     p.add_argument("--pass", dest="pass_index", type=int, help="the pass (default: the last)")
     p.add_argument("--out", required=True, metavar="FILE.xml", help="where to write the MJCF")
+
+    p = sub.add_parser("video", help="an MP4 of a pass's controller (and the target beside it)")
+    p.add_argument("dir", metavar="DIR", help="a run directory")
+    p.add_argument("--pass", dest="pass_index", type=int, help="the pass (default: the last)")
+    p.add_argument("--out", metavar="FILE.mp4", help="default: DIR/video_pass_NNN.mp4")
+    p.add_argument(
+        "--side-by-side", action="store_true", help="the simulated target beside the simulator"
+    )
 
     p = sub.add_parser(
         "compare", help="two replications on the same seeds side by side (e.g. paper, robust)"
@@ -364,7 +377,8 @@ def cmd_report(args: argparse.Namespace) -> int:
     if not path.is_dir():
         raise EeaError(f"{str(path)!r} is not a directory")
     engine = None if args.no_sensitivity else _engine("auto", 0)
-    print(f"report written to {write_report(path, engine=engine)}", file=sys.stderr)
+    report = write_report(path, engine=engine, video=not args.no_video)
+    print(f"report written to {report}", file=sys.stderr)
     return 0
 
 
@@ -400,6 +414,23 @@ def cmd_export(args: argparse.Namespace) -> int:
     document, p = export_pass(Path(args.dir), args.pass_index)
     atomic_write(target, document.encode())
     print(f"pass {p}'s estimated simulator written to {target}", file=sys.stderr)
+    return 0
+
+
+def cmd_video(args: argparse.Namespace) -> int:
+    """``eea video``: render a pass's controller to MP4."""
+    from eea.store import read_passes
+    from eea.video import make_video
+
+    out = Path(args.dir)
+    if not (out / "passes.csv").exists():
+        raise EeaError(f"{args.dir!r} is not a run directory (no passes.csv)")
+    p = args.pass_index or len(read_passes(out))
+    target = Path(args.out) if args.out else out / f"video_pass_{p:03d}.mp4"
+    if not target.parent.is_dir():
+        raise EeaError(f"--out {str(target)!r}: directory {str(target.parent)!r} does not exist")
+    frames = make_video(out, p, target, args.side_by_side)
+    print(f"{frames} frames written to {target}", file=sys.stderr)
     return 0
 
 
@@ -574,6 +605,7 @@ COMMANDS = {
     "report": cmd_report,
     "estimate": cmd_estimate,
     "export": cmd_export,
+    "video": cmd_video,
     "compare": cmd_compare,
     "sensitivity": cmd_sensitivity,
     "config": cmd_config,

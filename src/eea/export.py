@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
+from collections.abc import Callable
 from pathlib import Path
 
 import mujoco
@@ -121,6 +122,7 @@ def run_controller(
     lags: np.ndarray,
     steps: int,
     substeps: int = 1,
+    on_step: Callable[[int, mujoco.MjData], None] | None = None,
 ) -> np.ndarray:
     """Run a 68-weight controller on a model with plain MuJoCo; return the COM path.
 
@@ -134,6 +136,9 @@ def run_controller(
         lags: (8,) sensor lags (steps).
         steps: control steps.
         substeps: physics steps per control step (an exported file's ``eea_substeps``).
+        on_step: called as ``on_step(t, data)`` right after the physics step of control
+            step t, when ``data``'s positions and ``subtree_com`` still describe state t
+            (what a renderer should draw for that step).
 
     Returns:
         (steps + 1, 3) centre of mass of the torso's subtree, states 0..steps.
@@ -180,6 +185,8 @@ def run_controller(
             data.ctrl[i] = math.tanh(s + w_b2[i]) * ANGLE_SCALE
         mujoco.mj_step(model, data)
         com[t] = data.subtree_com[root]  # after mj_step: the state before the step
+        if on_step is not None:
+            on_step(t, data)
         for _ in range(substeps - 1):
             mujoco.mj_step(model, data)
     mujoco.mj_kinematics(model, data)

@@ -310,7 +310,31 @@ def _inside(rep: Replication) -> np.ndarray:
     return (np.abs(rep.target - rep.predicted) <= 2 * rep.predicted_sd).mean(axis=0)
 
 
-def write_report(path: Path, title: str = "eea report", engine: Engine | None = None) -> Path:
+def _videos(rep: Replication, path: Path) -> list[str]:
+    """Render (once) and link the first run's first and last pass as MP4 (`eea.video`)."""
+    from eea.errors import EeaError
+    from eea.video import make_video
+
+    run = rep.dirs[0]
+    passes = rep.sim.shape[1]
+    side = (run / "truth.toml").exists()
+    lines = ["## Videos", ""]
+    (path / "videos").mkdir(exist_ok=True)
+    for p in sorted({1, passes}):
+        file = path / "videos" / f"{run.name}_pass_{p:03d}.mp4"
+        if not file.exists():
+            try:
+                make_video(run, p, file, side)
+            except EeaError as err:
+                return ["## Videos", "", f"Not rendered: {err}.", ""]
+        what = "simulator (left) and target (right)" if side else "simulator"
+        lines.append(f"- [`{run.name}`, C_{p}: {what}](videos/{file.name})")
+    return [*lines, ""]
+
+
+def write_report(
+    path: Path, title: str = "eea report", engine: Engine | None = None, video: bool = False
+) -> Path:
     """Write ``path/report.md`` and its figures; return the report's path.
 
     Args:
@@ -318,6 +342,8 @@ def write_report(path: Path, title: str = "eea report", engine: Engine | None = 
         title: the report's title (a replication's is made from replication.json).
         engine: measures the sensitivity of every C_i (`eea.sensitivity`, cached in each
             run's sensitivity.json); None leaves the sensitivity out.
+        video: render (unless already there) and link videos of the first run's first and
+            last pass in ``path/videos/``.
     """
     rep = load_replication(path)
     meta = path / "replication.json"
@@ -433,6 +459,8 @@ def write_report(path: Path, title: str = "eea report", engine: Engine | None = 
         ]
     if any(rep.baselines):
         parts += _baselines_section(rep, path)
+    if video:
+        parts += _videos(rep, path)
     out = path / "report.md"
     out.write_text("\n".join(parts))
     return out
