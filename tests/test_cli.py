@@ -217,3 +217,15 @@ def test_the_ceiling_replays_the_same_physics(robot, engine, case):
 def test_bench_refuses_bad_threads():
     result = eea("bench", "--threads", "two")
     assert result.returncode == 2 and "--threads" in result.stderr
+
+
+def test_the_api_example_runs():
+    import subprocess
+    import sys
+
+    done = subprocess.run(
+        [sys.executable, "examples/api.py"], capture_output=True, text=True, timeout=300
+    )
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.strip().splitlines()
+    assert len(lines) == 3 and lines[0].startswith("pass 1: sim ")
