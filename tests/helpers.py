@@ -19,3 +19,11 @@ def eea(
         timeout=timeout,
         env={**os.environ, **(env or {})},
     )
+
+
+def killed_run(point: str, *args: str) -> None:
+    """``eea run ARGS`` killed by SIGKILL at fault-injection point ``point``."""
+    import signal
+
+    done = eea("run", *args, "--quiet", env={"EEA_FAULT": point})
+    assert done.returncode == -signal.SIGKILL, done.stderr

@@ -3,8 +3,6 @@ engine on resume, and a ledger that does not match its run."""
 
 from __future__ import annotations
 
-import signal
-
 import numpy as np
 import pytest
 
@@ -14,7 +12,7 @@ from eea.robot import RobotSpec, build_robot
 from eea.rollout import CEngine, NumpyEngine, load_error
 from eea.simparams import SimParams
 from eea.target import Recording
-from tests.helpers import eea
+from tests.helpers import eea, killed_run
 
 TINY = (
     "[run]\npasses = 4\nseed = 6\nthreads = 1\n{run}\n[exploration]\npopulation = 8\n"
@@ -85,20 +83,7 @@ def test_engines_agree_with_substeps():
 def test_resume_on_another_engine(tmp_path):
     out = tmp_path / "run"
     cfg = write(tmp_path)
-    killed = eea(
-        "run",
-        "--out",
-        str(out),
-        "--config",
-        cfg,
-        "--passes",
-        "3",
-        "--engine",
-        "c",
-        "--quiet",
-        env={"EEA_FAULT": "written:2"},
-    )
-    assert killed.returncode == -signal.SIGKILL
+    killed_run("written:2", "--out", str(out), "--config", cfg, "--passes", "3", "--engine", "c")
     before = (out / "passes.csv").read_text().splitlines()
     assert len(before) == 3  # header and passes 1-2
     done = eea("resume", str(out), "--engine", "numpy")
@@ -111,18 +96,8 @@ def test_resume_on_another_engine(tmp_path):
 def test_a_ledger_that_does_not_match_its_run_is_refused(tmp_path):
     out = tmp_path / "run"
     cfg = write(tmp_path)
-    killed = eea(
-        "run",
-        "--out",
-        str(out),
-        "--config",
-        cfg,
-        "--passes",
-        "2",
-        "--quiet",
-        env={"EEA_FAULT": "estimation:2:1"},
-    )  # trial 2 recorded, pass 2 not written
-    assert killed.returncode == -signal.SIGKILL
+    # killed with trial 2 in the ledger and pass 2 not yet written
+    killed_run("estimation:2:1", "--out", str(out), "--config", cfg, "--passes", "2")
     ledger = Ledger(out)
     recording, steps = ledger.read(2)
     other = Recording(recording.controller[::-1].copy(), recording.sensors, recording.com)

@@ -109,18 +109,14 @@ def test_bad_optimizer_in_a_config_is_one_line():
 @pytest.mark.slow
 @pytest.mark.parametrize("optimizer", ["ga_carry", "cmaes"])
 def test_a_resumed_run_carries_the_population_as_an_uninterrupted_one(tmp_path, optimizer):
-    import signal
 
-    from tests.helpers import eea
+    from tests.helpers import eea, killed_run
 
     cfg = tmp_path / "c.toml"
     cfg.write_text(TINY.replace("generations = 4", f'generations = 4\noptimizer = "{optimizer}"'))
     whole, cut = tmp_path / "whole", tmp_path / "cut"
     assert main(["run", "--out", str(whole), "--config", str(cfg), "--quiet"]) == 0
-    killed = eea(
-        "run", "--out", str(cut), "--config", str(cfg), "--quiet", env={"EEA_FAULT": "written:2"}
-    )
-    assert killed.returncode == -signal.SIGKILL
+    killed_run("written:2", "--out", str(cut), "--config", str(cfg))
     assert eea("resume", str(cut), "--quiet").returncode == 0
     assert (cut / "passes.csv").read_bytes() == (whole / "passes.csv").read_bytes()
 

@@ -65,10 +65,9 @@ def test_trial_rank_is_written(tmp_path):
 def test_a_run_begun_before_a_column_existed_resumes_with_its_own_columns(tmp_path):
     import csv
     import json
-    import signal
 
     from eea.checkpoint import read_checkpoint, resume_state, write_checkpoint
-    from tests.helpers import eea
+    from tests.helpers import eea, killed_run
 
     cfg = tmp_path / "c.toml"
     cfg.write_text(
@@ -76,10 +75,7 @@ def test_a_run_begun_before_a_column_existed_resumes_with_its_own_columns(tmp_pa
         "steps = 40\n[estimation]\npopulation = 8\ngenerations = 2\n"
     )
     out = tmp_path / "r"
-    killed = eea(
-        "run", "--out", str(out), "--config", str(cfg), "--quiet", env={"EEA_FAULT": "written:1"}
-    )
-    assert killed.returncode == -signal.SIGKILL
+    killed_run("written:1", "--out", str(out), "--config", str(cfg))
     state = resume_state(out, read_checkpoint(out))
     rows = list(csv.reader(open(out / "passes.csv")))
     drop = rows[0].index("trial_rank")

@@ -29,11 +29,10 @@ import numpy as np
 
 from eea.config import config_toml
 from eea.controller import N_HIDDEN, N_INPUTS, N_OUTPUTS
-from eea.errors import RunDirError
 from eea.robot import ANGLE_SCALE, BODY_NAMES, N_TOUCH, SENSOR_NAMES, Robot, build_robot
 from eea.runner import read_run
 from eea.simparams import scaled_inertia
-from eea.store import load_pass, read_passes
+from eea.store import finished_pass, load_pass
 
 
 def _f(x: float) -> str:
@@ -89,10 +88,7 @@ def export_pass(out: Path, pass_index: int | None = None) -> tuple[str, int]:
         RunDirError: if the run has no such pass.
     """
     config, meta, _ = read_run(out)
-    done = len(read_passes(out))
-    p = done if pass_index is None else pass_index
-    if not 1 <= p <= done:
-        raise RunDirError(f"--pass must be in [1, {done}] (the run's finished passes), got {p}")
+    p = finished_pass(out, pass_index)
     arrays = load_pass(out, p)
     robot = build_robot(config.robot)
     masses = robot.default_masses + arrays["mass_increases"]

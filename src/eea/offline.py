@@ -19,13 +19,13 @@ import numpy as np
 
 from eea.algorithm import ESTIMATION, estimate, estimate_spreads, pass_rng
 from eea.config import Config, from_dict, read_toml, to_dict
-from eea.errors import ConfigError, RunDirError
+from eea.errors import ConfigError
 from eea.ledger import Ledger
 from eea.robot import build_robot
 from eea.rollout import Engine
 from eea.runner import read_run
 from eea.simparams import LAG_NAMES, MASS_NAMES
-from eea.store import load_pass, read_passes
+from eea.store import finished_pass, load_pass
 from eea.target import parse_target
 
 
@@ -119,10 +119,7 @@ def estimate_offline(
     """
     run_config, _, _ = read_run(out)
     config = offline_config(run_config, config_path, optimizer)
-    done = len(read_passes(out))
-    p = done if pass_index is None else pass_index
-    if not 1 <= p <= done:
-        raise RunDirError(f"--pass must be in [1, {done}] (the run's finished passes), got {p}")
+    p = finished_pass(out, pass_index)
     ledger = Ledger(out)
     recordings = [ledger.read(i)[0] for i in range(1, p + 1)]
     header = config.estimation.header

@@ -220,6 +220,19 @@ def read_passes(out: str | Path) -> list[dict[str, float]]:
         return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(fh)]
 
 
+def finished_pass(out: str | Path, index: int | None) -> int:
+    """A finished pass of a run: ``index`` checked, or the last one for None.
+
+    Raises:
+        RunDirError: if the run has not finished that pass.
+    """
+    done = len(read_passes(out))
+    p = done if index is None else index
+    if not 1 <= p <= done:
+        raise RunDirError(f"--pass must be in [1, {done}] (the run's finished passes), got {p}")
+    return p
+
+
 def load_pass(out: str | Path, index: int) -> dict[str, np.ndarray]:
     """The arrays of one pass (never unpickles)."""
     with np.load(Path(out) / f"pass_{index:03d}.npz", allow_pickle=False) as data:

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from eea.errors import EeaError, RunDirError
+from eea.errors import EeaError
 
 FPS = 25
 """Frames per second of the video (real time: 1 s of video is 1 s of simulation)."""
@@ -126,7 +126,7 @@ def make_video(out: Path, pass_index: int | None, path: Path, side_by_side: bool
     from eea.export import estimated_mjcf
     from eea.robot import build_robot
     from eea.runner import read_run
-    from eea.store import load_pass, read_passes
+    from eea.store import finished_pass, load_pass
     from eea.target import parse_target
 
     try:
@@ -136,10 +136,7 @@ def make_video(out: Path, pass_index: int | None, path: Path, side_by_side: bool
             "eea video needs imageio and imageio-ffmpeg: pip install 'eea[video]'"
         ) from None
     config, _, _ = read_run(out)
-    done = len(read_passes(out))
-    p = done if pass_index is None else pass_index
-    if not 1 <= p <= done:
-        raise RunDirError(f"--pass must be in [1, {done}] (the run's finished passes), got {p}")
+    p = finished_pass(out, pass_index)
     arrays = load_pass(out, p)
     robot = build_robot(config.robot)
     views = [
