@@ -80,6 +80,14 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="run the EEA only (compare with a replication on the same seeds that has them)",
     )
+    p.add_argument(
+        "--ray",
+        nargs="?",
+        const="local",
+        metavar="ADDRESS",
+        help="run each run as a Ray task: alone, a local Ray instance; 'auto' or an address "
+        "joins a cluster (pip install 'eea[ray]')",
+    )
     p.add_argument("--runs", type=int, help="runs (default: the preset's)")
     p.add_argument("--seed", type=int, default=0, help="seed the runs' seeds derive from")
     p.add_argument("--workers", type=int, help="worker processes (default: every core)")
@@ -362,6 +370,7 @@ def cmd_replicate(args: argparse.Namespace) -> int:
         args.preset,
         status,
         baselines=not args.no_baselines,
+        ray_address=args.ray,
     )
     report = write_report(out, engine=_engine(config.run.engine, workers))
     if not args.quiet:

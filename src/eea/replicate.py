@@ -95,6 +95,32 @@ def resolve(preset: str, config_path: str | None) -> tuple[int, Config]:
     return runs, from_dict(merged)
 
 
+Job = tuple[str, str, str, bool]
+"""What every run of a replication shares: configuration TOML, target TOML, target name,
+whether to run the baselines."""
+
+
+def _run_on_pool(
+    out: Path, todo: list[int], job: Job, workers: int, report: Callable[[int, int], None]
+) -> None:
+    """Run the runs ``todo`` on local worker processes; fail fast on the first error."""
+    context = multiprocessing.get_context("spawn")
+    text, target_text, name, baselines = job
+    with ProcessPoolExecutor(max_workers=max(1, workers), mp_context=context) as pool:
+        index: dict[Future[int], int] = {
+            pool.submit(_one_run, str(out), text, target_text, name, i, baselines): i for i in todo
+        }
+        pending: set[Future[int]] = set(index)
+        while pending:
+            finished, pending = wait(pending, timeout=2.0, return_when=FIRST_COMPLETED)
+            for future in finished:
+                err = future.exception()
+                if err is not None:  # fail fast: drop what has not started, keep the rest
+                    pool.shutdown(wait=True, cancel_futures=True)
+                    raise _run_failed(out, index[future], err)
+            report(len(pending), workers)
+
+
 def _run_failed(out: Path, index: int, err: BaseException) -> EeaError:
     """One line for a run that failed in a worker (never a worker's traceback)."""
     if isinstance(err, EeaError):
@@ -235,8 +261,13 @@ def replicate(
     preset: str,
     status: Callable[[Status], None] | None = None,
     baselines: bool = True,
+    ray_address: str | None = None,
 ) -> Path:
     """Run (or continue) a replication into ``out_arg``.
+
+    ``ray_address`` runs every run as a Ray task instead of on local worker processes
+    (`eea.ray_backend`; ``"local"`` starts a local Ray instance, ``"auto"`` joins the
+    cluster this machine belongs to, or a cluster's address); results are identical.
 
     ``baselines=False`` runs the EEA only (a replication compared with another one on the
     same seeds, whose baselines serve both: the baselines never use an ensemble).
@@ -287,26 +318,22 @@ def replicate(
     started = time.monotonic()
     text = config_toml(config)
     target_text = spec.to_toml()
-    context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=max(1, workers), mp_context=context) as pool:
-        index: dict[Future[int], int] = {
-            pool.submit(_one_run, str(out), text, target_text, spec.name, i, baselines): i
-            for i in todo
-        }
-        pending: set[Future[int]] = set(index)
-        while pending:
-            finished, pending = wait(pending, timeout=2.0, return_when=FIRST_COMPLETED)
-            for future in finished:
-                err = future.exception()
-                if err is not None:  # fail fast: drop what has not started, keep the rest
-                    pool.shutdown(wait=True, cancel_futures=True)
-                    raise _run_failed(out, index[future], err)
-            if status is not None:
-                passes = sum(_passes_done(d) for d in dirs)
-                gained = passes - start_passes
-                elapsed = time.monotonic() - started
-                eta = elapsed / gained * (total - passes) if gained > 0 else None
-                done = sum(_finished(d, config.run.passes, baselines) for d in dirs)
-                running = min(len(pending), max(1, workers))
-                status(Status(done, running, runs, passes, total, eta))
+    job = (text, target_text, spec.name, baselines)
+
+    def report(pending: int, parallel: int) -> None:
+        if status is None:
+            return
+        passes = sum(_passes_done(d) for d in dirs)
+        gained = passes - start_passes
+        elapsed = time.monotonic() - started
+        eta = elapsed / gained * (total - passes) if gained > 0 else None
+        done = sum(_finished(d, config.run.passes, baselines) for d in dirs)
+        status(Status(done, min(pending, max(1, parallel)), runs, passes, total, eta))
+
+    if ray_address is not None:
+        from eea.ray_backend import run_on_ray
+
+        run_on_ray(out, todo, job, ray_address, report)
+    else:
+        _run_on_pool(out, todo, job, workers, report)
     return out

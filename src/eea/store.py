@@ -77,6 +77,7 @@ RUN_MARKERS = ("config.toml", "passes.csv", "checkpoint.json", "run.json")
 FAULT_ENV = "EEA_FAULT"
 """Fault injection for the crash tests: when this environment variable equals a point's
 name, the process kills itself with SIGKILL there (see `fault`)."""
+FAULT_ONCE_ENV = "EEA_FAULT_ONCE"
 
 
 def fault(point: str) -> None:
@@ -85,9 +86,18 @@ def fault(point: str) -> None:
     Points: ``exploration:P:G`` and ``estimation:P:G`` (after generation G of pass P),
     ``written:P`` (after pass P is checkpointed) and ``write:NAME`` (in the middle of
     writing file NAME: the temporary file is complete, the rename has not happened).
+    With ``$EEA_FAULT_ONCE`` naming a file, the fault fires only while that file does not
+    exist, and creates it first: the first process to get there dies, a retry goes on.
     """
-    if os.environ.get(FAULT_ENV) == point:
-        os.kill(os.getpid(), signal.SIGKILL)
+    if os.environ.get(FAULT_ENV) != point:
+        return
+    once = os.environ.get(FAULT_ONCE_ENV)
+    if once:
+        try:
+            Path(once).touch(exist_ok=False)
+        except FileExistsError:
+            return
+    os.kill(os.getpid(), signal.SIGKILL)
 
 
 def atomic_write(path: Path, data: bytes) -> None:
