@@ -124,5 +124,10 @@ def test_a_resumed_run_carries_the_population_as_an_uninterrupted_one(tmp_path, 
 def test_chained_estimation_with_the_runs_settings_retraces_every_pass(run, capsys):
     doc = offline(capsys, str(run), "--chain")
     assert np.array_equal(doc["genome"], load_pass(run, 3)["estimate"])  # the run's chain
+    assert [h["pass"] for h in doc["history"]] == [1, 2, 3]
+    rows = read_passes(run)
+    for h, row in zip(doc["history"], rows):
+        assert h["fitness"] == row["estimation_fitness"]  # every pass retraced
+        assert len(h["mass_errors"]) == 9 and h["mean_lag_error"] >= 0
     carry = offline(capsys, str(run), "--chain", "--optimizer", "ga_carry")
     assert carry["genome"] != doc["genome"]  # carrying the population changes the search

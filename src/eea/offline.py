@@ -45,6 +45,8 @@ class OfflineEstimate:
         evaluations: candidates evaluated in the last pass's search.
         seconds: wall time of the search (all passes when chained).
         genome: (17,) the best genome.
+        history: per pass searched (one, or 1..N chained): its fitness and, with a truth,
+            its mass errors per body, mean mass error and mean lag error.
     """
 
     pass_index: int
@@ -58,6 +60,7 @@ class OfflineEstimate:
     evaluations: int
     seconds: float
     genome: np.ndarray
+    history: list[dict[str, Any]]
 
     def as_json(self) -> dict[str, Any]:
         """JSON-ready: every attribute but the genome, which becomes a list."""
@@ -73,6 +76,7 @@ class OfflineEstimate:
             "evaluations": self.evaluations,
             "seconds": self.seconds,
             "genome": [float(g) for g in self.genome],
+            "history": self.history,
         }
 
 
@@ -133,6 +137,10 @@ def estimate_offline(
     else:  # pass p alone, from the run's own estimate of pass p - 1
         previous = load_pass(out, p - 1) if p > 1 else {}
         first, start, carried = p, previous.get("estimate"), previous.get("estimation_population")
+    truth = None
+    if (out / "truth.toml").exists():
+        truth = parse_target(read_toml(out / "truth.toml", "target"), "truth.toml", 10**6)
+    history: list[dict[str, Any]] = []
     for q in range(first, p + 1):
         result = estimate(
             config,
@@ -144,6 +152,14 @@ def estimate_offline(
             carried=carried,
         )
         start, carried = result.genome, result.population
+        step: dict[str, Any] = {"pass": q, "fitness": result.fitness}
+        if truth is not None:
+            inc, lag = config.estimation.space.decode(result.genome)
+            mass_err = np.abs(inc[0] - (truth.masses - robot.default_masses))
+            step["mass_errors"] = [float(e) for e in mass_err]
+            step["mean_mass_error"] = float(mass_err.mean())
+            step["mean_lag_error"] = float(np.abs(lag[0] - truth.lags).mean())
+        history.append(step)
     seconds = time.perf_counter() - started
     sd, _ = estimate_spreads(config, robot, engine, recordings, result.genome)
     spreads = {n: float(v) for n, v in zip((*MASS_NAMES, *LAG_NAMES), sd)}
@@ -152,8 +168,7 @@ def estimate_offline(
     parameters.update({n: int(v) for n, v in zip(LAG_NAMES, lags[0])})
     errors: dict[str, float] = {}
     mean_mass_error = None
-    if (out / "truth.toml").exists():
-        truth = parse_target(read_toml(out / "truth.toml", "target"), "truth.toml", 10**6)
+    if truth is not None:
         true_inc = truth.masses - robot.default_masses
         errors = {n: abs(parameters[n] - float(t)) for n, t in zip(MASS_NAMES, true_inc)}
         errors.update({n: abs(parameters[n] - int(t)) for n, t in zip(LAG_NAMES, truth.lags)})
@@ -170,6 +185,7 @@ def estimate_offline(
         evaluations=result.evaluations,
         seconds=seconds,
         genome=result.genome,
+        history=history,
     )
 
 
