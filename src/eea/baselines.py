@@ -20,13 +20,14 @@ from typing import Any
 
 import numpy as np
 
-from eea.algorithm import explore, pass_rng
 from eea.config import BaselineSettings, Config
 from eea.controller import N_WEIGHTS
+from eea.exploration import explore
 from eea.ga import GeneticAlgorithm
 from eea.metrics import forward_distance
 from eea.robot import Robot
 from eea.rollout import Engine
+from eea.search import pass_rng
 from eea.simparams import N_GENES, SimParams
 from eea.target import Target
 

@@ -17,9 +17,10 @@ import mujoco
 import numpy as np
 from mujoco import rollout as mj_rollout
 
-from eea.algorithm import estimate, explore
 from eea.config import Config
 from eea.controller import N_WEIGHTS
+from eea.estimation import estimate
+from eea.exploration import explore
 from eea.replicate import PRESETS
 from eea.robot import ANGLE_SCALE, Robot
 from eea.rollout import Engine

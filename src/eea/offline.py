@@ -17,13 +17,14 @@ from typing import Any
 
 import numpy as np
 
-from eea.algorithm import ESTIMATION, estimate, estimate_spreads, pass_rng
 from eea.config import Config, from_dict, read_toml, to_dict
 from eea.errors import ConfigError
+from eea.estimation import estimate, estimate_spreads
 from eea.ledger import Ledger
 from eea.robot import build_robot
 from eea.rollout import Engine
 from eea.runner import read_run
+from eea.search import ESTIMATION, pass_rng
 from eea.simparams import LAG_NAMES, MASS_NAMES
 from eea.store import finished_pass, load_pass
 from eea.target import parse_target

@@ -1,0 +1,170 @@
+"""Estimation (SPEC §7): simulator changes that reproduce every recording.
+
+Searched by the paper's GA, the GA carrying its population, or CMA-ES; with the best
+distinct estimates and each parameter's spread.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from eea.cmaes_search import cmaes_budget, cmaes_search
+from eea.config import Config
+from eea.ga import GeneticAlgorithm
+from eea.metrics import rolling_mean_fitness
+from eea.robot import N_BODIES, N_SENSORS, Robot
+from eea.rollout import Engine
+from eea.search import Evaluate, SearchResult, run_search
+from eea.simparams import N_GENES
+from eea.target import Recording
+from eea.uncertainty import parameter_spreads
+
+TOP_ESTIMATES = 10
+"""Best distinct estimation genomes kept after each pass (at least K of an ensemble)."""
+
+
+def distinct_best(keys: np.ndarray, m: int) -> np.ndarray:
+    """Indices of the first ``m`` rows whose keys differ from every earlier kept row.
+
+    Args:
+        keys: (n, q) one key per genome, best genome first.
+        m: how many to keep at most.
+
+    Returns:
+        (<= m,) indices in rank order.
+    """
+    kept: list[int] = []
+    seen: set[bytes] = set()
+    for i, row in enumerate(np.ascontiguousarray(keys)):
+        key = row.tobytes()
+        if key not in seen:
+            seen.add(key)
+            kept.append(i)
+            if len(kept) == m:
+                break
+    return np.array(kept, dtype=np.intp)
+
+
+def top_estimates(config: Config, result: SearchResult) -> np.ndarray:
+    """The best distinct genomes of an estimation's final population, best first.
+
+    Two genomes count as distinct where their decoded simulators differ (masses to
+    1e-3 kg, or any lag).
+
+    Returns:
+        (m, 17) genomes, m <= max(TOP_ESTIMATES, ensemble).
+    """
+    space = config.estimation.space
+    increases, lags = space.decode(result.population)
+    keys = np.concatenate([np.rint(increases * 1000), lags], axis=1).astype(np.int64)
+    m = max(TOP_ESTIMATES, config.exploration.ensemble)
+    return result.population[distinct_best(keys, m)]
+
+
+def estimation_fitness(
+    config: Config, robot: Robot, engine: Engine, recordings: list[Recording]
+) -> Evaluate:
+    """The estimation's fitness: (k, 17) genomes -> ((k,) fitness, (k,) unstable).
+
+    Each candidate runs every tried controller for ``header`` steps in one batched call,
+    and its delivered sensors are scored against the recordings by the rolling mean
+    metric (SPEC §7).
+    """
+    est = config.estimation
+    space = est.space
+    controllers = np.stack([r.controller for r in recordings])  # (c, 68)
+    actual = np.stack([r.sensors[: est.header] for r in recordings])  # (c, h, 8)
+    c = len(recordings)
+
+    def evaluate(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        k = len(genomes)
+        params = space.simulators(robot, genomes).repeat(c)  # candidate-major: (k * c)
+        result = engine.rollout(robot, params, np.tile(controllers, (k, 1)), est.header)
+        observed = result.sensors.reshape(k, c, est.header, -1)
+        fitness = rolling_mean_fitness(actual, observed, est.header, est.window)
+        return fitness, result.unstable.reshape(k, c).any(axis=1)
+
+    return evaluate
+
+
+def estimate_spreads(
+    config: Config,
+    robot: Robot,
+    engine: Engine,
+    recordings: list[Recording],
+    genome: np.ndarray,
+) -> tuple[np.ndarray, int]:
+    """Each parameter's spread around an estimate (`eea.uncertainty`): (17,), evaluations."""
+    est = config.estimation
+    return parameter_spreads(
+        estimation_fitness(config, robot, engine, recordings),
+        genome,
+        N_BODIES,
+        est.max_mass_increase,
+        est.max_lag,
+        est.uncertainty_tolerance,
+    )
+
+
+def estimate(
+    config: Config,
+    robot: Robot,
+    engine: Engine,
+    recordings: list[Recording],
+    rng: np.random.Generator,
+    seed_genome: np.ndarray | None = None,
+    report: Callable[[int, float], None] = lambda g, f: None,
+    carried: np.ndarray | None = None,
+) -> SearchResult:
+    """Search simulator modifications that reproduce every recording (SPEC §7).
+
+    Each candidate runs every tried controller for only ``header`` steps: nothing later
+    enters the rolling mean metric. ``[estimation] optimizer`` picks the search, each with
+    the same evaluation budget: ``ga`` (the paper: random genomes plus one copy of the
+    previous best), ``ga_carry`` (the paper's GA starting from the previous pass's whole
+    final population) or ``cmaes`` (`eea.cmaes_search`, from the previous best).
+
+    Args:
+        config: the configuration.
+        robot: the robot.
+        engine: the rollout engine.
+        recordings: the target trials so far (c of them).
+        rng: the phase's generator.
+        seed_genome: (17,) the previous pass's best, placed once in the initial population.
+        report: called with (generation, best fitness) after each generation.
+        carried: (pop, 17) the previous pass's final population (``ga_carry``), or None.
+
+    Returns:
+        The best estimation genome (17,) and its rolling mean fitness.
+    """
+    est = config.estimation
+    c = len(recordings)
+    evaluate = estimation_fitness(config, robot, engine, recordings)
+    if est.optimizer == "cmaes":
+        lam, generations = cmaes_budget(config.ga, est.population, est.generations)
+        genomes, fitness, evaluations, unstable = cmaes_search(
+            evaluate,
+            N_BODIES,
+            N_SENSORS,
+            est.max_lag,
+            lam,
+            generations,
+            est.population,
+            rng,
+            seed_genome,
+            report,
+        )
+        return SearchResult(
+            genomes[0].copy(),
+            float(fitness[0]),
+            evaluations,
+            evaluations * c,
+            unstable,
+            genomes,
+            fitness,
+        )
+    seeds = carried if est.optimizer == "ga_carry" and carried is not None else seed_genome
+    ga = GeneticAlgorithm(config.ga, N_GENES, est.population, est.generations, rng, seeds=seeds)
+    return run_search(ga, evaluate, c, report)
