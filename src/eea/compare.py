@@ -13,7 +13,6 @@ with its tolerance.
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -21,9 +20,12 @@ import numpy as np
 from eea import plots
 from eea.config import load_config
 from eea.errors import RunDirError
+from eea.markdown import p_value as _p
+from eea.markdown import pm as _pm
+from eea.markdown import table as _table
 from eea.replicate import read_timing
-from eea.report import Replication, load_replication
-from eea.stats import first_pass_not_significant, mean_sd, welch, welch_per_pass
+from eea.replication import Replication, load_replication
+from eea.stats import first_pass_not_significant, welch, welch_per_pass
 
 RATIO_GOAL = 0.9
 """Mean target / mean predicted distance to reach from pass `PASS_GOAL` on."""
@@ -43,20 +45,6 @@ def _label(path: Path) -> str:
         except (OSError, ValueError):
             pass
     return path.name
-
-
-def _p(x: float) -> str:
-    return "n/a" if math.isnan(x) else (f"{x:.3f}" if x >= 0.001 else f"{x:.1e}")
-
-
-def _pm(x: np.ndarray) -> str:
-    m, sd = mean_sd(np.asarray(x, dtype=float)[:, None])
-    return f"{m[0]:.2f} ± {sd[0]:.2f}"
-
-
-def _table(head: list[str], rows: list[list[str]]) -> str:
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows])
 
 
 def _wall(rep: Replication) -> tuple[float, float]:
