@@ -182,8 +182,13 @@ def write_report(
         "![Figure 4](figure4.png)",
         "",
         "Figure 4: each run's best estimate of the 9 mass increases and 8 lags after each pass;"
-        " the truth dashed, circled; bands: each estimate +- its spread (the values the"
-        " recordings cannot tell from it, `eea.uncertainty`).",
+        " the truth dashed, circled"
+        + (
+            "; bands: each estimate +- its spread (the values the recordings cannot tell"
+            " from it, `eea.uncertainty`)."
+            if rep.spreads is not None
+            else " (these runs predate the recorded spreads: no bands)."
+        ),
         "",
         f"![Figure 5](figure5.png)\n\nFigure 5: run `{rep.dirs[0].name}`, centre of mass"
         f" (forward against height) of C_1 and C_{passes} in simulation (thin) and on the"
