@@ -27,3 +27,13 @@ def killed_run(point: str, *args: str) -> None:
 
     done = eea("run", *args, "--quiet", env={"EEA_FAULT": point})
     assert done.returncode == -signal.SIGKILL, done.stderr
+
+
+def tiny_run(root, config_text: str, name: str = "run"):
+    """A finished run in ``root/name`` made in-process from a configuration's text."""
+    from eea.cli import main
+
+    (root / f"{name}.toml").write_text(config_text)
+    out = root / name
+    assert main(["run", "--out", str(out), "--config", str(root / f"{name}.toml"), "--quiet"]) == 0
+    return out

@@ -11,6 +11,7 @@ from eea.export import lags_of, run_controller
 from eea.robot import BODY_NAMES
 from eea.rollout import load_error
 from eea.store import load_pass
+from tests.helpers import tiny_run
 
 TINY = (
     "[run]\npasses = 3\nseed = 4\nthreads = 1\n[exploration]\npopulation = 8\n"
@@ -20,11 +21,7 @@ TINY = (
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    root = tmp_path_factory.mktemp("export")
-    (root / "c.toml").write_text(TINY)
-    out = root / "run"
-    assert main(["run", "--out", str(out), "--config", str(root / "c.toml"), "--quiet"]) == 0
-    return out
+    return tiny_run(tmp_path_factory.mktemp("export"), TINY)
 
 
 @pytest.mark.parametrize("p", [1, 2])

@@ -12,6 +12,7 @@ from eea.cmaes_search import cmaes_budget
 from eea.config import Config
 from eea.ga import evaluations_per_pass
 from eea.store import load_pass, read_passes
+from tests.helpers import tiny_run
 
 TINY = (
     "[run]\npasses = 3\nseed = 3\nthreads = 1\n[exploration]\npopulation = 12\n"
@@ -21,11 +22,7 @@ TINY = (
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    root = tmp_path_factory.mktemp("offline")
-    (root / "c.toml").write_text(TINY)
-    out = root / "run"
-    assert main(["run", "--out", str(out), "--config", str(root / "c.toml"), "--quiet"]) == 0
-    return out
+    return tiny_run(tmp_path_factory.mktemp("offline"), TINY)
 
 
 def offline(capsys, *args: str) -> dict:

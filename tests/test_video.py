@@ -6,6 +6,7 @@ import pytest
 
 from eea.cli import main
 from eea.errors import EeaError
+from tests.helpers import tiny_run
 
 TINY = (
     "[run]\npasses = 2\nseed = 2\nthreads = 1\n[exploration]\npopulation = 8\n"
@@ -15,11 +16,7 @@ TINY = (
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    root = tmp_path_factory.mktemp("video")
-    (root / "c.toml").write_text(TINY)
-    out = root / "run"
-    assert main(["run", "--out", str(out), "--config", str(root / "c.toml"), "--quiet"]) == 0
-    return out
+    return tiny_run(tmp_path_factory.mktemp("video"), TINY)
 
 
 def _render(run, path, side):
