@@ -301,7 +301,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 def cmd_sensitivity(args: argparse.Namespace) -> int:
     """``eea sensitivity``: the spread of each pass's distance under small perturbations."""
     from eea.checkpoint import read_checkpoint
-    from eea.sensitivity import perturbation_names, run_sensitivity
+    from eea.sensitivity import as_dict, perturbation_names, run_sensitivity
 
     out = Path(args.dir or ".")
     if args.samples < 2 or args.samples > 100_000:
@@ -322,18 +322,7 @@ def cmd_sensitivity(args: argparse.Namespace) -> int:
         doc = {
             "samples": args.samples,
             "seed": args.seed,
-            "passes": {
-                str(p): {
-                    x.name: {
-                        "distance": x.distance,
-                        "mean": x.mean,
-                        "sd": x.sd,
-                        "relative": x.relative,
-                    }
-                    for x in rows
-                }
-                for p, rows in spreads.items()
-            },
+            "passes": {str(p): as_dict(rows) for p, rows in spreads.items()},
         }
         print(json.dumps(doc, indent=1))
         return 0

@@ -359,6 +359,20 @@ def load_config(path: str | Path | None = None) -> Config:
     return from_dict(read_toml(path, "config"))
 
 
+def overlay_file(raw: dict[str, dict[str, Any]], path: str | Path) -> dict[str, dict[str, Any]]:
+    """A configuration file's sections laid over raw sections (a copy; keys replaced).
+
+    Raises:
+        ConfigError: if the file cannot be read or a section is not a table.
+    """
+    merged = {k: dict(v) for k, v in raw.items()}
+    for section, values in read_toml(path, "config").items():
+        if not isinstance(values, dict):
+            raise ConfigError(f"config [{section}] must be a table, got {values!r}")
+        merged.setdefault(section, {}).update(values)
+    return merged
+
+
 def read_toml(path: str | Path, what: str) -> dict[str, Any]:
     """Parse a TOML file, turning every failure into a one-line `ConfigError`."""
     try:

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from eea.config import Config, from_dict, read_toml, to_dict
+from eea.config import Config, from_dict, overlay_file, to_dict
 from eea.errors import ConfigError
 from eea.estimation import estimate, estimate_spreads
 from eea.ledger import Ledger
@@ -27,7 +27,7 @@ from eea.runner import read_run
 from eea.search import ESTIMATION, pass_rng
 from eea.simparams import LAG_NAMES, MASS_NAMES
 from eea.store import finished_pass, load_pass
-from eea.target import parse_target
+from eea.target import read_truth
 
 
 @dataclass(frozen=True)
@@ -85,10 +85,7 @@ def offline_config(run_config: Config, config_path: str | None, optimizer: str |
     """The run's configuration with a file's sections and an optimizer laid over it."""
     raw = to_dict(run_config)
     if config_path is not None:
-        for section, values in read_toml(config_path, "config").items():
-            if not isinstance(values, dict):
-                raise ConfigError(f"config [{section}] must be a table, got {values!r}")
-            raw.setdefault(section, {}).update(values)
+        raw = overlay_file(raw, config_path)
     if optimizer is not None:
         raw["estimation"]["optimizer"] = optimizer
     return from_dict(raw)
@@ -138,9 +135,7 @@ def estimate_offline(
     else:  # pass p alone, from the run's own estimate of pass p - 1
         previous = load_pass(out, p - 1) if p > 1 else {}
         first, start, carried = p, previous.get("estimate"), previous.get("estimation_population")
-    truth = None
-    if (out / "truth.toml").exists():
-        truth = parse_target(read_toml(out / "truth.toml", "target"), "truth.toml", 10**6)
+    truth = read_truth(out)
     history: list[dict[str, Any]] = []
     for q in range(first, p + 1):
         result = estimate(

@@ -27,7 +27,7 @@ import numpy as np
 
 from eea import __version__
 from eea.baselines import run_baselines
-from eea.config import Config, config_toml, from_dict, read_toml, to_dict
+from eea.config import Config, config_toml, from_dict, overlay_file, to_dict
 from eea.errors import ConfigError, EeaError, RunDirError
 from eea.robot import build_robot
 from eea.rollout import make_engine
@@ -86,12 +86,7 @@ def resolve(preset: str, config_path: str | None) -> tuple[int, Config]:
     if preset not in PRESETS:
         raise ConfigError(f"--preset must be one of {', '.join(PRESETS)}, got {preset!r}")
     runs, raw = PRESETS[preset]
-    merged = {k: dict(v) for k, v in raw.items()}
-    if config_path is not None:
-        for section, values in read_toml(config_path, "config").items():
-            if not isinstance(values, dict):
-                raise ConfigError(f"config [{section}] must be a table, got {values!r}")
-            merged.setdefault(section, {}).update(values)
+    merged = raw if config_path is None else overlay_file(raw, config_path)
     return runs, from_dict(merged)
 
 

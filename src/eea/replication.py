@@ -8,11 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
-from eea.config import Config, load_config, read_toml
+from eea.config import Config, load_config
 from eea.errors import RunDirError
 from eea.simparams import LAG_NAMES, MASS_NAMES
 from eea.store import read_passes
-from eea.target import parse_target
+from eea.target import read_truth
 
 BASELINE_NAMES = ("no_estimation", "target_evolution", "noise_injection", "random_prior")
 
@@ -87,9 +87,7 @@ def load_replication(path: Path) -> Replication:
             return col(fallback) * (0.0 if fallback == "pass" else 1.0)
         return np.array([[row[name] for row in r[:n]] for r in rows])
 
-    truth = None
-    if (dirs[0] / "truth.toml").exists():
-        truth = parse_target(read_toml(dirs[0] / "truth.toml", "target"), "truth.toml", 10**6)
+    truth = read_truth(dirs[0])
     baselines = []
     for d in dirs:
         file = d / "baselines.json"

@@ -171,12 +171,13 @@ def run_sensitivity(
     if missing:
         raise RunDirError(f"{str(out)!r} has no pass {missing[0]} (finished passes: 1-{len(done)})")
     key = f"samples={samples},seed={seed}"
-    stored: dict[str, dict] = {}
+    doc: dict[str, dict] = {}
     if cache and (out / CACHE).exists():
         try:
-            stored = json.loads((out / CACHE).read_text()).get(key, {})
+            doc = json.loads((out / CACHE).read_text())
         except (OSError, ValueError):
-            stored = {}  # a damaged cache is recomputed
+            doc = {}  # a damaged cache is recomputed
+    stored: dict[str, dict] = doc.get(key, {})
     config = load_config(out / "config.toml")
     robot = None
     result: dict[int, list[Spread]] = {}
@@ -198,12 +199,6 @@ def run_sensitivity(
         )
         stored[str(p)] = as_dict(result[p])
     if cache and robot is not None:
-        doc = {}
-        if (out / CACHE).exists():
-            try:
-                doc = json.loads((out / CACHE).read_text())
-            except (OSError, ValueError):
-                doc = {}
         doc[key] = stored
         atomic_write(out / CACHE, json.dumps(doc, indent=1).encode())
     return result

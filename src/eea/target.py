@@ -146,6 +146,18 @@ def load_target(name_or_path: str, max_lag: int = 20) -> TargetSpec:
     return parse_target(read_toml(path, "target"), name_or_path, max_lag)
 
 
+def read_truth(run: Path) -> TargetSpec | None:
+    """A run directory's hidden truth (its truth.toml), or None for a target without one.
+
+    Raises:
+        ConfigError: if the file is there but unreadable or invalid.
+    """
+    path = Path(run) / "truth.toml"
+    if not path.exists():
+        return None
+    return parse_target(read_toml(path, "target"), "truth.toml", 10**6)
+
+
 class SimulatedTarget:
     """A hidden simulated robot: the default robot with other masses and lags.
 

@@ -122,12 +122,11 @@ def make_video(out: Path, pass_index: int | None, path: Path, side_by_side: bool
         RunDirError: for a pass the run does not have.
         EeaError: where no off-screen OpenGL works or the video plugin is missing.
     """
-    from eea.config import read_toml
     from eea.export import estimated_mjcf
     from eea.robot import build_robot
     from eea.runner import read_run
     from eea.store import finished_pass, load_pass
-    from eea.target import parse_target
+    from eea.target import read_truth
 
     try:
         import imageio_ffmpeg  # noqa: F401
@@ -149,11 +148,11 @@ def make_video(out: Path, pass_index: int | None, path: Path, side_by_side: bool
         }
     ]
     if side_by_side:
-        if not (out / "truth.toml").exists():
+        truth = read_truth(out)
+        if truth is None:
             raise EeaError(
                 "--side-by-side needs a simulated target (truth.toml); this run has none"
             )
-        truth = parse_target(read_toml(out / "truth.toml", "target"), "truth.toml", 10**6)
         views.append(
             {
                 "mjcf": estimated_mjcf(robot, truth.masses, truth.lags, "eea video"),
