@@ -16,10 +16,10 @@ import numpy as np
 from eea import (
     Recording,
     SimulatedTarget,
-    build_robot,
     load_config,
     load_target,
     make_engine,
+    robot_for,
     run_cycle,
 )
 
@@ -46,7 +46,7 @@ def main() -> None:
     """Run 3 small passes and print what each found."""
     here = Path(__file__).parent
     config = load_config(here / "quick.toml").replace("run", passes=3, seed=5)
-    robot = build_robot(config.robot)
+    robot = robot_for(config)
     engine = make_engine("auto", threads=0)
     hidden = load_target(str(here / "targets" / "dev.toml"), config.estimation.max_lag)
     target = FlakyTouchTarget(SimulatedTarget(robot, hidden, engine))

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import eea.rollout as rollout
-from eea.controller import N_WEIGHTS
+from eea.controller import PAPER
 from eea.rollout import CEngine, NumpyEngine, c_engine, load_error, make_engine
 from eea.simparams import SimParams
 
@@ -19,7 +19,7 @@ needs_c = pytest.mark.skipif(bool(load_error()), reason=load_error() or "compile
 def random_batch(robot, seed, n):
     rng = np.random.default_rng(seed)
     masses = robot.default_masses + rng.uniform(0, 3, (n, 9))
-    return SimParams(masses, rng.integers(0, 21, (n, 8))), rng.uniform(-1, 1, (n, N_WEIGHTS))
+    return SimParams(masses, rng.integers(0, 21, (n, 8))), rng.uniform(-1, 1, (n, PAPER.weights))
 
 
 @pytest.mark.skipif(
@@ -50,7 +50,7 @@ def test_compiled_engine_agrees_with_the_reference(robot, seed):
 def test_compiled_engine_matches_the_default_model_exactly_without_the_network(robot):
     # With all weights 0 the network is exact (tanh(0) = 0): physics alone must be bitwise.
     params, _ = random_batch(robot, 5, 6)
-    zero = np.zeros((6, N_WEIGHTS))
+    zero = np.zeros((6, PAPER.weights))
     ref = NumpyEngine(1).rollout(robot, params, zero, 100)
     fast = CEngine(2).rollout(robot, params, zero, 100)
     np.testing.assert_array_equal(fast.sensors, ref.sensors)
@@ -118,17 +118,32 @@ def test_engine_names():
 
 @needs_c
 @pytest.mark.parametrize(
-    ("field", "value"),
+    ("what", "change"),
     [
-        ("touch_adr", [0, 1, 2, 10_000]),  # a sensor the model does not have
-        ("hip_qpos", [-1, 8, 9, 10]),  # a joint address before the first
-        ("body_ids", [1, 2, 3, 4, 5, 6, 7, 8, -1]),  # NumPy reads -1 as the last body; C must not
+        ("wiring", {"in_adr": [0, 1, 2, 10_000, 7, 8, 9, 10]}),  # a sensor the model lacks
+        ("wiring", {"in_adr": [0, 1, 2, 3, -1, 8, 9, 10]}),  # a joint address before the first
+        ("wiring", {"in_sensor": [0, 1, 2, 3, 4, 5, 6, 8]}),  # a lag that does not exist
+        ("wiring", {"act_id": [0, 1, 2, 3, 4, 5, 6, 8]}),  # an actuator the model lacks
+        ("wiring", {"root": 0}),  # the world is not a robot
+        ("writes", {"index": [1, 2, 3, 4, 5, 6, 7, 8, -1]}),  # NumPy reads -1 as the last body
+        ("writes", {"code": [0] * 8 + [9]}),  # an unknown field kind
     ],
 )
-def test_compiled_engine_refuses_a_job_that_does_not_fit_the_model(field, value):
+def test_compiled_engine_refuses_a_job_that_does_not_fit_the_model(what, change):
+    import dataclasses
+
     from eea.robot import build_robot
 
-    bad = build_robot()
-    bad.__dict__[field] = np.array(value, dtype=np.intp)  # as a stale or foreign robot
+    bad = build_robot()  # a stale or foreign robot: its tables no longer fit its model
+    default = SimParams.default(bad)
+    if what == "wiring":
+        values = {
+            k: np.array(v, dtype=np.int32) if isinstance(v, list) else v for k, v in change.items()
+        }
+        bad.__dict__["wiring"] = dataclasses.replace(bad.wiring, **values)
+    else:
+        writes = bad.writes(bad.mass_fields)
+        values = {k: np.array(v, dtype=np.int32) for k, v in change.items()}
+        bad.__dict__["_writes"][bad.mass_fields] = dataclasses.replace(writes, **values)
     with pytest.raises(ValueError, match="does not fit the robot's model"):
-        CEngine(1).rollout(bad, SimParams.default(bad), np.zeros((1, N_WEIGHTS)), 5)
+        CEngine(1).rollout(bad, default, np.zeros((1, PAPER.weights)), 5)

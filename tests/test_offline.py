@@ -66,14 +66,20 @@ def test_cmaes_budget_matches_the_gas_at_the_papers_settings():
 
 def test_cmaes_finds_a_known_optimum_on_the_lag_grid():
     from eea.cmaes_search import cmaes_search
+    from eea.parameters import Parameter
+    from eea.simparams import EstimationSpace
 
+    params = tuple(Parameter("body_mass", f"b{i}", 0.0, 3.0, str(i)) for i in range(3))
+    params += tuple(Parameter("sensor_lag", f"s{i}", 0.0, 20.0, str(i)) for i in range(2))
+    fields = tuple(p.field for p in params[:3])
+    space = EstimationSpace(params, ("s0", "s1"), np.zeros(3), fields)
     target = np.concatenate([np.full(3, 0.37), np.array([-0.4, 0.8])])  # lags on the grid
 
     def evaluate(g):
         return -np.abs(g - target).sum(axis=1), np.zeros(len(g), bool)
 
     genomes, fitness, evaluations, _ = cmaes_search(
-        evaluate, 3, 2, 20, 12, 60, 5, np.random.default_rng(0)
+        evaluate, space, 12, 60, 5, np.random.default_rng(0)
     )
     assert evaluations == 720 and genomes.shape == (5, 5)
     assert np.allclose(genomes[0], target, atol=1e-2)

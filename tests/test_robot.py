@@ -7,7 +7,7 @@ import math
 import mujoco
 import numpy as np
 
-from eea.controller import N_WEIGHTS
+from eea.controller import PAPER
 from eea.robot import BODY_NAMES, MOTOR_NAMES, RobotSpec, build_robot, robot_mjcf
 from eea.simparams import SimParams
 
@@ -35,7 +35,7 @@ def test_hinge_axes_are_horizontal_and_perpendicular_to_the_leg(robot):
 
 
 def test_stands_still_with_zero_commands(robot, engine):
-    zero = np.zeros((1, N_WEIGHTS))  # all weights 0: every motor neuron outputs tanh(0) = 0
+    zero = np.zeros((1, PAPER.weights))  # all weights 0: every motor neuron outputs tanh(0) = 0
     result = engine.rollout(robot, SimParams.default(robot), zero, 1000)
     com = result.com[0]
     assert np.abs(com - com[0]).max() < 1e-4  # at rest from the first step: no drift, no fall
@@ -57,7 +57,7 @@ def test_starts_standing_at_rest(robot):
 
 def test_random_controllers_stay_finite_without_warnings(robot, engine):
     rng = np.random.default_rng(0)
-    controllers = rng.uniform(-1, 1, (100, N_WEIGHTS))
+    controllers = rng.uniform(-1, 1, (100, PAPER.weights))
     result = engine.rollout(robot, SimParams.default(robot, 100), controllers, 1000)
     assert np.isfinite(result.com).all() and np.isfinite(result.sensors).all()
     assert not result.unstable.any()
@@ -68,7 +68,7 @@ def test_random_controllers_stay_finite_without_warnings(robot, engine):
 def test_heaviest_prior_simulator_stays_finite(robot, engine):
     rng = np.random.default_rng(1)
     params = SimParams(np.tile(robot.default_masses + 3.0, (20, 1)), np.full((20, 8), 20))
-    result = engine.rollout(robot, params, rng.uniform(-1, 1, (20, N_WEIGHTS)), 1000)
+    result = engine.rollout(robot, params, rng.uniform(-1, 1, (20, PAPER.weights)), 1000)
     assert not result.unstable.any()
 
 

@@ -7,7 +7,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from eea.controller import N_WEIGHTS, network_step, unpack
+from eea.controller import PAPER, network_step, unpack
 from eea.metrics import forward_distance
 from eea.robot import ANGLE_SCALE
 from eea.rollout import NumpyEngine, apply_lags
@@ -44,7 +44,7 @@ def reference_rollout(robot, masses, lags, genome, steps):
 def random_batch(robot, rng, n):
     masses = robot.default_masses + rng.uniform(0, 3, (n, 9))
     lags = rng.integers(0, 21, (n, 8))
-    return SimParams(masses, lags), rng.uniform(-1, 1, (n, N_WEIGHTS))
+    return SimParams(masses, lags), rng.uniform(-1, 1, (n, PAPER.weights))
 
 
 def test_engine_matches_a_plain_mujoco_loop(robot, engine, rng):
@@ -90,7 +90,7 @@ def test_a_lag_of_l_delivers_l_zeros_then_the_shifted_series(lag, steps, seed):
 def test_engine_lags_shift_what_an_open_loop_controller_senses(robot, engine, rng):
     # A controller with no sensor weights moves the same whatever it senses, so the
     # delivered series with lags must be the lag-free series shifted by each lag.
-    controllers = rng.uniform(-1, 1, (2, N_WEIGHTS))
+    controllers = rng.uniform(-1, 1, (2, PAPER.weights))
     controllers[:, :24] = 0.0  # W_in = 0
     lags = np.array([[15, 7, 19, 4, 10, 5, 18, 16], [0, 1, 2, 3, 20, 0, 1, 9]])
     masses = np.tile(robot.default_masses, (2, 1))
@@ -116,7 +116,7 @@ def test_deterministic_across_runs_batch_composition_and_threads(robot, rng):
 
 
 def test_centre_of_mass_is_mass_weighted(robot, engine):
-    still = np.zeros((2, N_WEIGHTS))
+    still = np.zeros((2, PAPER.weights))
     masses = np.tile(robot.default_masses, (2, 1))
     masses[1, 5] += 3.0  # body 6: the front lower leg, at x = 0.2 + 0.25 = 0.45 m
     result = engine.rollout(robot, SimParams(masses, np.zeros((2, 8))), still, 200)

@@ -1,4 +1,4 @@
-"""The 17-gene coding and the application of masses to a model."""
+"""The paper's 17-gene coding and the application of masses to a model."""
 
 from __future__ import annotations
 
@@ -6,12 +6,15 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from eea.simparams import EstimationSpace, SimParams, apply_to_model, scaled_inertia
+from eea.robot import build_robot
+from eea.simparams import SimParams, apply_to_model, paper_space, scaled_inertia
+
+_ROBOT = build_robot()
 
 
-def test_decoding_hits_the_ends_of_its_ranges_exactly():
-    space = EstimationSpace()
-    inc, lags = space.decode(np.array([[-1.0] * 17, [1.0] * 17, [0.0] * 17]))
+def test_decoding_hits_the_ends_of_its_ranges_exactly(robot):
+    space = paper_space(robot)
+    inc, lags = space.split(space.decode(np.array([[-1.0] * 17, [1.0] * 17, [0.0] * 17])))
     np.testing.assert_array_equal(inc[0], 0.0)
     np.testing.assert_array_equal(inc[1], 3.0)
     np.testing.assert_array_equal(inc[2], 1.5)
@@ -21,12 +24,12 @@ def test_decoding_hits_the_ends_of_its_ranges_exactly():
     assert lags.dtype == np.int64
 
 
-def test_every_lag_is_reachable_and_rounding_is_nearest():
-    space = EstimationSpace()
+def test_every_lag_is_reachable_and_rounding_is_nearest(robot):
+    space = paper_space(robot)
     genes = np.linspace(-1, 1, 2001)
     g = np.zeros((genes.size, 17))
     g[:, 9] = genes
-    _, lags = space.decode(g)
+    _, lags = space.split(space.decode(g))
     assert set(lags[:, 0]) == set(range(21))
     expected = np.rint((genes + 1) / 2 * 20)
     np.testing.assert_array_equal(lags[:, 0], expected)
@@ -37,14 +40,14 @@ def test_every_lag_is_reachable_and_rounding_is_nearest():
     st.lists(st.integers(0, 20), min_size=8, max_size=8),
 )
 def test_encode_then_decode_recovers_the_values(increases, lags):
-    space = EstimationSpace()
-    inc, lg = space.decode(space.encode(np.array(increases), np.array(lags)))
+    space = paper_space(_ROBOT)
+    inc, lg = space.split(space.decode(space.encode(space.join(increases, lags))))
     np.testing.assert_allclose(inc[0], increases, atol=1e-12)
     np.testing.assert_array_equal(lg[0], lags)
 
 
 def test_simulators_add_increases_to_default_masses(robot):
-    space = EstimationSpace()
+    space = paper_space(robot)
     sims = space.simulators(robot, np.ones((2, 17)))
     np.testing.assert_array_equal(sims.masses, np.tile(robot.default_masses + 3.0, (2, 1)))
     np.testing.assert_array_equal(sims.lags, 20)

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from eea.algorithm import estimate
-from eea.controller import N_WEIGHTS
+from eea.controller import PAPER
 from eea.errors import ConfigError
 from eea.metrics import rolling_mean_fitness
-from eea.simparams import EstimationSpace, SimParams
+from eea.simparams import SimParams, paper_space
 from eea.target import SimulatedTarget, load_target, parse_target
 
 
@@ -45,9 +45,9 @@ GOOD = {"masses": [6.5, 2.4, 2.0, 3.0, 2.7, 1.9, 2.8, 2.7, 2.4], "lags": [1] * 8
         ({**GOOD, "lags": [-1] + [1] * 7}, "lags[0] must be a whole number in [0, 20]"),
     ],
 )
-def test_bad_target_files_are_refused(table, message):
+def test_bad_target_files_are_refused(table, message, robot):
     with pytest.raises(ConfigError) as err:
-        parse_target({"target": table}, "t.toml")
+        parse_target({"target": table}, "t.toml").simulator(robot)
     assert message in str(err.value)
 
 
@@ -58,8 +58,8 @@ def test_unknown_target_name():
 
 def test_trials_are_counted_and_recorded(robot, engine, rng):
     target = SimulatedTarget(robot, load_target("paper"), engine)
-    rec = target.trial(rng.uniform(-1, 1, N_WEIGHTS), 50)
-    rec2 = target.trial(rng.uniform(-1, 1, N_WEIGHTS), 50)
+    rec = target.trial(rng.uniform(-1, 1, PAPER.weights), 50)
+    rec2 = target.trial(rng.uniform(-1, 1, PAPER.weights), 50)
     assert target.trials == 2
     assert rec.sensors.shape == (50, 8) and rec.com.shape == (51, 3)
     np.testing.assert_array_equal(rec.sensors[:15, 0], 0.0)  # T1's lag of 15 steps
@@ -70,14 +70,15 @@ def test_trials_are_counted_and_recorded(robot, engine, rng):
 def test_true_simulator_reproduces_the_target_exactly(robot, engine, rng, tiny_config):
     spec = load_target("paper")
     target = SimulatedTarget(robot, spec, engine)
-    controllers = rng.uniform(-1, 1, (3, N_WEIGHTS))
+    controllers = rng.uniform(-1, 1, (3, PAPER.weights))
     recordings = [target.trial(c, 100) for c in controllers]
     truth = SimParams(spec.masses[None], spec.lags[None]).repeat(3)
     candidate = engine.rollout(robot, truth, controllers, 20)  # header only
     actual = np.stack([r.sensors for r in recordings])
     assert rolling_mean_fitness(actual, candidate.sensors[None]) == 1.0
     # and the estimation phase scores an exact encoding of the truth as 1.0
-    genome = EstimationSpace().encode(spec.masses - robot.default_masses, spec.lags)
+    space = paper_space(robot)
+    genome = space.encode(space.join(spec.masses - robot.default_masses, spec.lags))
     config = tiny_config(estimation={"population": 8, "generations": 1})
     result = estimate(config, robot, engine, recordings, rng, seed_genome=genome)
     assert result.fitness == 1.0

@@ -120,7 +120,7 @@ def test_eea_target_refuses_a_bad_request():
         ("garbage", "malformed JSON"),
         ("nan", "NaN or infinite"),
         ("shape", "must have shape [40, 8], got [39, 8]"),
-        ("range", "touch values (T1-T4) must lie in [0, 1]"),
+        ("range", "touch values (T1, T2, T3, T4) must lie in [0, 1]"),
     ],
 )
 @pytest.mark.slow

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from eea.simparams import EstimationSpace
+from eea.simparams import paper_space
 from eea.uncertainty import MASS_POINTS, parameter_spreads, profile_sd
 
 
@@ -20,18 +20,18 @@ def test_profile_sd_hand_values():
     )  # 1 and 2 within the tolerance
 
 
-def test_a_parameter_the_data_cannot_see_gets_a_wide_spread():
-    space = EstimationSpace(3.0, 20)
-    truth = space.encode(np.full(9, 1.5), np.arange(8) + 3)[0]
+def test_a_parameter_the_data_cannot_see_gets_a_wide_spread(robot):
+    space = paper_space(robot, 3.0, 20)
+    truth = space.encode(space.join(np.full(9, 1.5), np.arange(8) + 3))[0]
 
     def evaluate(genomes):
         # the "recordings" see every lag exactly and mass 2 (gene 1) sharply, but mass 1
         # (gene 0) not at all: it never enters the fitness
-        inc, lags = space.decode(genomes)
+        inc, lags = space.split(space.decode(genomes))
         f = 1.0 - 0.01 * np.abs(lags - (np.arange(8) + 3)).sum(1) - 0.1 * np.abs(inc[:, 1] - 1.5)
         return f, np.zeros(len(genomes), bool)
 
-    sd, evaluations = parameter_spreads(evaluate, truth, 9, 3.0, 20, 1e-4)
+    sd, evaluations = parameter_spreads(evaluate, truth, space, 1e-4)
     assert evaluations == 1 + 9 * MASS_POINTS + 8 * 21
     grid = np.linspace(0, 3, MASS_POINTS)
     assert sd[0] == pytest.approx(np.sqrt(np.mean((grid - 1.5) ** 2)))  # the whole range

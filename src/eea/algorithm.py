@@ -35,7 +35,7 @@ from eea.metrics import forward_distance
 from eea.robot import Robot
 from eea.rollout import Engine, RolloutResult
 from eea.search import ENSEMBLE, ESTIMATION, EXPLORATION, PREDICTION, SearchResult, pass_rng
-from eea.simparams import SimParams
+from eea.simparams import SimParams, estimation_space
 from eea.target import Recording, Target
 
 __all__ = [
@@ -92,23 +92,24 @@ class PassRecord:
 
     Attributes:
         index: the pass, from 1.
-        controller: (68,) C_i, the controller tried on the target (the exploration's best
+        controller: (weights,) C_i, the controller tried on the target (the exploration's best
             unless ``[exploration] trial_choice`` says otherwise).
         exploration: that search's outcome (fitness: simulated distance in the GA).
         simulator: the simulator the exploration used (batch 1).
         sim: the rollout of C_i in that simulator (its "simulated twin").
         recording: the target trial of C_i.
         estimation: this pass's estimation outcome (genome: the new best estimate).
-        increases: (9,) decoded mass increases of the estimate (kg).
-        lags: (8,) decoded lags of the estimate (steps).
+        parameters: (p,) the decoded estimate, one value per estimated parameter.
+        names: (p,) their passes.csv columns.
+        integer: (p,) True for the whole-numbered ones (lags).
         target_trials: target trials spent so far.
         predicted_distance: the exploration ensemble's mean distance of C_i over a fresh
             draw of K members (m); the simulated distance when K = 1.
         predicted_sd: their SD (m); 0 when K = 1.
-        top_estimates: (m, 17) the estimation's best distinct genomes, best first.
+        top_estimates: (m, p) the estimation's best distinct genomes, best first.
         trial_rank: the rank of C_i in the exploration's final population (0: the best;
             other trial choices may try another, `eea.trial_choice`).
-        spreads: (17,) each parameter's spread around the estimate (kg, steps), from a
+        spreads: (p,) each parameter's spread around the estimate (kg, steps), from a
             profile of the estimation fitness (`eea.uncertainty`).
         spread_evaluations: candidates that profile evaluated.
     """
@@ -120,8 +121,9 @@ class PassRecord:
     sim: RolloutResult
     recording: Recording
     estimation: SearchResult
-    increases: np.ndarray
-    lags: np.ndarray
+    parameters: np.ndarray
+    names: tuple[str, ...]
+    integer: np.ndarray
     target_trials: int
     predicted_distance: float
     predicted_sd: float
@@ -131,14 +133,29 @@ class PassRecord:
     spread_evaluations: int = 0
 
     @property
+    def increases(self) -> np.ndarray:
+        """The estimate's mass increases (kg), in column order."""
+        return self.parameters[[n.startswith("mass_increase_") for n in self.names]]
+
+    @property
+    def lags(self) -> np.ndarray:
+        """The estimate's lags (steps), in column order."""
+        return self.parameters[self.integer].astype(np.int64)
+
+    @property
     def sim_distance(self) -> float:
         """Forward distance of C_i in the simulator it was evolved in (m)."""
-        return float(forward_distance(self.sim.com[0]))
+        return float(forward_distance(self.sim.com[0], self.forward))
 
     @property
     def target_distance(self) -> float:
         """Forward distance of C_i on the target (m)."""
         return self.recording.distance
+
+    @property
+    def forward(self) -> tuple[int, float]:
+        """The forward axis and sign the distances are measured along."""
+        return self.recording.forward
 
 
 @dataclass(frozen=True)
@@ -151,10 +168,10 @@ class CycleState:
     Attributes:
         passes_done: passes finished.
         recordings: the target trials of those passes, in order.
-        best_estimate: (17,) the last pass's best estimation genome, or None before pass 1.
-        top_estimates: (m, 17) the last estimation's best distinct genomes (the first is
+        best_estimate: (p,) the last pass's best estimation genome, or None before pass 1.
+        top_estimates: (m, p) the last estimation's best distinct genomes (the first is
             ``best_estimate``), or None before pass 1.
-        estimation_population: (pop, 17) the last estimation's final population, best
+        estimation_population: (pop, p) the last estimation's final population, best
             first (``ga_carry`` starts from it), or None before pass 1.
         best_fitness: the best estimation fitness so far (for the stall criterion).
         stalled: passes since the estimation fitness last improved.
@@ -213,7 +230,7 @@ def run_cycle(
         start: the state to continue from (a resumed run); None starts afresh.
     """
     seed = config.run.seed
-    space = config.estimation.space
+    space = estimation_space(config, robot)
     state = start or CycleState()
     spec = ensemble_spec(config, robot)
 
@@ -228,7 +245,7 @@ def run_cycle(
         if state.finished:
             return
         if state.best_estimate is None:
-            simulator = SimParams.default(robot)
+            simulator = SimParams.default(robot, fields=space.fields)
         else:
             simulator = space.simulators(robot, state.best_estimate)
         candidates = None
@@ -248,7 +265,7 @@ def run_cycle(
         controller = explored.population[rank]
         twin = engine.rollout(robot, simulator, controller[None], config.exploration.steps)
         if spec.size == 1:
-            predicted = float(forward_distance(twin.com[0])), 0.0
+            predicted = float(forward_distance(twin.com[0], robot.forward)), 0.0
         else:
             draw = member_source(spec, simulator, candidates, pass_rng(seed, p, PREDICTION))
             predicted = predict(config, robot, engine, controller, draw)
@@ -263,7 +280,7 @@ def run_cycle(
             reporter(p, "estimation", config.estimation.generations),
             state.estimation_population,
         )
-        increases, lags = space.decode(estimated.genome)
+        decoded = space.decode(estimated.genome)[0]
         spreads, spread_evaluations = estimate_spreads(
             config, robot, engine, [*state.recordings, recording], estimated.genome
         )
@@ -275,12 +292,13 @@ def run_cycle(
             sim=twin,
             recording=recording,
             estimation=estimated,
-            increases=increases[0],
-            lags=lags[0],
+            parameters=decoded,
+            names=space.names,
+            integer=space.is_lag,
             target_trials=target.trials,
             predicted_distance=predicted[0],
             predicted_sd=predicted[1],
-            top_estimates=top_estimates(config, estimated),
+            top_estimates=top_estimates(config, space, estimated),
             trial_rank=rank,
             spreads=spreads,
             spread_evaluations=spread_evaluations,

@@ -21,14 +21,13 @@ from typing import Any
 import numpy as np
 
 from eea.config import BaselineSettings, Config
-from eea.controller import N_WEIGHTS
 from eea.exploration import explore
 from eea.ga import GeneticAlgorithm
 from eea.metrics import forward_distance
 from eea.robot import Robot
 from eea.rollout import Engine
 from eea.search import pass_rng
-from eea.simparams import N_GENES, SimParams
+from eea.simparams import SimParams, estimation_space
 from eea.target import Target
 
 # Pass indices of the baselines' generators: above the EEA's 1..passes, which the
@@ -38,8 +37,8 @@ _NO_ESTIMATION, _TARGET_EVOLUTION, _NOISE, _PRIOR = 10_000, 20_000, 30_000, 40_0
 
 def prior_simulators(config: Config, robot: Robot, rng: np.random.Generator, n: int) -> SimParams:
     """``n`` simulators drawn uniformly from the estimation prior."""
-    space = config.estimation.space
-    return space.simulators(robot, rng.uniform(-1.0, 1.0, (n, N_GENES)))
+    space = estimation_space(config, robot)
+    return space.simulators(robot, rng.uniform(-1.0, 1.0, (n, space.n_genes)))
 
 
 def no_estimation(
@@ -49,7 +48,8 @@ def no_estimation(
     sim, real = [], []
     for k in range(settings.no_estimation_trials):
         rng = pass_rng(config.run.seed, _NO_ESTIMATION + k, 0)
-        found = explore(config, robot, engine, SimParams.default(robot), rng)
+        default = SimParams.default(robot, fields=estimation_space(config, robot).fields)
+        found = explore(config, robot, engine, default, rng)
         sim.append(found.fitness)
         real.append(target.trial(found.genome, config.exploration.steps).distance)
     return {"trials": len(real), "sim_distances": sim, "target_distances": real}
@@ -57,6 +57,7 @@ def no_estimation(
 
 def target_evolution(
     config: Config,
+    robot: Robot,
     target: Target,
     settings: BaselineSettings,
     goal: float,
@@ -68,7 +69,9 @@ def target_evolution(
     """
     exp = config.exploration
     rng = pass_rng(config.run.seed, _TARGET_EVOLUTION, 0)
-    ga = GeneticAlgorithm(config.ga, N_WEIGHTS, exp.population, settings.target_generations, rng)
+    ga = GeneticAlgorithm(
+        config.ga, robot.shape.weights, exp.population, settings.target_generations, rng
+    )
     curve: list[tuple[int, float]] = []
     reached = False
     best = -np.inf
@@ -107,13 +110,17 @@ def noise_injection(
     sims = prior_simulators(config, robot, pass_rng(config.run.seed, _NOISE, 1), k)
     exp = config.exploration
     ga = GeneticAlgorithm(
-        config.ga, N_WEIGHTS, exp.population, exp.generations, pass_rng(config.run.seed, _NOISE, 0)
+        config.ga,
+        robot.shape.weights,
+        exp.population,
+        exp.generations,
+        pass_rng(config.run.seed, _NOISE, 0),
     )
     while not ga.done:
         genomes = ga.ask()
         n = len(genomes)
         result = engine.rollout(robot, sims.tile(n), np.repeat(genomes, k, axis=0), exp.steps)
-        distance = forward_distance(result.com).reshape(n, k)
+        distance = forward_distance(result.com, robot.forward).reshape(n, k)
         bad = result.unstable.reshape(n, k).any(axis=1)
         ga.tell(np.where(bad, -np.inf, distance.mean(axis=1)))
     real = target.trial(ga.best_genome, exp.steps).distance
@@ -129,7 +136,8 @@ def random_prior(config: Config, robot: Robot, engine: Engine, target: Target) -
         "trials": 1,
         "sim_distance": found.fitness,
         "target_distance": real,
-        "masses": sim.masses[0].tolist(),
+        "masses": sim.values[0, sim.mass_columns()].tolist(),
+        "values": sim.values[0].tolist(),
         "lags": sim.lags[0].tolist(),
     }
 
@@ -157,7 +165,7 @@ def run_baselines(
     """
     return {
         "no_estimation": no_estimation(config, robot, engine, make_target(), settings),
-        "target_evolution": target_evolution(config, make_target(), settings, goal),
+        "target_evolution": target_evolution(config, robot, make_target(), settings, goal),
         "noise_injection": noise_injection(config, robot, engine, make_target(), settings),
         "random_prior": random_prior(config, robot, engine, make_target()),
     }

@@ -18,7 +18,6 @@ import numpy as np
 from mujoco import rollout as mj_rollout
 
 from eea.config import Config
-from eea.controller import N_WEIGHTS
 from eea.estimation import estimate
 from eea.exploration import explore
 from eea.replicate import PRESETS
@@ -82,20 +81,21 @@ def workload(robot: Robot, case: str, batch: int, seed: int = 0) -> tuple[SimPar
         seed: seed of the random controllers and simulators.
 
     Returns:
-        The batch's simulators and (batch, 68) controllers.
+        The batch's simulators and (batch, weights) controllers.
     """
     rng = np.random.default_rng(seed)
-    controllers = rng.uniform(-1, 1, (batch, N_WEIGHTS))
+    nb, ns = len(robot.mass_bodies), robot.wiring.n_sensors
+    controllers = rng.uniform(-1, 1, (batch, robot.shape.weights))
     if case == "exploration":
         return SimParams.default(robot, batch), controllers
     if case == "ensemble":
         n = batch // ENSEMBLE_K
-        noise = np.abs(rng.normal(0.0, 0.1, (ENSEMBLE_K, 9)))
-        members = SimParams(robot.default_masses + noise, rng.integers(0, 2, (ENSEMBLE_K, 8)))
+        noise = np.abs(rng.normal(0.0, 0.1, (ENSEMBLE_K, nb)))
+        members = SimParams(robot.default_masses + noise, rng.integers(0, 2, (ENSEMBLE_K, ns)))
         return members.tile(n), np.repeat(controllers[:n], ENSEMBLE_K, axis=0)
     groups = max(1, batch // 10)
-    masses = robot.default_masses + rng.uniform(0, 3, (groups, 9))
-    lags = rng.integers(0, 21, (groups, 8))
+    masses = robot.default_masses + rng.uniform(0, 3, (groups, nb))
+    lags = rng.integers(0, 21, (groups, ns))
     per = -(-batch // groups)
     params = SimParams(np.repeat(masses, per, 0)[:batch], np.repeat(lags, per, 0)[:batch])
     return params, controllers
@@ -224,7 +224,10 @@ def time_pass(robot: Robot, engine: Engine, runs: int = 50) -> PassTiming:
     explore(config, robot, engine, SimParams.default(robot), rng)
     exploration = time.perf_counter() - t0
     target = SimulatedTarget(robot, load_target("paper"), engine)
-    trials = [target.trial(g, config.exploration.steps) for g in rng.uniform(-1, 1, (passes, 68))]
+    trials = [
+        target.trial(g, config.exploration.steps)
+        for g in rng.uniform(-1, 1, (passes, robot.shape.weights))
+    ]
     timed = {}
     for c in (1, passes):
         t0 = time.perf_counter()

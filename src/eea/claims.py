@@ -8,6 +8,7 @@ import numpy as np
 
 from eea.markdown import p_value as _p
 from eea.replication import Replication
+from eea.simparams import MASS_NAMES
 from eea.stats import first_pass_not_significant, lag_recovery, mass_error, welch, welch_per_pass
 
 Claim = tuple[str, str, str, str]
@@ -62,16 +63,23 @@ def claims(rep: Replication) -> list[Claim]:
 def _truth_claims(rep: Replication) -> list[Claim]:
     if rep.true_lags is None or rep.true_increases is None:
         return [("Estimates converge to the hidden values", "-", "this target has no truth", "n/a")]
+    if not rep.mass_names or not rep.lag_names:
+        return [
+            ("Estimates converge to the hidden values", "-", "masses or lags not estimated", "n/a")
+        ]
     passes = rep.sim.shape[1]
     recovered = lag_recovery(rep.lags, rep.true_lags)
     errors = mass_error(rep.increases, rep.true_increases)[-1]
     lag_err = np.abs(rep.lags[:, -1] - rep.true_lags).mean()
-    lag_rel, mass_rel = lag_err / 20, errors.mean() / 3
+    est = rep.config.estimation
+    lag_rel = lag_err / max(est.max_lag, 1)
+    mass_rel = errors.mean() / est.max_mass_increase
     best = [0, 1, 3, 7]
-    in_best = errors[best].mean()
-    others = errors[[b for b in range(9) if b not in best]].mean()
+    paper = rep.mass_names == MASS_NAMES
+    in_best = errors[best].mean() if paper else 0.0
+    others = errors[[b for b in range(len(errors)) if b not in best]].mean() if paper else 0.0
     order = ", ".join(str(b) for b in np.argsort(errors)[:4] + 1)
-    return [
+    rows: list[Claim] = [
         (
             "Lags converge to the true values in all runs",
             f"every run x sensor within 1 step at pass {passes}",
@@ -86,6 +94,10 @@ def _truth_claims(rep: Replication) -> list[Claim]:
             f"lags {lag_err:.2f} steps ({lag_rel:.0%} of range)",
             _verdict(mass_rel > lag_rel, f"masses {mass_rel:.0%}, lags {lag_rel:.0%}"),
         ),
+    ]
+    if not paper:  # Table 1's bodies: only the paper's quadruped has them
+        return rows
+    return rows + [
         (
             "Masses converge best for bodies 1, 2, 4 and 8",
             "mean final error of bodies 1, 2, 4, 8 below that of the others",

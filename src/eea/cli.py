@@ -18,7 +18,7 @@ from eea.algorithm import PassRecord, Progress
 from eea.cli_parser import build_parser
 from eea.config import Config, config_toml, load_config, to_dict
 from eea.errors import EeaError
-from eea.robot import SENSOR_NAMES, build_robot
+from eea.robot import SENSOR_NAMES, robot_for
 from eea.rollout import Engine, make_engine, quiet_mujoco_warnings
 from eea.runner import ResumeInfo, TargetChoice, resume_run, start_run
 from eea.target import SimulatedTarget, load_target
@@ -157,11 +157,11 @@ def cmd_target(args: argparse.Namespace) -> int:
     """``eea target``: answer one trial request (stdin) with a recording (stdout)."""
     config = load_config(args.config)
     spec = load_target(args.target, config.estimation.max_lag)
+    robot = robot_for(config)
     try:
-        controller, steps = parse_request(json.loads(sys.stdin.read()))
+        controller, steps = parse_request(json.loads(sys.stdin.read()), robot.shape)
     except ValueError as err:
         raise EeaError(f"the trial request is not valid JSON: {err}") from None
-    robot = build_robot(config.robot)
     target = SimulatedTarget(robot, spec, _engine(config.run.engine, 1))
     json.dump(recording_json(target.trial(controller, steps)), sys.stdout)
     sys.stdout.write("\n")
@@ -347,7 +347,7 @@ def _random_sensitivity(args: argparse.Namespace, engine: Engine) -> int:
     if not 1 <= args.random <= 100_000:
         raise EeaError(f"--random must be in [1, 100000], got {args.random}")
     config = load_config(args.config)
-    robot = build_robot(config.robot)
+    robot = robot_for(config)
     distances, relative = random_controllers_sensitivity(
         robot, engine, args.random, config.exploration.steps, args.samples, args.seed
     )
@@ -391,7 +391,7 @@ def cmd_config(args: argparse.Namespace) -> int:
 
 def cmd_model(args: argparse.Namespace) -> int:
     """``eea model``: print the robot's MJCF."""
-    sys.stdout.write(build_robot(load_config(args.config).robot).mjcf)
+    sys.stdout.write(robot_for(load_config(args.config)).mjcf)
     return 0
 
 
@@ -415,7 +415,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     def engines(n: int) -> list[Engine]:
         return ([] if why else [CEngine(n)]) + [NumpyEngine(n)]
 
-    robot = build_robot()
+    robot = robot_for(Config())
     rows = run_bench(robot, engines, threads, repeats=args.repeats)
     timing = None if args.no_pass else time_pass(robot, engines(max(threads))[0])
     if args.json:

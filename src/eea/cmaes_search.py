@@ -5,8 +5,9 @@ nothing measurable, so its estimates stall; CMA-ES from a well-kept library (`cm
 CMA-ES with margin, which handles the integer lag genes on their grid) searches the same
 genome space with the same evaluation budget, started from the previous pass's estimate.
 
-* genes in [-1, 1]; the 9 mass genes continuous, the 8 lag genes on the grid of their
-  ``max_lag + 1`` values (step 2 / max_lag), so each candidate decodes to whole lags;
+* genes in [-1, 1]; mass genes (and every other continuous parameter) continuous, lag
+  genes on the grid of their ``high - low + 1`` values (step 2 / (high - low)), so each
+  candidate decodes to whole lags;
 * population lambda = the GA's children per generation (50 at the defaults), generations
   = budget / lambda, rounded, budget = the GA's evaluations per pass (1550): 31 x 50;
 * the mean starts at the previous estimate (the middle of the range in pass 1), the step
@@ -24,6 +25,7 @@ import numpy as np
 from cmaes import CMAwM
 
 from eea.ga import GASettings, brood_sizes, evaluations_per_pass, rank
+from eea.simparams import EstimationSpace
 
 STEP_SIZE = 0.3
 """Initial step size around the previous estimate (gene units; the range is 2 wide)."""
@@ -41,9 +43,7 @@ def cmaes_budget(settings: GASettings, population: int, generations: int) -> tup
 
 def cmaes_search(
     evaluate: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
-    n_continuous: int,
-    n_lags: int,
-    max_lag: int,
+    space: EstimationSpace,
     lam: int,
     generations: int,
     keep: int,
@@ -55,9 +55,8 @@ def cmaes_search(
 
     Args:
         evaluate: (k, n) genomes -> ((k,) fitness, (k,) unstable flags); higher is better.
-        n_continuous: leading continuous genes (the masses).
-        n_lags: trailing genes on the lag grid.
-        max_lag: the largest lag (the grid has max_lag + 1 points).
+        space: the parameters; whole-numbered ones (lags) search the grid of their
+            ``high - low + 1`` values.
         lam: genomes per generation.
         generations: generations.
         keep: how many of the best evaluated genomes to return.
@@ -70,16 +69,14 @@ def cmaes_search(
         (keep, n) best first, their fitness (keep,), evaluations spent and how many of them
         were unstable.
     """
-    n = n_continuous + n_lags
-    step = 2.0 / max_lag if max_lag > 0 else 0.0
-    steps = np.concatenate([np.zeros(n_continuous), np.full(n_lags, step)])
+    n = space.n_genes
+    span = space.high - space.low
+    steps = np.where(space.is_lag & (span > 0), 2.0 / np.where(span > 0, span, 1.0), 0.0)
     if start is None:
         mean, sigma = np.zeros(n), FIRST_STEP_SIZE
     else:
         mean, sigma = np.clip(np.asarray(start, dtype=np.float64), -1.0, 1.0), STEP_SIZE
     bounds = np.tile([-1.0, 1.0], (n, 1))
-    if max_lag == 0:  # a single lag value: nothing to search there
-        steps[n_continuous:] = 0.0
     seed = int(rng.integers(0, 2**31 - 1))
     optimizer = CMAwM(mean, sigma, bounds, steps, seed=seed, population_size=lam)
     genomes, fitness = [], []

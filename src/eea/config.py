@@ -7,7 +7,6 @@ message names the field and what is allowed.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import tomllib
 import typing
@@ -18,10 +17,11 @@ from typing import Any
 from eea.ensemble import AGGREGATES, SOURCES
 from eea.errors import ConfigError
 from eea.ga import GASettings, brood_sizes
+from eea.parameters import ENTITY, EVERY_GEOM, KINDS, Parameter
 from eea.robot import MAX_MASS, RobotSpec
 from eea.rollout import ENGINES
-from eea.simparams import EstimationSpace
 from eea.trial_choice import RULES as TRIAL_RULES
+from eea.wiring import FORWARDS
 
 
 @dataclass(frozen=True)
@@ -104,6 +104,9 @@ class EstimationSettings:
         uncertainty_tolerance: how far below the best fitness a parameter value still
             counts as consistent with the recordings, for each parameter's spread
             (`eea.uncertainty`).
+        parameters: the unknowns (``[[estimation.parameters]]``, `eea.parameters`), in
+            gene order; empty: every mass body's mass increase in [0, max_mass_increase]
+            and every sensor's lag in [0, max_lag] (the paper's 17 for the quadruped).
     """
 
     population: int = 100
@@ -114,11 +117,20 @@ class EstimationSettings:
     max_lag: int = 20
     optimizer: str = "ga"
     uncertainty_tolerance: float = 1e-4
+    parameters: tuple[Parameter, ...] = ()
 
-    @property
-    def space(self) -> EstimationSpace:
-        """The genome coding these settings define."""
-        return EstimationSpace(self.max_mass_increase, self.max_lag)
+
+@dataclass(frozen=True)
+class ControllerSettings:
+    """The ``[controller]`` section: the network's size.
+
+    Its inputs and outputs come from the robot's sensors and actuators.
+
+    Attributes:
+        hidden: recurrent hidden neurons (the paper: 3).
+    """
+
+    hidden: int = 3
 
 
 @dataclass(frozen=True)
@@ -159,6 +171,7 @@ class Config:
     estimation: EstimationSettings = field(default_factory=EstimationSettings)
     ga: GASettings = field(default_factory=GASettings)
     robot: RobotSpec = field(default_factory=RobotSpec)
+    controller: ControllerSettings = field(default_factory=ControllerSettings)
     trial: TrialSettings = field(default_factory=TrialSettings)
     baselines: BaselineSettings = field(default_factory=BaselineSettings)
 
@@ -175,6 +188,7 @@ _SECTIONS: dict[str, type] = {
     "estimation": EstimationSettings,
     "ga": GASettings,
     "robot": RobotSpec,
+    "controller": ControllerSettings,
     "trial": TrialSettings,
     "baselines": BaselineSettings,
 }
@@ -189,7 +203,9 @@ _CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
         "trial_choice": TRIAL_RULES,
     },
     "estimation": {"optimizer": OPTIMIZERS},
+    "robot": {"forward": FORWARDS},
 }
+_FREE_STRINGS = {("robot", "mjcf"), ("robot", "start"), ("robot", "root")}
 # Allowed closed ranges [low, high]; an open end is marked by a strict flag.
 _RANGES: dict[str, dict[str, tuple[float, float, bool]]] = {
     # name: (low, high, low_is_strict)
@@ -241,7 +257,12 @@ _RANGES: dict[str, dict[str, tuple[float, float, bool]]] = {
         "kv": (0, 1e7, False),
         "max_torque": (0, 1e7, True),
         "friction": (0, 100, False),
+        "jointvel_scale": (0, 1e6, False),
+        "framepos_scale": (0, 1e6, False),
+        "accelerometer_scale": (0, 1e6, False),
+        "gyro_scale": (0, 1e6, False),
     },
+    "controller": {"hidden": (1, 1000, False)},
     "trial": {"timeout_s": (0, 1e6, True), "retries": (0, 1000, False)},
     "baselines": {
         "no_estimation_trials": (1, 100_000, False),
@@ -290,7 +311,19 @@ def _section(name: str, raw: Any) -> Any:
     for key, value in raw.items():
         where = f"config [{name}] {key}"
         kind = hints[key]
-        if typing.get_origin(kind) is tuple:
+        if (name, key) == ("estimation", "parameters"):
+            values[key] = _parameters(where, value)
+        elif kind == tuple[str, ...]:
+            if not isinstance(value, list) or not all(isinstance(v, str) and v for v in value):
+                raise ConfigError(f"{where} must be a list of names, got {value!r}")
+            if len(set(value)) != len(value):
+                raise ConfigError(f"{where} names an entry twice")
+            values[key] = tuple(value)
+        elif kind is str and (name, key) in _FREE_STRINGS:
+            if not isinstance(value, str):
+                raise ConfigError(f"{where} must be a string, got {value!r}")
+            values[key] = value
+        elif typing.get_origin(kind) is tuple:
             n = len(typing.get_args(kind))
             if not isinstance(value, (list, tuple)) or len(value) != n:
                 raise ConfigError(f"{where} must be a list of {n} numbers, got {value!r}")
@@ -306,6 +339,64 @@ def _section(name: str, raw: Any) -> Any:
         else:
             values[key] = _check_number(where, value, kind, _RANGES[name][key])
     return cls(**values)
+
+
+_PARAMETER_BOUNDS: dict[str, tuple[float, float]] = {
+    "body_mass": (0.0, MAX_MASS),
+    "sensor_lag": (0, 100_000),
+    "geom_friction": (0.0, 100.0),
+    "actuator_gain": (0.0, 1000.0),
+    "actuator_force_limit": (0.0, 1e7),
+    "joint_damping": (0.0, 1e7),
+}
+"""Where each kind's range must lie (kg added, steps, coefficient, factor, N or N m, N s/m)."""
+
+
+def _parameters(where: str, raw: Any) -> tuple[Parameter, ...]:
+    """``[[estimation.parameters]]``: one bounded unknown per table (`eea.parameters`)."""
+    if not isinstance(raw, list) or not all(isinstance(t, dict) for t in raw):
+        raise ConfigError(f"{where} must be a list of tables ([[estimation.parameters]])")
+    out: list[Parameter] = []
+    for i, table in enumerate(raw):
+        at = f"config [[estimation.parameters]] {i + 1}"
+        kind = table.get("kind")
+        if kind not in KINDS:
+            raise ConfigError(f"{at} kind must be one of {', '.join(KINDS)}, got {kind!r}")
+        key = ENTITY[kind]
+        allowed = {"kind", key, "range"}
+        for k in table:
+            if k not in allowed:
+                raise ConfigError(
+                    f"{at} has an unknown key {k!r}; allowed: {', '.join(sorted(allowed))}"
+                )
+        name = table.get(key)
+        if not isinstance(name, str) or not name:
+            raise ConfigError(f'{at} needs {key} = "NAME" (what the {kind} changes)')
+        if name == EVERY_GEOM and kind != "geom_friction":
+            raise ConfigError(f'{at} {key} = "*" is only allowed for geom_friction')
+        lo_ok, hi_ok = _PARAMETER_BOUNDS[kind]
+        allowed_range = f"[{lo_ok:g}, {hi_ok:g}]"
+        rng = table.get("range")
+        integer = kind == "sensor_lag"
+        if (
+            not isinstance(rng, list)
+            or len(rng) != 2
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in rng)
+            or (integer and not all(isinstance(v, int) for v in rng))
+            or not all(math.isfinite(v) for v in rng)
+        ):
+            what = "whole numbers" if integer else "numbers"
+            raise ConfigError(f"{at} range must be [low, high], two {what} in {allowed_range}")
+        low, high = float(rng[0]), float(rng[1])
+        if low > high:
+            raise ConfigError(f"{at} range must have low <= high, got [{rng[0]}, {rng[1]}]")
+        if low < lo_ok or high > hi_ok:
+            raise ConfigError(f"{at} range must lie in {allowed_range}, got [{rng[0]}, {rng[1]}]")
+        p = Parameter(kind, name, low, high, name if name != EVERY_GEOM else "all")
+        if any(q.column == p.column for q in out):
+            raise ConfigError(f"{at} declares {kind} of {name!r} a second time")
+        out.append(p)
+    return tuple(out)
 
 
 def from_dict(raw: dict[str, Any]) -> Config:
@@ -356,7 +447,20 @@ def load_config(path: str | Path | None = None) -> Config:
     """
     if path is None:
         return Config()
-    return from_dict(read_toml(path, "config"))
+    return from_dict(resolve_paths(read_toml(path, "config"), Path(path).parent))
+
+
+def resolve_paths(raw: dict[str, Any], base: Path) -> dict[str, Any]:
+    """``[robot] mjcf`` made absolute against the directory of the file it was read from.
+
+    A run's recorded configuration then names the same file wherever it is read.
+    """
+    robot = raw.get("robot")
+    if isinstance(robot, dict) and isinstance(robot.get("mjcf"), str) and robot["mjcf"]:
+        mjcf = Path(robot["mjcf"]).expanduser()
+        if not mjcf.is_absolute():
+            raw = {**raw, "robot": {**robot, "mjcf": str((base / mjcf).resolve())}}
+    return raw
 
 
 def overlay_file(raw: dict[str, dict[str, Any]], path: str | Path) -> dict[str, dict[str, Any]]:
@@ -366,7 +470,7 @@ def overlay_file(raw: dict[str, dict[str, Any]], path: str | Path) -> dict[str, 
         ConfigError: if the file cannot be read or a section is not a table.
     """
     merged = {k: dict(v) for k, v in raw.items()}
-    for section, values in read_toml(path, "config").items():
+    for section, values in resolve_paths(read_toml(path, "config"), Path(path).parent).items():
         if not isinstance(values, dict):
             raise ConfigError(f"config [{section}] must be a table, got {values!r}")
         merged.setdefault(section, {}).update(values)
@@ -386,15 +490,25 @@ def read_toml(path: str | Path, what: str) -> dict[str, Any]:
         raise ConfigError(f"{what} file {str(path)!r} is not valid TOML: not UTF-8") from None
 
 
+def _plain(key: str, value: Any) -> Any:
+    if key == "parameters":
+        return [{"kind": p.kind, ENTITY[p.kind]: p.name, "range": _range(p)} for p in value]
+    return list(value) if isinstance(value, tuple) else value
+
+
+def _range(p: Parameter) -> list[float | int]:
+    if p.integer:
+        return [int(p.low), int(p.high)]
+    return [p.low, p.high]
+
+
 def to_dict(config: Config) -> dict[str, dict[str, Any]]:
     """The configuration as nested dicts of plain values."""
-    return {
-        name: {
-            k: list(v) if isinstance(v, tuple) else v
-            for k, v in dataclasses.asdict(getattr(config, name)).items()
-        }
-        for name in _SECTIONS
-    }
+    out = {}
+    for name in _SECTIONS:
+        section = getattr(config, name)
+        out[name] = {f.name: _plain(f.name, getattr(section, f.name)) for f in fields(section)}
+    return out
 
 
 def toml_value(value: Any) -> str:
@@ -421,8 +535,20 @@ def dump_toml(tables: dict[str, dict[str, Any]], comments: dict[str, str] | None
         if comments and name in comments:
             out.append(f"# {comments[name]}")
         out.append(f"[{name}]")
-        out.extend(f"{k} = {toml_value(v)}" for k, v in table.items())
+        arrays = {}
+        for k, v in table.items():
+            if isinstance(v, list) and v and all(isinstance(t, dict) for t in v):
+                arrays[k] = v  # an array of tables, written after the plain keys
+            elif isinstance(v, list) and not v and k == "parameters":
+                continue  # no declared tables: the defaults
+            else:
+                out.append(f"{k} = {toml_value(v)}")
         out.append("")
+        for k, tables_ in arrays.items():
+            for t in tables_:
+                out.append(f"[[{name}.{k}]]")
+                out.extend(f"{kk} = {toml_value(vv)}" for kk, vv in t.items())
+                out.append("")
     return "\n".join(out)
 
 
@@ -432,7 +558,9 @@ _COMMENTS = {
     "robust ensemble (1: off)",
     "estimation": "simulator search: GA, rolling-mean header and window, gene ranges",
     "ga": "operators of both GAs; fractions, so that any population size works",
-    "robot": "the quadruped: sizes (m), masses (kg), servo gains, physics timestep (s)",
+    "robot": "the quadruped: sizes (m), masses (kg), servo gains, physics timestep (s); "
+    "or an MJCF file (mjcf) with its sensors, actuators, start, forward and scales",
+    "controller": "the network: recurrent hidden neurons (inputs and outputs: the robot's)",
     "trial": "a target program (--target-cmd): seconds per trial, retries after a failure",
     "baselines": "eea replicate's baselines: no estimation, evolution on the target, noise",
 }

@@ -8,8 +8,9 @@ property of the controller.
 
 Members of the ensemble (member 0 is always the current estimate itself):
 
-* ``noise``: the estimate with Gaussian mass noise (``mass_sd`` kg on every body) and
-  integer lag jitter (uniform in ``-lag_jitter .. lag_jitter`` steps on every sensor),
+* ``noise``: the estimate with Gaussian mass noise (``mass_sd`` kg on every estimated
+  body mass; other kinds of parameter are not perturbed) and integer lag jitter (uniform
+  in ``-lag_jitter .. lag_jitter`` steps on every sensor),
   drawn afresh for every generation, so the GA cannot fit fixed samples;
 * ``estimation``: the K best distinct genomes of the last estimation's final population
   (fewer distinct genomes than K are cycled); before the first estimation, copies of the
@@ -17,7 +18,8 @@ Members of the ensemble (member 0 is always the current estimate itself):
 * ``both``: those genomes, each with fresh noise as for ``noise``.
 
 Noisy masses are clipped to the estimation's range (default + [0, max increase]) and
-lags to [0, max lag]: the ensemble never leaves what the estimation thinks possible.
+lags to each sensor's [0, max lag] (0 for a sensor whose lag is not estimated): the
+ensemble never leaves what the estimation thinks possible.
 
 Aggregates of a controller's K distances d_1..d_K (with d_1 the estimate's own):
 
@@ -82,18 +84,20 @@ class EnsembleSpec:
         source: ``noise``, ``estimation`` or ``both``.
         mass_sd: SD of the Gaussian mass noise (kg).
         lag_jitter: largest lag jitter (steps).
-        low_masses: (9,) smallest mass a member may have (kg).
-        high_masses: (9,) largest mass a member may have (kg).
-        max_lag: largest lag a member may have (steps).
+        mass_columns: (b,) the field columns that are body masses (noised).
+        low_masses: (b,) smallest mass a member may have in each of them (kg).
+        high_masses: (b,) largest mass a member may have (kg).
+        max_lag: (s,) largest lag a member may have, per sensor (steps).
     """
 
     size: int
     source: str
     mass_sd: float
     lag_jitter: int
+    mass_columns: np.ndarray
     low_masses: np.ndarray
     high_masses: np.ndarray
-    max_lag: int
+    max_lag: np.ndarray
 
     @property
     def noisy(self) -> bool:
@@ -116,10 +120,9 @@ def centres(spec: EnsembleSpec, estimate: SimParams, candidates: SimParams | Non
     if spec.source == "noise" or candidates is None or len(candidates) == 0:
         return estimate.tile(spec.size)
     index = np.arange(spec.size) % len(candidates)
-    chosen = SimParams(candidates.masses[index], candidates.lags[index])
-    masses, lags = chosen.masses.copy(), chosen.lags.copy()
-    masses[0], lags[0] = estimate.masses[0], estimate.lags[0]
-    return SimParams(masses, lags)
+    values, lags = candidates.values[index].copy(), candidates.lags[index].copy()
+    values[0], lags[0] = estimate.values[0], estimate.lags[0]
+    return SimParams(values, lags, estimate.fields)
 
 
 def perturb(spec: EnsembleSpec, around: SimParams, rng: np.random.Generator) -> SimParams:
@@ -128,17 +131,21 @@ def perturb(spec: EnsembleSpec, around: SimParams, rng: np.random.Generator) -> 
     Args:
         spec: the ensemble (its noise and bounds).
         around: K simulators.
-        rng: the noise's generator (draws (K, 9) normals, then (K, 8) integers).
+        rng: the noise's generator (draws (K, b) normals, then (K, s) integers).
 
     Returns:
         K simulators.
     """
-    masses = around.masses + spec.mass_sd * rng.standard_normal(around.masses.shape)
+    cols = spec.mass_columns
+    masses = around.values[:, cols]
+    masses = masses + spec.mass_sd * rng.standard_normal(masses.shape)
     masses = np.clip(masses, spec.low_masses, spec.high_masses)
     jitter = rng.integers(-spec.lag_jitter, spec.lag_jitter + 1, around.lags.shape)
     lags = np.clip(around.lags + jitter, 0, spec.max_lag)
-    masses[0], lags[0] = around.masses[0], around.lags[0]
-    return SimParams(masses, lags)
+    values = around.values.copy()
+    values[1:, cols] = masses[1:]
+    lags[0] = around.lags[0]
+    return SimParams(values, lags, around.fields)
 
 
 def member_source(

@@ -14,10 +14,10 @@ from eea.cmaes_search import cmaes_budget, cmaes_search
 from eea.config import Config
 from eea.ga import GeneticAlgorithm
 from eea.metrics import rolling_mean_fitness
-from eea.robot import N_BODIES, N_SENSORS, Robot
+from eea.robot import Robot
 from eea.rollout import Engine
 from eea.search import Evaluate, SearchResult, run_search
-from eea.simparams import N_GENES
+from eea.simparams import EstimationSpace, estimation_space
 from eea.target import Recording
 from eea.uncertainty import parameter_spreads
 
@@ -47,18 +47,17 @@ def distinct_best(keys: np.ndarray, m: int) -> np.ndarray:
     return np.array(kept, dtype=np.intp)
 
 
-def top_estimates(config: Config, result: SearchResult) -> np.ndarray:
+def top_estimates(config: Config, space: EstimationSpace, result: SearchResult) -> np.ndarray:
     """The best distinct genomes of an estimation's final population, best first.
 
-    Two genomes count as distinct where their decoded simulators differ (masses to
-    1e-3 kg, or any lag).
+    Two genomes count as distinct where their decoded simulators differ (any parameter
+    to 1e-3 of its unit, or any lag).
 
     Returns:
-        (m, 17) genomes, m <= max(TOP_ESTIMATES, ensemble).
+        (m, p) genomes, m <= max(TOP_ESTIMATES, ensemble).
     """
-    space = config.estimation.space
-    increases, lags = space.decode(result.population)
-    keys = np.concatenate([np.rint(increases * 1000), lags], axis=1).astype(np.int64)
+    values = space.decode(result.population)
+    keys = np.where(space.is_lag, values, np.rint(values * 1000)).astype(np.int64)
     m = max(TOP_ESTIMATES, config.exploration.ensemble)
     return result.population[distinct_best(keys, m)]
 
@@ -66,16 +65,16 @@ def top_estimates(config: Config, result: SearchResult) -> np.ndarray:
 def estimation_fitness(
     config: Config, robot: Robot, engine: Engine, recordings: list[Recording]
 ) -> Evaluate:
-    """The estimation's fitness: (k, 17) genomes -> ((k,) fitness, (k,) unstable).
+    """The estimation's fitness: (k, p) genomes -> ((k,) fitness, (k,) unstable).
 
     Each candidate runs every tried controller for ``header`` steps in one batched call,
     and its delivered sensors are scored against the recordings by the rolling mean
     metric (SPEC §7).
     """
     est = config.estimation
-    space = est.space
-    controllers = np.stack([r.controller for r in recordings])  # (c, 68)
-    actual = np.stack([r.sensors[: est.header] for r in recordings])  # (c, h, 8)
+    space = estimation_space(config, robot)
+    controllers = np.stack([r.controller for r in recordings])  # (c, weights)
+    actual = np.stack([r.sensors[: est.header] for r in recordings])  # (c, h, inputs)
     c = len(recordings)
 
     def evaluate(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -96,15 +95,12 @@ def estimate_spreads(
     recordings: list[Recording],
     genome: np.ndarray,
 ) -> tuple[np.ndarray, int]:
-    """Each parameter's spread around an estimate (`eea.uncertainty`): (17,), evaluations."""
-    est = config.estimation
+    """Each parameter's spread around an estimate (`eea.uncertainty`): (p,), evaluations."""
     return parameter_spreads(
         estimation_fitness(config, robot, engine, recordings),
         genome,
-        N_BODIES,
-        est.max_mass_increase,
-        est.max_lag,
-        est.uncertainty_tolerance,
+        estimation_space(config, robot),
+        config.estimation.uncertainty_tolerance,
     )
 
 
@@ -132,23 +128,22 @@ def estimate(
         engine: the rollout engine.
         recordings: the target trials so far (c of them).
         rng: the phase's generator.
-        seed_genome: (17,) the previous pass's best, placed once in the initial population.
+        seed_genome: (p,) the previous pass's best, placed once in the initial population.
         report: called with (generation, best fitness) after each generation.
-        carried: (pop, 17) the previous pass's final population (``ga_carry``), or None.
+        carried: (pop, p) the previous pass's final population (``ga_carry``), or None.
 
     Returns:
-        The best estimation genome (17,) and its rolling mean fitness.
+        The best estimation genome (p,) and its rolling mean fitness.
     """
     est = config.estimation
     c = len(recordings)
+    space = estimation_space(config, robot)
     evaluate = estimation_fitness(config, robot, engine, recordings)
     if est.optimizer == "cmaes":
         lam, generations = cmaes_budget(config.ga, est.population, est.generations)
         genomes, fitness, evaluations, unstable = cmaes_search(
             evaluate,
-            N_BODIES,
-            N_SENSORS,
-            est.max_lag,
+            space,
             lam,
             generations,
             est.population,
@@ -166,5 +161,7 @@ def estimate(
             fitness,
         )
     seeds = carried if est.optimizer == "ga_carry" and carried is not None else seed_genome
-    ga = GeneticAlgorithm(config.ga, N_GENES, est.population, est.generations, rng, seeds=seeds)
+    ga = GeneticAlgorithm(
+        config.ga, space.n_genes, est.population, est.generations, rng, seeds=seeds
+    )
     return run_search(ga, evaluate, c, report)

@@ -10,28 +10,39 @@ from collections.abc import Callable
 import numpy as np
 
 from eea.config import Config
-from eea.controller import N_WEIGHTS
 from eea.ensemble import EnsembleSpec, aggregate, member_source
 from eea.ga import GeneticAlgorithm
 from eea.metrics import forward_distance
 from eea.robot import Robot
 from eea.rollout import Engine
 from eea.search import SearchResult, run_search
-from eea.simparams import SimParams
+from eea.simparams import SimParams, estimation_space
 from eea.trial_choice import disagreement, pick
 
 
 def ensemble_spec(config: Config, robot: Robot) -> EnsembleSpec:
-    """The exploration ensemble the configuration describes."""
-    exp, est = config.exploration, config.estimation
+    """The exploration ensemble the configuration describes (around the estimation's space)."""
+    exp = config.exploration
+    space = estimation_space(config, robot)
+    fields = ~space.is_lag
+    kinds = np.array([p.kind for p in space.parameters])[fields]
+    mass = np.flatnonzero(kinds == "body_mass")
+    low = space.low[fields][mass] if len(mass) else np.zeros(0)
+    high = space.high[fields][mass] if len(mass) else np.zeros(0)
+    base = space.field_defaults[mass]
+    max_lag = np.zeros(len(space.sensors), dtype=np.int64)
+    for p in space.parameters:
+        if p.integer:
+            max_lag[space.sensors.index(p.name)] = int(p.high)
     return EnsembleSpec(
         size=exp.ensemble,
         source=exp.ensemble_source,
         mass_sd=exp.ensemble_mass_sd,
         lag_jitter=exp.ensemble_lag_jitter,
-        low_masses=robot.default_masses,
-        high_masses=robot.default_masses + est.max_mass_increase,
-        max_lag=est.max_lag,
+        mass_columns=mass,
+        low_masses=base + low,
+        high_masses=base + high,
+        max_lag=max_lag,
     )
 
 
@@ -65,11 +76,11 @@ def explore(
         members: gives the ensemble for each generation; None: ``simulator`` alone.
 
     Returns:
-        The best controller genome (68,) and its fitness (m): its forward distance in the
+        The best controller genome (weights,) and its fitness (m): its forward distance in the
         simulator, or its aggregate over the ensemble.
     """
     exp = config.exploration
-    ga = GeneticAlgorithm(config.ga, N_WEIGHTS, exp.population, exp.generations, rng)
+    ga = GeneticAlgorithm(config.ga, robot.shape.weights, exp.population, exp.generations, rng)
     draw = members if members is not None else (lambda: simulator)
     k = exp.ensemble if members is not None else 1
 
@@ -78,8 +89,8 @@ def explore(
         n = len(genomes)
         result = engine.rollout(robot, sims.tile(n), np.repeat(genomes, k, axis=0), exp.steps)
         if k == 1:
-            return forward_distance(result.com), result.unstable
-        distance = forward_distance(result.com).reshape(n, k)
+            return forward_distance(result.com, robot.forward), result.unstable
+        distance = forward_distance(result.com, robot.forward).reshape(n, k)
         score = aggregate(distance, exp.aggregate, exp.aggregate_weight, exp.cvar_fraction)
         return score, result.unstable.reshape(n, k).any(axis=1)
 
@@ -95,7 +106,7 @@ def predict(
         config: the configuration.
         robot: the robot.
         engine: the rollout engine.
-        controller: (68,) the controller.
+        controller: (weights,) the controller.
         members: gives the K simulators to predict with: a fresh draw from its own
             generator for a noisy ensemble, not the draws the controller was selected on
             (a noiseless ``estimation`` ensemble has only its fixed members).
@@ -104,7 +115,7 @@ def predict(
     result = engine.rollout(
         robot, sims, np.repeat(controller[None], len(sims), axis=0), config.exploration.steps
     )
-    d = forward_distance(result.com)
+    d = forward_distance(result.com, robot.forward)
     return float(d.mean()), float(d.std())
 
 
@@ -130,9 +141,7 @@ def choose_trial(
     exp = config.exploration
     if exp.trial_choice == "best" or candidates is None:
         return 0
-    models = SimParams(
-        candidates.masses[: exp.disagreement_models], candidates.lags[: exp.disagreement_models]
-    )
+    models = candidates.take(slice(0, exp.disagreement_models))
     n, k, h = len(explored.population), len(models), config.estimation.header
     result = engine.rollout(robot, models.tile(n), np.repeat(explored.population, k, 0), h)
     series = result.sensors.reshape(n, k, h, -1)

@@ -1,6 +1,6 @@
 """The target-trial ledger: every trial is on disk before the algorithm uses it.
 
-``DIR/trials/trial_NNN.npz`` holds trial N: the controller sent (``controller``, (68,)),
+``DIR/trials/trial_NNN.npz`` holds trial N: the controller sent (``controller``, (weights,)),
 the steps asked for (``steps``), the delivered sensors received (``sensors``,
 (steps, 8)) and, where the target measured it, the centre-of-mass path (``com``,
 (steps + 1, 3)). A resumed run reuses the trials already in the ledger instead of
@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from eea.errors import EeaError
-from eea.robot import N_SENSORS
+from eea.metrics import FORWARD_X
 from eea.store import atomic_write
 from eea.target import Recording, Target
 
@@ -29,10 +29,12 @@ class Ledger:
 
     Args:
         out: the run directory.
+        forward: (axis, sign) the recordings' distances are measured along.
     """
 
-    def __init__(self, out: Path) -> None:
+    def __init__(self, out: Path, forward: tuple[int, float] = FORWARD_X) -> None:
         self.dir = out / "trials"
+        self.forward = forward
 
     def path(self, index: int) -> Path:
         """Where trial ``index`` (from 1) lives."""
@@ -77,10 +79,10 @@ class Ledger:
             com = arrays.get("com")
         except KeyError as err:
             raise LedgerError(f"target trial {path} lacks {err}") from None
-        ok = controller.shape == (68,) and sensors.shape == (steps, N_SENSORS)
+        ok = controller.ndim == 1 and sensors.ndim == 2 and sensors.shape[0] == steps
         if not ok or (com is not None and com.shape != (steps + 1, 3)):
             raise LedgerError(f"target trial {path} has arrays of the wrong shape")
-        return Recording(controller, sensors, com), steps
+        return Recording(controller, sensors, com, self.forward), steps
 
 
 class LedgeredTarget:

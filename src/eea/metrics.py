@@ -4,18 +4,24 @@ from __future__ import annotations
 
 import numpy as np
 
+FORWARD_X = (0, 1.0)
+"""The paper's forward direction: +x (axis 0, sign +1)."""
 
-def forward_distance(com: np.ndarray) -> np.ndarray:
-    """Forward (+x) displacement of the centre of mass, last state minus first (m).
+
+def forward_distance(com: np.ndarray, forward: tuple[int, float] = FORWARD_X) -> np.ndarray:
+    """Forward displacement of the centre of mass, last state minus first (m).
 
     Args:
         com: (..., steps + 1, 3) centre-of-mass paths.
+        forward: (axis, sign) of the forward direction (``[robot] forward``; +x default).
 
     Returns:
         (...) distances.
     """
     com = np.asarray(com)
-    return com[..., -1, 0] - com[..., 0, 0]
+    axis, sign = forward
+    d = com[..., -1, axis] - com[..., 0, axis]
+    return d if sign > 0 else -d
 
 
 def rolling_mean_fitness(

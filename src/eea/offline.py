@@ -21,11 +21,11 @@ from eea.config import Config, from_dict, overlay_file, to_dict
 from eea.errors import ConfigError
 from eea.estimation import estimate, estimate_spreads
 from eea.ledger import Ledger
-from eea.robot import build_robot
+from eea.robot import robot_for
 from eea.rollout import Engine
 from eea.runner import read_run
 from eea.search import ESTIMATION, pass_rng
-from eea.simparams import LAG_NAMES, MASS_NAMES
+from eea.simparams import estimation_space
 from eea.store import finished_pass, load_pass
 from eea.target import read_truth
 
@@ -45,7 +45,7 @@ class OfflineEstimate:
         mean_mass_error: mean absolute mass error (kg), or None without a truth.
         evaluations: candidates evaluated in the last pass's search.
         seconds: wall time of the search (all passes when chained).
-        genome: (17,) the best genome.
+        genome: (p,) the best genome.
         history: per pass searched (one, or 1..N chained): its fitness and, with a truth,
             its mass errors per body, mean mass error and mean lag error.
     """
@@ -127,7 +127,7 @@ def estimate_offline(
     header = config.estimation.header
     if any(len(r.sensors) < header for r in recordings):
         raise ConfigError(f"config [estimation] header {header} is longer than the recordings")
-    robot = build_robot(config.robot)
+    robot = robot_for(config)
     s = run_config.run.seed if seed is None else seed
     started = time.perf_counter()
     if chain:  # passes 1..p in turn, each from this search's own previous result
@@ -136,6 +136,8 @@ def estimate_offline(
         previous = load_pass(out, p - 1) if p > 1 else {}
         first, start, carried = p, previous.get("estimate"), previous.get("estimation_population")
     truth = read_truth(out)
+    space = estimation_space(config, robot)
+    true = None if truth is None else truth.truth(robot, space)
     history: list[dict[str, Any]] = []
     for q in range(first, p + 1):
         result = estimate(
@@ -149,26 +151,28 @@ def estimate_offline(
         )
         start, carried = result.genome, result.population
         step: dict[str, Any] = {"pass": q, "fitness": result.fitness}
-        if truth is not None:
-            inc, lag = config.estimation.space.decode(result.genome)
-            mass_err = np.abs(inc[0] - (truth.masses - robot.default_masses))
-            step["mass_errors"] = [float(e) for e in mass_err]
-            step["mean_mass_error"] = float(mass_err.mean())
-            step["mean_lag_error"] = float(np.abs(lag[0] - truth.lags).mean())
+        if true is not None:
+            err = np.abs(space.decode(result.genome)[0] - true)
+            step["errors"] = {n: float(e) for n, e in zip(space.names, err)}
+            if space.is_mass.any():
+                step["mass_errors"] = [float(e) for e in err[space.is_mass]]
+                step["mean_mass_error"] = float(err[space.is_mass].mean())
+            if space.is_lag.any():
+                step["mean_lag_error"] = float(err[space.is_lag].mean())
         history.append(step)
     seconds = time.perf_counter() - started
     sd, _ = estimate_spreads(config, robot, engine, recordings, result.genome)
-    spreads = {n: float(v) for n, v in zip((*MASS_NAMES, *LAG_NAMES), sd)}
-    increases, lags = config.estimation.space.decode(result.genome)
-    parameters = {n: float(v) for n, v in zip(MASS_NAMES, increases[0])}
-    parameters.update({n: int(v) for n, v in zip(LAG_NAMES, lags[0])})
+    spreads = {n: float(v) for n, v in zip(space.names, sd)}
+    decoded = space.decode(result.genome)[0]
+    parameters: dict[str, float | int] = {
+        n: int(v) if lag else float(v) for n, v, lag in zip(space.names, decoded, space.is_lag)
+    }
     errors: dict[str, float] = {}
     mean_mass_error = None
-    if truth is not None:
-        true_inc = truth.masses - robot.default_masses
-        errors = {n: abs(parameters[n] - float(t)) for n, t in zip(MASS_NAMES, true_inc)}
-        errors.update({n: abs(parameters[n] - int(t)) for n, t in zip(LAG_NAMES, truth.lags)})
-        mean_mass_error = float(np.mean([errors[n] for n in MASS_NAMES]))
+    if true is not None:
+        errors = {n: abs(float(parameters[n]) - float(t)) for n, t in zip(space.names, true)}
+        if space.is_mass.any():
+            mean_mass_error = float(np.abs(decoded - true)[space.is_mass].mean())
     return OfflineEstimate(
         pass_index=p,
         optimizer=config.estimation.optimizer,
@@ -197,8 +201,9 @@ def format_estimate(e: OfflineEstimate) -> str:
         val = f"{value:9.3f}" if isinstance(value, float) else f"{value:9d}"
         lines.append(f"{name:<18} {val} {e.spreads[name]:8.3f} {err}")
     if e.mean_mass_error is not None:
-        lags = np.mean([e.errors[n] for n in LAG_NAMES])
-        lines.append(f"mean mass error {e.mean_mass_error:.3f} kg, mean lag error {lags:.2f} steps")
+        lag_errors = [v for n, v in e.errors.items() if n.startswith("lag_")]
+        lags = f", mean lag error {np.mean(lag_errors):.2f} steps" if lag_errors else ""
+        lines.append(f"mean mass error {e.mean_mass_error:.3f} kg{lags}")
     return "\n".join(lines)
 
 

@@ -24,12 +24,12 @@ def _panel(
     series: np.ndarray,
     truth: float | None,
     title: str,
-    top: float,
+    bounds: tuple[float, float],
     spread: np.ndarray | None = None,
 ) -> None:
     """One unknown: every run's estimate (runs, passes) per pass, the truth circled.
 
-    The y axis spans the whole range [0, top] that the estimation searches; ``spread``
+    The y axis spans the whole range [low, high] that the estimation searches; ``spread``
     (runs, passes) draws each run's estimate +- its spread as a faint band.
     """
     if spread is not None:
@@ -39,47 +39,85 @@ def _panel(
     if truth is not None:
         ax.axhline(truth, color="C3", ls="--", lw=1)
         ax.plot([x[-1]], [truth], "o", mfc="none", mec="C3", ms=8)
-    ax.set_ylim(-0.03 * top, 1.03 * top)
+    low, high = bounds
+    span = max(high - low, 1e-9)
+    ax.set_ylim(low - 0.03 * span, high + 0.03 * span)
     ax.set_title(title)
 
 
+_TITLES = {
+    "mass_increase": "mass +kg",
+    "lag": "lag (steps)",
+    "friction": "friction",
+    "gain": "gain x",
+    "force_limit": "force limit",
+    "damping": "damping",
+}
+
+
+def panel_title(column: str) -> str:
+    """A parameter column's panel title: ``body 1: mass +kg``, ``T1: lag (steps)``, ..."""
+    for prefix, what in sorted(_TITLES.items(), key=lambda kv: -len(kv[0])):
+        if column.startswith(prefix + "_"):
+            label = column[len(prefix) + 1 :]
+            if label.isdigit():  # the quadruped's numbered bodies and sensors
+                label = (
+                    f"body {label}" if prefix == "mass_increase" else SENSOR_NAMES[int(label) - 1]
+                )
+            return f"{label}: {what}"
+    return column
+
+
 def figure4(
-    increases: np.ndarray,
-    lags: np.ndarray,
-    true_inc: np.ndarray | None,
-    true_lags: np.ndarray | None,
+    values: np.ndarray,
+    names: tuple[str, ...],
+    truth: np.ndarray | None,
+    ranges: np.ndarray,
     path: Path,
-    ranges: tuple[float, float] = (3.0, 20.0),
     spreads: np.ndarray | None = None,
+    columns: int = 9,
 ) -> None:
-    """Every run's best estimate per pass, for each of the 17 unknowns, truth marked.
+    """Every run's best estimate per pass, for each estimated parameter, truth marked.
+
+    Panels run row by row, ``columns`` to a row, in gene order (for the paper: the 9
+    masses, then the 8 lags).
 
     Args:
-        increases: (runs, passes, 9) mass increases (kg).
-        lags: (runs, passes, 8) lags (steps).
-        true_inc: (9,) true increases, or None where the target has no known truth.
-        true_lags: (8,) true lags, or None.
+        values: (runs, passes, p) estimates.
+        names: (p,) their columns.
+        truth: (p,) true values, or None where the target has no known truth.
+        ranges: (p, 2) the range each parameter is searched in.
         path: where to write the PNG.
-        ranges: the largest mass increase and lag the estimation can encode.
-        spreads: (runs, passes, 17) each estimate's spread (`eea.uncertainty`), drawn as
+        spreads: (runs, passes, p) each estimate's spread (`eea.uncertainty`), drawn as
             bands, or None.
+        columns: panels per row.
     """
-    runs, passes, _ = increases.shape
+    runs, passes, p = values.shape
     x = np.arange(1, passes + 1)
-    fig = Figure(figsize=(22, 5.5))
-    axes = fig.subplots(2, 9, sharex=True)
-    for b in range(9):
-        truth = None if true_inc is None else float(true_inc[b])
-        sd = None if spreads is None else spreads[:, :, b]
-        _panel(axes[0, b], x, increases[:, :, b], truth, f"body {b + 1}: mass +kg", ranges[0], sd)
-    for j in range(8):
-        truth = None if true_lags is None else float(true_lags[j])
-        sd = None if spreads is None else spreads[:, :, 9 + j]
-        _panel(
-            axes[1, j], x, lags[:, :, j], truth, f"{SENSOR_NAMES[j]}: lag (steps)", ranges[1], sd
-        )
-        axes[1, j].set_xlabel("pass")
-    axes[1, 8].axis("off")
+    kinds = [next((k for k in _TITLES if n.startswith(k + "_")), n) for n in names]
+    paper_like = set(kinds) <= {"mass_increase", "lag"} and p <= 2 * columns
+    breaks = [0] + [k for k in range(1, p) if paper_like and kinds[k] != kinds[k - 1]]
+    columns = columns if paper_like else min(columns, p)
+    # rows: masses on one row and lags on the next (the paper's layout), else row by row
+    cells: list[int] = []
+    for start, stop in zip(breaks, breaks[1:] + [p]):
+        for k in range(start, stop):
+            cells.append(k)
+        while len(cells) % columns:
+            cells.append(-1)
+    rows = max(1, -(-len(cells) // columns))
+    fig = Figure(figsize=(22, 2.75 * rows))
+    axes = np.atleast_2d(fig.subplots(rows, columns, sharex=True))
+    for cell, ax in zip(cells + [-1] * (rows * columns - len(cells)), axes.ravel()):
+        if cell < 0:
+            ax.axis("off")
+            continue
+        low, high = ranges[cell]
+        t = None if truth is None else float(truth[cell])
+        sd = None if spreads is None else spreads[:, :, cell]
+        _panel(ax, x, values[:, :, cell], t, panel_title(names[cell]), (low, high), sd)
+    for ax in axes[-1]:
+        ax.set_xlabel("pass")
     fig.suptitle(f"Figure 4: best estimate per pass, {runs} runs (lines); truth dashed")
     fig.tight_layout()
     fig.savefig(path, dpi=80)

@@ -29,9 +29,9 @@ from eea import __version__
 from eea.baselines import run_baselines
 from eea.config import Config, config_toml, from_dict, overlay_file, to_dict
 from eea.errors import ConfigError, EeaError, RunDirError
-from eea.robot import build_robot
+from eea.robot import robot_for
 from eea.rollout import make_engine
-from eea.runner import TargetChoice, resume_run, start_run
+from eea.runner import TargetChoice, checked_robot, resume_run, start_run
 from eea.store import atomic_write, read_passes
 from eea.target import SimulatedTarget, TargetSpec
 
@@ -193,7 +193,7 @@ def _one_run(
     _add_time(run, "eea_s", time.monotonic() - started)
     started = time.monotonic()
     if baselines and not (run / BASELINES).exists():
-        robot = build_robot(config.robot)
+        robot = robot_for(config)
         goal = read_passes(run)[-1]["target_distance"]
         results = run_baselines(
             config,
@@ -272,6 +272,7 @@ def replicate(
     """
     out = Path(out_arg)
     config = config.replace("run", seed=seed)
+    checked_robot(config, TargetChoice(spec=spec))  # a bad robot or target: before any file
     asked = {
         "format": 1,
         "runs": runs,

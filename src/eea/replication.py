@@ -10,7 +10,8 @@ import numpy as np
 
 from eea.config import Config, load_config
 from eea.errors import RunDirError
-from eea.simparams import LAG_NAMES, MASS_NAMES
+from eea.robot import robot_for
+from eea.simparams import LAG_NAMES, MASS_NAMES, estimation_space
 from eea.store import read_passes
 from eea.target import read_truth
 
@@ -26,16 +27,24 @@ class Replication:
         sim: (runs, passes) simulated distance of C_i.
         target: (runs, passes) target distance of C_i.
         trials: (runs, passes) target trials spent.
-        increases: (runs, passes, 9) estimated mass increases.
-        lags: (runs, passes, 8) estimated lags.
+        increases: (runs, passes, b) estimated mass increases (bodies 1-9 of the
+            quadruped; the body-mass parameters of another robot).
+        lags: (runs, passes, s) estimated lags.
         fitness: (runs, passes) estimation fitness.
         predicted: (runs, passes) the exploration ensemble's predicted distance of C_i
             (the simulated distance without an ensemble, and in runs from before it).
         predicted_sd: (runs, passes) the prediction's SD (0 without an ensemble).
-        spreads: (runs, passes, 17) each estimate's spread, or None for runs made before
-            eea recorded it.
-        true_increases: (9,) the truth, or None for a target without one (a real robot).
-        true_lags: (8,) the truth, or None.
+        spreads: (runs, passes, b + s) each mass and lag estimate's spread, or None for
+            runs made before eea recorded it.
+        true_increases: (b,) the truth, or None for a target without one (a real robot).
+        true_lags: (s,) the truth, or None.
+        mass_names: (b,) the mass columns.
+        lag_names: (s,) the lag columns.
+        names: (p,) every estimated parameter's column, in gene order.
+        values: (runs, passes, p) every estimated parameter.
+        true_values: (p,) their truth, or None.
+        ranges: (p, 2) each parameter's [low, high].
+        all_spreads: (runs, passes, p) every parameter's spread, or None.
         baselines: per run, its baselines.json (or None).
         config: the first run's configuration (every run of a replication shares it, but
             for the seed).
@@ -55,6 +64,13 @@ class Replication:
     true_lags: np.ndarray | None
     baselines: list[dict | None]
     config: Config
+    mass_names: tuple[str, ...] = MASS_NAMES
+    lag_names: tuple[str, ...] = LAG_NAMES
+    names: tuple[str, ...] = ()
+    values: np.ndarray | None = None
+    true_values: np.ndarray | None = None
+    ranges: np.ndarray | None = None
+    all_spreads: np.ndarray | None = None
 
 
 def load_replication(path: Path) -> Replication:
@@ -87,7 +103,20 @@ def load_replication(path: Path) -> Replication:
             return col(fallback) * (0.0 if fallback == "pass" else 1.0)
         return np.array([[row[name] for row in r[:n]] for r in rows])
 
+    header = tuple(rows[0][0])
+    robot = robot_for(config)
+    space = estimation_space(config, robot)
+    names = tuple(c for c in space.names if c in header)
+    masses = tuple(c for c in names if c.startswith("mass_increase_"))
+    lag_cols = tuple(c for c in names if c.startswith("lag_"))
     truth = read_truth(dirs[0])
+    true_inc = true_lag = true_all = None
+    if truth is not None:
+        true = dict(zip(space.names, truth.truth(robot, space)))
+        true_all = np.array([true[m] for m in names])
+        true_inc = np.array([true[m] for m in masses])
+        true_lag = np.array([true[m] for m in lag_cols]).astype(np.int64)
+    bounds = dict(zip(space.names, zip(space.low, space.high)))
     baselines = []
     for d in dirs:
         file = d / "baselines.json"
@@ -103,18 +132,33 @@ def load_replication(path: Path) -> Replication:
         sim=col("sim_distance"),
         target=col("target_distance"),
         trials=col("target_trials"),
-        increases=np.stack([col(m) for m in MASS_NAMES], axis=2),
-        lags=np.stack([col(lag) for lag in LAG_NAMES], axis=2),
+        increases=np.stack([col(m) for m in masses], axis=2)
+        if masses
+        else np.zeros((len(rows), n, 0)),
+        lags=np.stack([col(lag) for lag in lag_cols], axis=2)
+        if lag_cols
+        else np.zeros((len(rows), n, 0)),
         fitness=col("estimation_fitness"),
         predicted=col("predicted_distance", "sim_distance"),
         predicted_sd=col("predicted_sd", "pass"),
         spreads=(
-            np.stack([col(f"{n}_sd") for n in (*MASS_NAMES, *LAG_NAMES)], axis=2)
-            if all(f"{n}_sd" in r[0] for r in rows for n in (*MASS_NAMES, *LAG_NAMES))
+            np.stack([col(f"{n}_sd") for n in (*masses, *lag_cols)], axis=2)
+            if all(f"{n}_sd" in r[0] for r in rows for n in (*masses, *lag_cols))
             else None
         ),
-        true_increases=None if truth is None else truth.masses - config.robot.default_masses,
-        true_lags=None if truth is None else truth.lags,
+        true_increases=true_inc,
+        true_lags=true_lag,
         baselines=baselines,
         config=config,
+        mass_names=masses,
+        lag_names=lag_cols,
+        names=names,
+        values=np.stack([col(m) for m in names], axis=2),
+        true_values=true_all,
+        ranges=np.array([bounds[m] for m in names]),
+        all_spreads=(
+            np.stack([col(f"{m}_sd") for m in names], axis=2)
+            if all(f"{m}_sd" in r[0] for r in rows for m in names)
+            else None
+        ),
     )

@@ -30,6 +30,30 @@ SENSITIVITY_COLUMN = "mass_1e-03"
 """The perturbation the per-pass table shows."""
 
 
+def _parameter_rows(rep: Replication) -> list[list[str]]:
+    """One row per estimated parameter: its range, final estimate, truth and error."""
+    assert rep.values is not None and rep.ranges is not None
+    rows = []
+    for k, name in enumerate(rep.names):
+        final = rep.values[:, -1, k]
+        low, high = rep.ranges[k]
+        truth = None if rep.true_values is None else float(rep.true_values[k])
+        rows.append(
+            [
+                f"`{name}`",
+                f"[{low:g}, {high:g}]",
+                f"{final.mean():.3f} ± {final.std():.3f}",
+                "n/a" if truth is None else f"{truth:g}",
+                "n/a" if truth is None else f"{np.abs(final - truth).mean():.3f}",
+            ]
+        )
+    return rows
+
+
+def _labels(columns: tuple[str, ...]) -> list[str]:
+    return [c.removeprefix("mass_increase_") for c in columns]
+
+
 def sensitivity_arrays(
     rep: Replication, engine: Engine, samples: int = SENSITIVITY_SAMPLES
 ) -> dict[str, np.ndarray]:
@@ -98,15 +122,9 @@ def write_report(
             f"seed {info.get('seed')}"
         )
     runs, passes = rep.sim.shape
-    est = rep.config.estimation
+    assert rep.values is not None and rep.ranges is not None
     plots.figure4(
-        rep.increases,
-        rep.lags,
-        rep.true_increases,
-        rep.true_lags,
-        path / "figure4.png",
-        (est.max_mass_increase, float(est.max_lag)),
-        rep.spreads,
+        rep.values, rep.names, rep.true_values, rep.ranges, path / "figure4.png", rep.all_spreads
     )
     first_pass, last_pass = load_pass(rep.dirs[0], 1), load_pass(rep.dirs[0], passes)
     plots.figure5(first_pass, last_pass, (1, passes), path / "figure5.png")
@@ -117,7 +135,7 @@ def write_report(
         errors = mass_error(rep.increases, rep.true_increases)
     else:
         recovered = np.full(passes, np.nan)
-        errors = np.full((passes, 9), np.nan)
+        errors = np.full((passes, len(rep.mass_names)), np.nan)
     sim_m, sim_sd = mean_sd(rep.sim)
     tgt_m, tgt_sd = mean_sd(rep.target)
     pred_m, _ = mean_sd(rep.predicted)
@@ -139,8 +157,8 @@ def write_report(
             f"{inside[i]:.0%}" if ensemble else "n/a",
             "n/a" if sens is None else f"{sens[SENSITIVITY_COLUMN][:, i].mean():.1%}",
             "n/a" if math.isnan(recovered[i]) else f"{recovered[i]:.0%}",
-            f"{errors[i].mean():.2f}",
-            " ".join(f"{e:.2f}" for e in errors[i]),
+            f"{errors[i].mean():.2f}" if errors.shape[1] else "n/a",
+            " ".join(f"{e:.2f}" for e in errors[i]) or "n/a",
         ]
         for i in range(passes)
     ]
@@ -172,16 +190,24 @@ def write_report(
                 f"distance SD at {SENSITIVITY_COLUMN}",
                 "lags within 1 step",
                 "mean mass error (kg)",
-                "mass error per body 1-9 (kg)",
+                f"mass error per body ({', '.join(_labels(rep.mass_names))}) (kg)",
             ],
             per_pass,
+        ),
+        "",
+        "## Estimated parameters after the last pass",
+        "",
+        _table(
+            ["parameter", "range", "estimate (mean ± SD over runs)", "truth", "mean error"],
+            _parameter_rows(rep),
         ),
         "",
         "## Figures",
         "",
         "![Figure 4](figure4.png)",
         "",
-        "Figure 4: each run's best estimate of the 9 mass increases and 8 lags after each pass;"
+        f"Figure 4: each run's best estimate of the {len(rep.names)} estimated parameters"
+        " after each pass;"
         " the truth dashed, circled"
         + (
             "; bands: each estimate +- its spread (the values the recordings cannot tell"

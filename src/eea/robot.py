@@ -24,11 +24,20 @@ joint past its range for a moment, and the angle sensors saturate at [-1, 1].
 from __future__ import annotations
 
 import math
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from functools import cached_property
+from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
+
+from eea.controller import Shape
+from eea.parameters import Field, Writes, resolve
+from eea.wiring import Wiring, WiringError, wire
+
+__all__ = ["WiringError"]
 
 LEGS: tuple[str, ...] = ("front", "back", "left", "right")
 """Leg order used for bodies, motors and sensors."""
@@ -79,6 +88,20 @@ class RobotSpec:
         kv: servo damping (N m s / rad).
         max_torque: torque limit of every motor (N m).
         friction: sliding friction coefficient of the ground contact.
+        mjcf: an MJCF file to use instead of the quadruped (absolute, or relative to the
+            configuration file it was read from); "" for the built-in quadruped. The
+            quadruped's sizes, masses, gains, timestep and friction above are then unused
+            (the file has its own); ``substeps`` applies to both.
+        sensors: the sensors the network reads, in input order (empty: all, file order).
+        actuators: the actuators it drives, in output order (empty: all, file order).
+        start: ``settle`` (the state the robot rests in with zero commands after
+            `SETTLE_STEPS` physics steps) or the name of a keyframe of the file.
+        forward: the direction of the fitness: ``x``, ``y``, ``z``, ``-x``, ``-y``, ``-z``.
+        root: the body whose subtree is the robot ("": the first body with a free joint).
+        jointvel_scale: factor on ``jointvel`` sensors (rad/s or m/s to network units).
+        framepos_scale: factor on ``framepos`` sensors (m).
+        accelerometer_scale: factor on ``accelerometer`` sensors (m/s^2).
+        gyro_scale: factor on ``gyro`` sensors (rad/s).
     """
 
     timestep: float = 0.01
@@ -93,6 +116,26 @@ class RobotSpec:
     kv: float = 5.0
     max_torque: float = 30.0
     friction: float = 1.0
+    mjcf: str = ""
+    sensors: tuple[str, ...] = ()
+    actuators: tuple[str, ...] = ()
+    start: str = "settle"
+    forward: str = "x"
+    root: str = ""
+    jointvel_scale: float = 0.1
+    framepos_scale: float = 1.0
+    accelerometer_scale: float = 0.05
+    gyro_scale: float = 0.2
+
+    @property
+    def scales(self) -> dict[str, float]:
+        """The factor of each scaled sensor kind."""
+        return {
+            "jointvel": self.jointvel_scale,
+            "framepos": self.framepos_scale,
+            "accelerometer": self.accelerometer_scale,
+            "gyro": self.gyro_scale,
+        }
 
     @property
     def default_masses(self) -> np.ndarray:
@@ -186,7 +229,11 @@ def robot_mjcf(spec: RobotSpec, stand: np.ndarray | None = None) -> str:
 """
 
 
-def settled_state(spec: RobotSpec, steps: int = 3000) -> np.ndarray:
+SETTLE_STEPS = 3000
+"""Physics steps of the settling simulation that finds a robot's resting start state."""
+
+
+def settled_state(spec: RobotSpec, steps: int = SETTLE_STEPS) -> np.ndarray:
     """Qpos (15,) of the default robot at rest on its feet with zero motor commands.
 
     Args:
@@ -210,11 +257,15 @@ class Robot:
 
     Attributes:
         spec: the description it was built from.
-        mjcf: its MJCF document.
+        mjcf: its MJCF document (self-contained: the start state is a keyframe).
+        hidden: hidden neurons of its controllers (``[controller] hidden``).
+        start_key: the name of the keyframe every rollout starts from.
     """
 
     spec: RobotSpec
     mjcf: str
+    hidden: int = 3
+    start_key: str = "stand"
 
     @cached_property
     def model(self) -> mujoco.MjModel:
@@ -222,48 +273,182 @@ class Robot:
         return mujoco.MjModel.from_xml_string(self.mjcf)
 
     @cached_property
-    def body_ids(self) -> np.ndarray:
-        """MuJoCo body ids of bodies 1-9 in Table 1 order, shape (9,)."""
-        return np.array([self.model.body(n).id for n in BODY_NAMES], dtype=np.intp)
+    def builtin(self) -> bool:
+        """Whether this is the paper's quadruped (Table 1's numbering applies)."""
+        return not self.spec.mjcf
 
     @cached_property
-    def hip_qpos(self) -> np.ndarray:
-        """Qpos addresses of the hip joints M1-M4, shape (4,)."""
-        return np.array([self.model.joint(f"hip_{leg}").qposadr[0] for leg in LEGS], dtype=np.intp)
+    def wiring(self) -> Wiring:
+        """The network's inputs and outputs and the recorded centre of mass."""
+        s = self.spec
+        return wire(self.model, s.sensors, s.actuators, s.root, s.forward, s.scales)
+
+    @property
+    def forward(self) -> tuple[int, float]:
+        """(axis, sign) of the forward direction."""
+        return self.wiring.axis, self.wiring.sign
+
+    @cached_property
+    def shape(self) -> Shape:
+        """The controller's sizes: inputs, hidden neurons, outputs."""
+        return Shape(self.wiring.n_inputs, self.hidden, self.wiring.n_outputs)
+
+    @cached_property
+    def mass_bodies(self) -> tuple[str, ...]:
+        """The bodies whose masses are unknown by default.
+
+        Table 1's 1-9 for the quadruped; every body with mass, in file order, otherwise.
+        """
+        if self.builtin:
+            return BODY_NAMES
+        m = self.model
+        return tuple(
+            mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or f"body{b}"
+            for b in range(1, m.nbody)
+            if m.body_mass[b] > 0.0
+        )
+
+    @cached_property
+    def mass_fields(self) -> tuple[Field, ...]:
+        """The body-mass fields of `mass_bodies`: the default simulator table."""
+        return tuple(Field("body_mass", b) for b in self.mass_bodies)
+
+    def writes(self, fields: tuple[Field, ...]) -> Writes:
+        """A field table resolved against the model (cached per table)."""
+        cache = self.__dict__.setdefault("_writes", {})
+        if fields not in cache:
+            cache[fields] = resolve(self.model, fields)
+        return cache[fields]
+
+    @cached_property
+    def body_ids(self) -> np.ndarray:
+        """MuJoCo body ids of `mass_bodies` (Table 1 order for the quadruped), shape (b,)."""
+        return np.array([self.model.body(n).id for n in self.mass_bodies], dtype=np.intp)
 
     @cached_property
     def touch_adr(self) -> np.ndarray:
-        """Sensordata addresses of T1-T4, shape (4,)."""
-        return np.array([self.model.sensor(n).adr[0] for n in SENSOR_NAMES[:4]], dtype=np.intp)
+        """Sensordata addresses of the touch inputs (T1-T4 of the quadruped), shape (t,)."""
+        w = self.wiring
+        return w.in_adr[w.in_kind == 0].astype(np.intp)
 
     @cached_property
-    def actuator_ids(self) -> np.ndarray:
-        """Actuator ids of motors M1-M8, shape (8,)."""
-        return np.array([self.model.actuator(n).id for n in MOTOR_NAMES], dtype=np.intp)
+    def hip_qpos(self) -> np.ndarray:
+        """Qpos addresses of the jointpos inputs (the hips M1-M4 of the quadruped)."""
+        w = self.wiring
+        return w.in_adr[w.in_kind == 1].astype(np.intp)
 
     @cached_property
     def stand_key(self) -> int:
         """Id of the keyframe every rollout starts from."""
-        return int(self.model.key("stand").id)
+        return int(self.model.key(self.start_key).id)
 
     @property
     def default_masses(self) -> np.ndarray:
-        """Default masses of bodies 1-9 (kg), shape (9,)."""
-        return self.spec.default_masses
+        """Default masses of `mass_bodies` (kg), shape (b,)."""
+        if self.builtin:
+            return self.spec.default_masses
+        return self.model.body_mass[self.body_ids].copy()
 
 
-def build_robot(spec: RobotSpec | None = None) -> Robot:
-    """Build the robot, standing at its settled height.
+START_KEY = "eea_start"
+"""The keyframe a settled MJCF robot starts from (added to a copy of the file)."""
+
+
+def _mjcf_text(path: Path) -> str:
+    """An MJCF file's text, asset folders made absolute so that the text compiles alone.
+
+    Raises:
+        WiringError: for a file that cannot be read or parsed, or that includes others.
+    """
+    try:
+        root = ET.fromstring(path.read_text())
+    except (OSError, UnicodeDecodeError, ET.ParseError) as err:
+        raise WiringError(f"config [robot] mjcf: cannot read {str(path)!r}: {err}") from None
+    if root.tag != "mujoco":
+        raise WiringError(f"config [robot] mjcf: {str(path)!r} is not an MJCF file (<mujoco>)")
+    if root.find(".//include") is not None:
+        raise WiringError(
+            f"config [robot] mjcf: {str(path)!r} uses <include>; merge it into one file"
+        )
+    compiler = root.find("compiler")
+    if compiler is None:
+        compiler = ET.SubElement(root, "compiler")
+        root.remove(compiler)
+        root.insert(0, compiler)
+    for key in ("assetdir", "meshdir", "texturedir"):
+        where = compiler.get(key)
+        if where is not None:
+            compiler.set(key, str((path.parent / where).resolve()))
+    if compiler.get("assetdir") is None:
+        compiler.set("assetdir", str(path.parent.resolve()))
+    return ET.tostring(root, encoding="unicode")
+
+
+def _with_key(mjcf: str, name: str, qpos: np.ndarray) -> str:
+    root = ET.fromstring(mjcf)
+    keyframe = root.find("keyframe")
+    if keyframe is None:
+        keyframe = ET.SubElement(root, "keyframe")
+    ET.SubElement(keyframe, "key", name=name, qpos=" ".join(_f(q) for q in qpos))
+    return ET.tostring(root, encoding="unicode")
+
+
+def load_mjcf_robot(spec: RobotSpec, hidden: int = 3) -> Robot:
+    """A robot from an MJCF file (``spec.mjcf``), with its start state as a keyframe.
+
+    The file's text is kept as written (numbers at their own precision); a settled start
+    is added as keyframe `START_KEY` at full precision. The file must be self-contained
+    apart from asset files (meshes, textures), which are found next to it.
+
+    Raises:
+        WiringError: one line, for a file that cannot be read or compiled, an unknown
+            keyframe, a robot that does not settle, or anything `eea.wiring.wire` refuses.
+    """
+    path = Path(spec.mjcf)
+    text = _mjcf_text(path)
+    try:
+        model = mujoco.MjModel.from_xml_string(text)
+    except ValueError as err:
+        first = (str(err).strip().splitlines() or ["invalid model"])[0]
+        raise WiringError(f"config [robot] mjcf: cannot compile {str(path)!r}: {first}") from None
+    if spec.start != "settle":
+        if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, spec.start) < 0:
+            raise WiringError(
+                f"config [robot] start must be settle or a keyframe of the file, got {spec.start!r}"
+            )
+        robot = Robot(spec, text, hidden, spec.start)
+    else:
+        data = mujoco.MjData(model)
+        mujoco.mj_step(model, data, nstep=SETTLE_STEPS)
+        if not np.isfinite(data.qpos).all():
+            raise WiringError(f"config [robot] start: {str(path)!r} does not settle (unstable)")
+        robot = Robot(spec, _with_key(text, START_KEY, data.qpos), hidden, START_KEY)
+    robot.wiring  # noqa: B018 - refuse a bad description now, not at the first rollout
+    return robot
+
+
+def build_robot(spec: RobotSpec | None = None, hidden: int = 3) -> Robot:
+    """Build the robot: the quadruped standing at its settled height, or an MJCF file's.
 
     Args:
         spec: the description; ``None`` for the defaults.
+        hidden: hidden neurons of the controllers.
 
     Returns:
         The robot.
+
+    Raises:
+        WiringError: for an MJCF robot the network cannot be wired to.
     """
     spec = spec or RobotSpec()
-    robot = Robot(spec=spec, mjcf=robot_mjcf(spec, stand=settled_state(spec)))
-    ids = robot.actuator_ids
-    if not np.array_equal(ids, np.arange(N_MOTORS)):  # the engines index ctrl directly
-        raise AssertionError("actuators must be declared in motor order")
+    if spec.mjcf:
+        return load_mjcf_robot(spec, hidden)
+    robot = Robot(spec=spec, mjcf=robot_mjcf(spec, stand=settled_state(spec)), hidden=hidden)
+    if robot.wiring.sensor_names != SENSOR_NAMES or robot.wiring.actuator_names != MOTOR_NAMES:
+        raise AssertionError("the quadruped's sensors and motors must be declared in order")
     return robot
+
+
+def robot_for(config: Any) -> Robot:
+    """The robot a configuration describes (``[robot]`` and ``[controller] hidden``)."""
+    return build_robot(config.robot, config.controller.hidden)

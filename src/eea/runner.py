@@ -24,9 +24,17 @@ from eea.checkpoint import read_checkpoint, resume_state, write_checkpoint
 from eea.config import Config, config_toml, load_config, read_toml
 from eea.errors import EeaError, RunDirError
 from eea.ledger import Ledger, LedgeredTarget
-from eea.robot import Robot, build_robot
+from eea.robot import Robot, robot_for
 from eea.rollout import Engine
-from eea.store import RunWriter, atomic_write, fault, prepare_run_dir, remove_partial_writes
+from eea.simparams import estimation_space
+from eea.store import (
+    RunWriter,
+    atomic_write,
+    fault,
+    pass_columns,
+    prepare_run_dir,
+    remove_partial_writes,
+)
 from eea.target import SimulatedTarget, Target, TargetSpec, parse_target
 from eea.target_cmd import CommandTarget, check_command
 
@@ -55,9 +63,26 @@ class TargetChoice:
     def make(self, robot: Robot, engine: Engine, config: Config) -> Target:
         """The target object."""
         if self.command is not None:
-            return CommandTarget(self.command, config.trial.timeout_s, config.trial.retries)
+            t = config.trial
+            return CommandTarget(self.command, t.timeout_s, t.retries, robot.shape, robot.wiring)
         assert self.spec is not None
         return SimulatedTarget(robot, self.spec, engine)
+
+
+def checked_robot(
+    config: Config, choice: TargetChoice | None = None
+) -> tuple[Robot, tuple[str, ...]]:
+    """The configuration's robot and its passes.csv columns, everything checked first.
+
+    Raises:
+        ConfigError: one line, for a robot, an unknown or a simulated target that does
+            not fit (nothing has been written yet).
+    """
+    robot = robot_for(config)
+    space = estimation_space(config, robot)
+    if choice is not None and choice.spec is not None:
+        choice.spec.simulator(robot)  # raises ConfigError naming the field
+    return robot, pass_columns(space.names)
 
 
 PassFn = Callable[[PassRecord], None]
@@ -108,9 +133,9 @@ def start_run(
         RunDirError: if the directory cannot be used.
         EeaError: if a target trial fails (everything so far is kept; resume later).
     """
+    robot, columns = checked_robot(config, choice)
     out = prepare_run_dir(out_arg)
-    robot = build_robot(config.robot)
-    writer = RunWriter(out)
+    writer = RunWriter(out, columns=columns)
     writer.write_text("config.toml", config_toml(config))
     if choice.spec is not None:
         writer.write_text("truth.toml", choice.spec.to_toml())
@@ -118,7 +143,7 @@ def start_run(
     atomic_write(out / RUN_META, json.dumps(meta, indent=1).encode())
     writer.begin()
     write_checkpoint(out, CycleState(), engine.name)
-    target = LedgeredTarget(choice.make(robot, engine, config), Ledger(out))
+    target = LedgeredTarget(choice.make(robot, engine, config), Ledger(out, robot.forward))
     _drive(out, config, robot, engine, target, writer, CycleState(), progress, on_pass)
     return out
 
@@ -199,7 +224,6 @@ def resume_run(
         config = config.replace("run", threads=threads)
     name = engine_name or meta["engine"]
     engine = make_engine(name, config.run.threads)  # raises where that engine is unavailable
-    robot = build_robot(config.robot)
     described = meta["target"]
     if described.get("kind") == "simulated":
         spec = parse_target(
@@ -210,11 +234,12 @@ def resume_run(
         choice = TargetChoice(spec=spec)
     else:
         choice = TargetChoice(command=target_cmd or described["command"])
+    robot, columns = checked_robot(config, choice)
     state = resume_state(out, doc)
-    ledger = Ledger(out)
+    ledger = Ledger(out, robot.forward)
     target = LedgeredTarget(choice.make(robot, engine, config), ledger, used=state.passes_done)
     state = dataclasses.replace(state, recordings=tuple(target.recordings()))
     if on_resume is not None:
         on_resume(ResumeInfo(state.passes_done, ledger.count(), cleaned, engine.name, config))
-    writer = RunWriter(out, state.passes_done)
+    writer = RunWriter(out, state.passes_done, columns)
     return _drive(out, config, robot, engine, target, writer, state, progress, on_pass)

@@ -22,10 +22,10 @@ import numpy as np
 from eea.config import load_config
 from eea.errors import RunDirError
 from eea.metrics import forward_distance
-from eea.robot import Robot, build_robot
+from eea.robot import Robot, robot_for
 from eea.rollout import Engine
-from eea.simparams import SimParams
-from eea.store import atomic_write, load_pass, read_passes
+from eea.simparams import SimParams, concat, estimation_space
+from eea.store import atomic_write, load_pass, pass_simulator, read_passes
 
 MASS_DELTAS: tuple[float, ...] = (1e-4, 1e-3, 1e-2)
 """Mass perturbations measured by default (kg)."""
@@ -55,12 +55,14 @@ def perturbed(
     """
     base = simulator.tile(k)
     if name == "mass":
-        signs = rng.choice(np.array([-1.0, 1.0]), size=base.masses.shape)
-        return SimParams(base.masses + delta * signs, base.lags)
+        cols = base.mass_columns()
+        signs = rng.choice(np.array([-1.0, 1.0]), size=(k, len(cols)))
+        values = base.values.copy()
+        values[:, cols] = values[:, cols] + delta * signs
+        return SimParams(values, base.lags, base.fields)
     if name == "lag":
-        return SimParams(
-            base.masses, np.maximum(base.lags + rng.integers(-1, 2, base.lags.shape), 0)
-        )
+        lags = np.maximum(base.lags + rng.integers(-1, 2, base.lags.shape), 0)
+        return SimParams(base.values, lags, base.fields)
     raise ValueError(f"perturbation must be mass or lag, got {name!r}")
 
 
@@ -98,7 +100,7 @@ def distance_spread(
     Args:
         robot: the robot.
         engine: the engine.
-        controller: (68,) the controller.
+        controller: (weights,) the controller.
         simulator: the simulator to perturb, batch 1.
         steps: control steps of each rollout.
         samples: K, perturbed simulators per perturbation (>= 2).
@@ -112,11 +114,9 @@ def distance_spread(
         raise ValueError(f"samples must be at least 2, got {samples}")
     sims = [simulator] + [perturbed(simulator, "mass", d, samples, rng) for d in deltas]
     sims.append(perturbed(simulator, "lag", 0.0, samples, rng))
-    batch = SimParams(
-        np.concatenate([s.masses for s in sims]), np.concatenate([s.lags for s in sims])
-    )
+    batch = concat(sims)
     result = engine.rollout(robot, batch, np.repeat(controller[None], len(batch), 0), steps)
-    d = forward_distance(result.com)
+    d = forward_distance(result.com, robot.forward)
     base, rest = float(d[0]), d[1:].reshape(len(deltas) + 1, samples)
     scale = max(abs(base), 0.1)
     spreads = []
@@ -185,9 +185,9 @@ def run_sensitivity(
         if str(p) in stored:
             result[p] = [Spread(name, **v) for name, v in stored[str(p)].items()]
             continue
-        robot = robot or build_robot(config.robot)
+        robot = robot or robot_for(config)
         arrays = load_pass(out, p)
-        sim = SimParams(arrays["simulator_masses"][None], arrays["simulator_lags"][None])
+        sim = pass_simulator(arrays, estimation_space(config, robot))
         result[p] = distance_spread(
             robot,
             engine,
@@ -229,7 +229,7 @@ def random_controllers_sensitivity(
         ``(distances, relative)``: (n,) distances in the default simulator and, per
         perturbation name, (n,) SD / max(|distance|, 0.1 m).
     """
-    genomes = pass_rng(seed, 0).uniform(-1.0, 1.0, (n, 68))
+    genomes = pass_rng(seed, 0).uniform(-1.0, 1.0, (n, robot.shape.weights))
     default = SimParams.default(robot)
     distances = np.empty(n)
     relative = {name: np.empty(n) for name in perturbation_names()}

@@ -25,9 +25,15 @@ import numpy as np
 
 from eea.algorithm import PassRecord
 from eea.errors import RunDirError
-from eea.simparams import LAG_NAMES, MASS_NAMES
+from eea.simparams import LAG_NAMES, MASS_NAMES, EstimationSpace, SimParams
 
-PASS_COLUMNS: tuple[str, ...] = (
+
+def pass_columns(names: tuple[str, ...]) -> tuple[str, ...]:
+    """Columns of passes.csv for estimated parameters with these names (gene order)."""
+    return (*_HEAD, *names, "spread_evaluations", *(f"{n}_sd" for n in names))
+
+
+_HEAD: tuple[str, ...] = (
     "pass",
     "target_trials",
     "sim_evaluations",
@@ -42,32 +48,31 @@ PASS_COLUMNS: tuple[str, ...] = (
     "estimation_fitness",
     "unstable_exploration",
     "unstable_estimation",
-    *MASS_NAMES,
-    *LAG_NAMES,
-    "spread_evaluations",
-    *(f"{n}_sd" for n in MASS_NAMES),
-    *(f"{n}_sd" for n in LAG_NAMES),
 )
-"""Columns of passes.csv. ``sim_evaluations`` counts the genomes evaluated in simulation
-during the pass (both phases); the estimate columns hold the decoded best estimate after
-the pass. ``predicted_distance`` and ``predicted_sd`` are the exploration ensemble's mean
-and SD of C_i's distance (``sim_distance`` and 0 without an ensemble); ``NAME_sd`` the
-spread of each estimated parameter (`eea.uncertainty`), ``spread_evaluations`` the
-candidates its profile cost."""
+PASS_COLUMNS: tuple[str, ...] = pass_columns((*MASS_NAMES, *LAG_NAMES))
+"""Columns of passes.csv (the paper's unknowns; other robots or declared unknowns have
+their parameters' columns, `pass_columns`). ``sim_evaluations`` counts the genomes
+evaluated in simulation during the pass (both phases); the estimate columns hold the
+decoded best estimate after the pass. ``predicted_distance`` and ``predicted_sd`` are the
+exploration ensemble's mean and SD of C_i's distance (``sim_distance`` and 0 without an
+ensemble); ``NAME_sd`` the spread of each estimated parameter (`eea.uncertainty`),
+``spread_evaluations`` the candidates its profile cost."""
 
 PASS_ARRAYS: dict[str, str] = {
-    "controller": "(68,) genome of C_i, the pass's best controller",
-    "estimate": "(17,) genome of the best estimate after the pass",
-    "mass_increases": "(9,) its decoded mass increases (kg)",
-    "lags": "(8,) its decoded lags (steps)",
-    "simulator_masses": "(9,) masses (kg) of the simulator C_i was evolved in",
-    "simulator_lags": "(8,) lags of that simulator",
-    "target_sensors": "(steps, 8) delivered sensors of the target trial",
+    "controller": "(weights,) genome of C_i, the pass's controller (68 for the quadruped)",
+    "estimate": "(p,) genome of the best estimate after the pass (17 for the paper)",
+    "parameters": "(p,) its decoded parameters, in passes.csv's column order",
+    "mass_increases": "(b,) its decoded mass increases (kg), the body-mass parameters alone",
+    "lags": "(l,) its decoded lags (steps), the lag parameters alone",
+    "simulator_values": "(q,) field values of the simulator C_i was evolved in",
+    "simulator_masses": "(b,) the body masses among them (kg)",
+    "simulator_lags": "(s,) lags of that simulator, one per wired sensor",
+    "target_sensors": "(steps, inputs) delivered sensors of the target trial",
     "target_com": "(steps + 1, 3) centre of mass on the target (absent if not measured)",
-    "sim_sensors": "(steps, 8) delivered sensors of C_i in its simulator",
+    "sim_sensors": "(steps, inputs) delivered sensors of C_i in its simulator",
     "sim_com": "(steps + 1, 3) centre of mass of C_i in its simulator",
-    "top_estimates": "(m, 17) the estimation's best distinct genomes, best first",
-    "estimation_population": "(pop, 17) the estimation's final population, best first",
+    "top_estimates": "(m, p) the estimation's best distinct genomes, best first",
+    "estimation_population": "(pop, p) the estimation's final population, best first",
 }
 """Arrays of pass_NNN.npz."""
 
@@ -174,11 +179,12 @@ def pass_row(record: PassRecord) -> dict[str, object]:
         "unstable_exploration": exp.unstable,
         "unstable_estimation": est.unstable,
     }
-    row.update({n: float(v) for n, v in zip(MASS_NAMES, record.increases)})
-    row.update({n: int(v) for n, v in zip(LAG_NAMES, record.lags)})
+    for name, value, integer in zip(record.names, record.parameters, record.integer):
+        row[name] = int(value) if integer else float(value)
     row["spread_evaluations"] = record.spread_evaluations
-    spreads = record.spreads if record.spreads is not None else np.full(17, np.nan)
-    row.update({f"{n}_sd": float(v) for n, v in zip((*MASS_NAMES, *LAG_NAMES), spreads)})
+    n = len(record.names)
+    spreads = record.spreads if record.spreads is not None else np.full(n, np.nan)
+    row.update({f"{name}_sd": float(v) for name, v in zip(record.names, spreads)})
     return row
 
 
@@ -187,9 +193,11 @@ def pass_arrays(record: PassRecord) -> dict[str, np.ndarray]:
     arrays = {
         "controller": record.controller,
         "estimate": record.estimation.genome,
+        "parameters": record.parameters,
         "mass_increases": record.increases,
         "lags": record.lags,
-        "simulator_masses": record.simulator.masses[0],
+        "simulator_values": record.simulator.values[0],
+        "simulator_masses": record.simulator.values[0, record.simulator.mass_columns()],
         "simulator_lags": record.simulator.lags[0],
         "target_sensors": record.recording.sensors,
         "sim_sensors": record.sim.sensors[0],
@@ -249,6 +257,19 @@ def load_pass(out: str | Path, index: int) -> dict[str, np.ndarray]:
         return {k: data[k] for k in data.files}
 
 
+def pass_simulator(arrays: dict[str, np.ndarray], space: EstimationSpace) -> SimParams:
+    """The simulator a pass's controller was evolved in (batch 1), from the pass's arrays.
+
+    Its field table is the estimation's (a run written before eea 0.3 stored the masses
+    alone, with the robot's mass table).
+    """
+    if "simulator_values" in arrays:
+        values, fields = arrays["simulator_values"], space.fields
+    else:
+        values, fields = arrays["simulator_masses"], None
+    return SimParams(values[None], arrays["simulator_lags"][None], fields)
+
+
 def remove_partial_writes(out: Path) -> list[str]:
     """Delete temporary files that a killed write left behind; return their names."""
     names = []
@@ -268,14 +289,16 @@ class RunWriter:
             earlier eea, before some column existed, goes on without that column).
     """
 
-    def __init__(self, out: Path, passes_done: int = 0) -> None:
+    def __init__(
+        self, out: Path, passes_done: int = 0, columns: tuple[str, ...] = PASS_COLUMNS
+    ) -> None:
         self.out = out
         self.lines: list[list[str]] = []
-        self.columns: tuple[str, ...] = PASS_COLUMNS
+        self.columns: tuple[str, ...] = columns
         if passes_done:
             with open(out / "passes.csv", newline="") as fh:
                 rows = list(csv.reader(fh))
-            known = bool(rows) and set(rows[0]) <= set(PASS_COLUMNS)
+            known = bool(rows) and set(rows[0]) <= set(columns)
             if not known or len(rows) < passes_done + 1:
                 raise RunDirError(f"{str(out / 'passes.csv')!r} does not match this eea")
             self.columns = tuple(rows[0])
@@ -287,7 +310,7 @@ class RunWriter:
 
     def begin(self) -> None:
         """Write an empty passes.csv (header only)."""
-        write_passes_csv(self.out, [])
+        write_passes_csv(self.out, [], self.columns)
 
     def add_pass(self, record: PassRecord) -> None:
         """Store one finished pass: its arrays first, then its passes.csv row."""

@@ -19,8 +19,11 @@ Recording (schema ``eea.recording/1``)::
      "sensors": [[8 numbers] x steps],          # delivered values, sensor order as asked
      "com": [[x, y, z] x (steps + 1)]}          # optional: centre-of-mass path (m)
 
-Touch sensors must lie in [0, 1] and angle sensors in [-1, 1]. `eea target` is such a
-program for the simulated targets.
+That is the quadruped's request; for any other robot ``sensors`` and ``motors`` name its
+wired sensors and actuators, and the layout has its sizes (`eea.controller.Shape`); the
+recording has one value per network input (a 3-axis sensor gives 3). Touch inputs must
+lie in [0, 1], every other input in [-1, 1]. `eea target` is such a program for the
+simulated targets.
 """
 
 from __future__ import annotations
@@ -33,10 +36,11 @@ from typing import Any
 
 import numpy as np
 
-from eea.controller import LAYOUT, N_WEIGHTS, layout_offsets
+from eea.controller import PAPER, Shape
 from eea.errors import EeaError
-from eea.robot import MOTOR_NAMES, N_SENSORS, N_TOUCH, SENSOR_NAMES
+from eea.robot import MOTOR_NAMES, SENSOR_NAMES
 from eea.target import Recording
+from eea.wiring import IN_TOUCH, Wiring
 
 REQUEST_SCHEMA = "eea.trial/1"
 RECORDING_SCHEMA = "eea.recording/1"
@@ -46,27 +50,34 @@ class TrialError(EeaError):
     """A target trial failed: the program timed out, crashed or answered badly."""
 
 
-def make_request(controller: np.ndarray, steps: int, trial: int) -> dict[str, Any]:
-    """The JSON request for one trial of a (68,) controller."""
+def make_request(
+    controller: np.ndarray,
+    steps: int,
+    trial: int,
+    shape: Shape = PAPER,
+    sensors: tuple[str, ...] = SENSOR_NAMES,
+    motors: tuple[str, ...] = MOTOR_NAMES,
+) -> dict[str, Any]:
+    """The JSON request for one trial of a (weights,) controller of a robot's network."""
     return {
         "schema": REQUEST_SCHEMA,
         "trial": trial,
         "steps": steps,
-        "sensors": list(SENSOR_NAMES),
-        "motors": list(MOTOR_NAMES),
+        "sensors": list(sensors),
+        "motors": list(motors),
         "controller": {
             "weights": [float(w) for w in np.asarray(controller).ravel()],
             "activation": "tanh",
             "layout": [
-                {"name": name, "shape": list(shape), "start": a, "stop": b}
-                for (name, shape), (a, b, _) in zip(LAYOUT, layout_offsets().values())
+                {"name": name, "shape": list(dims), "start": a, "stop": b}
+                for name, (a, b, dims) in shape.offsets().items()
             ],
         },
     }
 
 
-def parse_request(doc: Any) -> tuple[np.ndarray, int]:
-    """Validate a request; return the controller (68,) and the steps.
+def parse_request(doc: Any, shape: Shape = PAPER) -> tuple[np.ndarray, int]:
+    """Validate a request; return the controller (weights,) and the steps.
 
     Raises:
         TrialError: naming what is wrong.
@@ -81,7 +92,7 @@ def parse_request(doc: Any) -> tuple[np.ndarray, int]:
         if isinstance(doc.get("controller"), dict)
         else None
     )
-    arr = _numbers(weights, (N_WEIGHTS,), "request controller.weights")
+    arr = _numbers(weights, (shape.weights,), "request controller.weights")
     if np.abs(arr).max() > 1.0:
         raise TrialError("request controller.weights must lie in [-1, 1]")
     return arr, steps
@@ -99,24 +110,40 @@ def _numbers(value: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
     return arr
 
 
-def parse_recording(doc: Any, controller: np.ndarray, steps: int) -> Recording:
+def parse_recording(
+    doc: Any, controller: np.ndarray, steps: int, wiring: Wiring | None = None
+) -> Recording:
     """Validate a recording for a trial of ``steps`` steps.
+
+    Args:
+        doc: the parsed JSON.
+        controller: the controller that was run.
+        steps: the steps asked for.
+        wiring: the robot's inputs (None: the quadruped's, 4 touch then 4 angles).
 
     Raises:
         TrialError: naming what is wrong.
     """
     if not isinstance(doc, dict) or doc.get("schema") != RECORDING_SCHEMA:
         raise TrialError(f"the recording must be a JSON object with schema {RECORDING_SCHEMA!r}")
-    sensors = _numbers(doc.get("sensors"), (steps, N_SENSORS), "recording sensors")
-    touch, angles = sensors[:, :N_TOUCH], sensors[:, N_TOUCH:]
-    if touch.min() < 0 or touch.max() > 1:
-        raise TrialError("recording sensors: touch values (T1-T4) must lie in [0, 1]")
-    if angles.min() < -1 or angles.max() > 1:
-        raise TrialError("recording sensors: angle values (A1-A4) must lie in [-1, 1]")
+    if wiring is None:
+        touch_mask, names = np.arange(8) < 4, list(SENSOR_NAMES)
+    else:
+        touch_mask = wiring.in_kind == IN_TOUCH
+        names = [wiring.sensor_names[s] for s in wiring.in_sensor]
+    sensors = _numbers(doc.get("sensors"), (steps, len(touch_mask)), "recording sensors")
+    touch, others = sensors[:, touch_mask], sensors[:, ~touch_mask]
+    which = [n for n, t in zip(names, touch_mask) if t]
+    if touch.size and (touch.min() < 0 or touch.max() > 1):
+        raise TrialError(f"recording sensors: touch values ({', '.join(which)}) must lie in [0, 1]")
+    if others.size and (others.min() < -1 or others.max() > 1):
+        rest = sorted({n for n, t in zip(names, touch_mask) if not t}, key=names.index)
+        raise TrialError(f"recording sensors: values of {', '.join(rest)} must lie in [-1, 1]")
     com = None
     if doc.get("com") is not None:
         com = _numbers(doc["com"], (steps + 1, 3), "recording com")
-    return Recording(np.asarray(controller, dtype=np.float64).copy(), sensors, com)
+    forward = (0, 1.0) if wiring is None else (wiring.axis, wiring.sign)
+    return Recording(np.asarray(controller, dtype=np.float64).copy(), sensors, com, forward)
 
 
 def recording_json(recording: Recording) -> dict[str, Any]:
@@ -154,13 +181,24 @@ class CommandTarget:
         command: the command line.
         timeout: seconds a trial may take.
         retries: further attempts after a failed trial (0: stop at the first failure).
+        shape: the controllers' network sizes.
+        wiring: the robot's inputs and outputs (None: the quadruped's).
     """
 
-    def __init__(self, command: str, timeout: float = 600.0, retries: int = 0) -> None:
+    def __init__(
+        self,
+        command: str,
+        timeout: float = 600.0,
+        retries: int = 0,
+        shape: Shape = PAPER,
+        wiring: Wiring | None = None,
+    ) -> None:
         self.argv = check_command(command)
         self.command = command
         self.timeout = timeout
         self.retries = retries
+        self.shape = shape
+        self.wiring = wiring
         self.trials = 0
 
     def _attempt(self, request: bytes, controller: np.ndarray, steps: int) -> Recording:
@@ -182,7 +220,7 @@ class CommandTarget:
             doc = json.loads(done.stdout)
         except (ValueError, UnicodeDecodeError) as err:
             raise TrialError(f"target command printed malformed JSON ({err})") from None
-        return parse_recording(doc, controller, steps)
+        return parse_recording(doc, controller, steps, self.wiring)
 
     def trial(self, controller: np.ndarray, steps: int) -> Recording:
         """Run one trial; retry up to ``retries`` times.
@@ -190,7 +228,13 @@ class CommandTarget:
         Raises:
             TrialError: if every attempt failed (the message of the last one).
         """
-        request = json.dumps(make_request(controller, steps, self.trials + 1)).encode()
+        names = (
+            (SENSOR_NAMES, MOTOR_NAMES)
+            if self.wiring is None
+            else (self.wiring.sensor_names, self.wiring.actuator_names)
+        )
+        request = make_request(controller, steps, self.trials + 1, self.shape, *names)
+        request = json.dumps(request).encode()
         attempt = 0
         while True:
             try:

@@ -21,6 +21,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+from eea.simparams import EstimationSpace
+
 MASS_POINTS = 13
 """Grid values of each mass profile (0, 0.25, ..., 3 kg at the defaults)."""
 
@@ -50,35 +52,34 @@ def profile_sd(values: np.ndarray, fitness: np.ndarray, best: float, tolerance: 
 def parameter_spreads(
     evaluate: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
     genome: np.ndarray,
-    n_masses: int,
-    max_mass: float,
-    max_lag: int,
+    space: EstimationSpace,
     tolerance: float,
 ) -> tuple[np.ndarray, int]:
     """Profile every gene of the best estimate and return each parameter's spread.
 
     Args:
-        evaluate: (k, 17) genomes -> ((k,) fitness, (k,) unstable); one batched call.
-        genome: (17,) the best estimate.
-        n_masses: leading mass genes (9); the rest are lags.
-        max_mass: the largest mass increase (kg).
-        max_lag: the largest lag (steps).
+        evaluate: (k, p) genomes -> ((k,) fitness, (k,) unstable); one batched call.
+        genome: (p,) the best estimate.
+        space: the estimation's parameters (continuous ones get `MASS_POINTS` grid
+            values over their range, whole-numbered ones every value).
         tolerance: see `profile_sd`.
 
     Returns:
-        ``(sd, evaluations)``: (17,) spreads in kg (masses) and steps (lags), and the
-        candidates evaluated.
+        ``(sd, evaluations)``: (p,) spreads in each parameter's unit (kg, steps, ...),
+        and the candidates evaluated.
     """
     g = np.clip(np.asarray(genome, dtype=np.float64), -1.0, 1.0)
     n = g.shape[0]
-    mass_values = np.linspace(0.0, max_mass, MASS_POINTS)
-    lag_values = np.arange(max_lag + 1, dtype=np.float64)
-    grids = [mass_values] * n_masses + [lag_values] * (n - n_masses)
-    scales = [max_mass] * n_masses + [float(max(max_lag, 1))] * (n - n_masses)
+    low, high, integer = space.low, space.high, space.is_lag
+    grids = [
+        np.arange(lo, hi + 1, dtype=np.float64) if whole else np.linspace(lo, hi, MASS_POINTS)
+        for lo, hi, whole in zip(low, high, integer)
+    ]
+    spans = np.where(high > low, high - low, np.where(integer, 1.0, 1.0))
     candidates, owner = [], []
-    for i, (grid, scale) in enumerate(zip(grids, scales)):
+    for i, grid in enumerate(grids):
         block = np.tile(g, (len(grid), 1))
-        block[:, i] = grid / scale * 2.0 - 1.0  # the gene that decodes to each grid value
+        block[:, i] = (grid - low[i]) / spans[i] * 2.0 - 1.0  # the gene decoding to each value
         candidates.append(block)
         owner += [i] * len(grid)
     batch = np.concatenate([g[None], *candidates])  # the estimate itself first
@@ -86,8 +87,8 @@ def parameter_spreads(
     fitness = np.where(bad, -np.inf, fitness)
     own, fitness = fitness[0], fitness[1:]
     owner_arr = np.array(owner)
-    best_values = (g + 1.0) / 2.0 * np.array(scales)
-    best_values[n_masses:] = np.rint(best_values[n_masses:])
+    best_values = low + (g + 1.0) / 2.0 * (high - low)
+    best_values[integer] = np.rint(best_values[integer])
     sd = np.empty(n)
     for i in range(n):
         sel = owner_arr == i

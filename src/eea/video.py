@@ -77,7 +77,9 @@ def _frames(
     lags, substeps = lags_of(model)
     dt = model.opt.timestep * substeps
     stride = max(1, round(1.0 / (FPS * dt)))
-    root = model.body("torso").id
+    from eea.export import _text
+
+    root = model.body(_text(model, "eea_root", "torso")).id
     camera = mujoco.MjvCamera()
     camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
     camera.trackbodyid = root
@@ -123,9 +125,10 @@ def make_video(out: Path, pass_index: int | None, path: Path, side_by_side: bool
         EeaError: where no off-screen OpenGL works or the video plugin is missing.
     """
     from eea.export import estimated_mjcf
-    from eea.robot import build_robot
+    from eea.robot import robot_for
     from eea.runner import read_run
-    from eea.store import finished_pass, load_pass
+    from eea.simparams import estimation_space
+    from eea.store import finished_pass, load_pass, pass_simulator
     from eea.target import read_truth
 
     try:
@@ -137,11 +140,11 @@ def make_video(out: Path, pass_index: int | None, path: Path, side_by_side: bool
     config, _, _ = read_run(out)
     p = finished_pass(out, pass_index)
     arrays = load_pass(out, p)
-    robot = build_robot(config.robot)
+    robot = robot_for(config)
     views = [
         {
             "mjcf": estimated_mjcf(
-                robot, arrays["simulator_masses"], arrays["simulator_lags"], "eea video"
+                robot, pass_simulator(arrays, estimation_space(config, robot)), "eea video"
             ),
             "genome": arrays["controller"].tolist(),
             "title": "simulator",
@@ -155,7 +158,7 @@ def make_video(out: Path, pass_index: int | None, path: Path, side_by_side: bool
             )
         views.append(
             {
-                "mjcf": estimated_mjcf(robot, truth.masses, truth.lags, "eea video"),
+                "mjcf": estimated_mjcf(robot, truth.simulator(robot), "eea video"),
                 "genome": arrays["controller"].tolist(),
                 "title": "target",
             }

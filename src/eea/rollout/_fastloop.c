@@ -1,18 +1,22 @@
-/* Closed-loop rollouts of the eea quadruped in plain C against the wheel's libmujoco.
+/* Closed-loop rollouts of any eea robot in plain C against the wheel's libmujoco.
  *
  * One call runs n independent (simulator, controller) rollouts on nthread threads (the
  * caller's included). Each thread owns a copy of the model and one mjData; a simulation's
- * masses are written into the thread's model (inertia scaled by the same factor, then
- * mj_setConst) only when they differ from the previous simulation it ran. Simulations are
+ * field values (masses with inertia scaled by the same factor, frictions, gains, force
+ * limits, dampings; the table comes from eea.parameters) are written into the thread's
+ * model, then mj_setConst, only when they differ from the previous simulation it ran.
+ * Network sizes, input channels, actuators and the genome's block offsets come from
+ * Python in the job, and every index is checked against the model before anything runs. Simulations are
  * handed out in small chunks of consecutive ones from an atomic counter; every simulation
  * starts from the same keyframe and depends on nothing else, so results do not depend on
  * nthread or on which thread ran what.
  *
  * The sensor convention, network and recording are those of eea/rollout/numpy_engine.py
- * (the reference): at control step t the controller sees the hip angles of the current
- * state (/ (pi/4), clipped to [-1, 1]) and the touch sensors as computed during the
- * previous physics step (from the initial state at t = 0), each delayed by its lag; the
- * centre of mass of the torso's subtree is recorded for states 0..steps.
+ * (the reference): at control step t the controller sees jointpos inputs from the current
+ * state (range mapped onto [-1, 1], clipped) and every other input as MuJoCo computed it
+ * during the previous physics step (from the initial state at t = 0), each delayed by
+ * its sensor's lag; the centre of mass of the root's subtree is recorded for states
+ * 0..steps.
  */
 #include <math.h>
 #include <pthread.h>
@@ -23,120 +27,168 @@
 
 #include <mujoco/mujoco.h>
 
-#define NB 9   /* bodies */
-#define NS 8   /* sensors */
-#define NT 4   /* touch sensors */
-#define NH 3   /* hidden neurons */
-#define NM 8   /* motors */
-#define NW 68  /* weights */
+/* Input codes (eea/wiring.py) and write codes (eea/parameters.py). */
+#define IN_TOUCH 0
+#define IN_JOINTPOS 1
+#define IN_SCALED 2
+#define W_BODY_MASS 0
+#define W_GEOM_FRICTION 1
+#define W_SERVO_GAIN 2
+#define W_GEAR 3
+#define W_FORCE_LIMIT 4
+#define W_DOF_DAMPING 5
 
 typedef struct {
   int32_t n, steps, substeps, key, root;
-  int32_t body_ids[NB];
-  int32_t hip_qpos[4];
-  int32_t touch_adr[NT];
-  double angle_scale;
-  double default_masses[NB];
-  double default_inertia[NB * 3];
-  const double* masses;   /* (n, 9) */
-  const int64_t* lags;    /* (n, 8) */
-  const double* weights;  /* (n, 68) */
-  double* sensors;        /* (n, steps, 8) delivered */
+  /* network sizes and the genome's block offsets (eea.controller.Shape) */
+  int32_t n_in, n_hidden, n_out, n_weights;
+  int32_t off_w_in, off_b1, off_rec, off_out, off_b2;
+  /* inputs (eea.wiring) */
+  int32_t n_sensors;
+  const int32_t* in_kind;    /* (n_in,) */
+  const int32_t* in_adr;     /* (n_in,) sensordata or qpos address */
+  const int32_t* in_sensor;  /* (n_in,) whose lag applies */
+  const double* in_offset;   /* (n_in,) */
+  const double* in_scale;    /* (n_in,) */
+  /* outputs */
+  const int32_t* act_id;     /* (n_out,) */
+  const double* act_centre;  /* (n_out,) */
+  const double* act_half;    /* (n_out,) */
+  /* simulator fields (eea.parameters) */
+  int32_t n_fields, n_writes;
+  const int32_t* write_column;  /* (n_writes,) */
+  const int32_t* write_code;    /* (n_writes,) */
+  const int32_t* write_index;   /* (n_writes,) */
+  const double* values;   /* (n, n_fields) */
+  const int64_t* lags;    /* (n, n_sensors) */
+  const double* weights;  /* (n, n_weights) */
+  double* sensors;        /* (n, steps, n_in) delivered */
   double* com;            /* (n, steps + 1, 3) */
-  double* motors;         /* (n, steps, 8) */
+  double* motors;         /* (n, steps, n_out) */
   int8_t* unstable;       /* (n,) */
 } eea_job;
 
 typedef struct {
   const mjModel* base;
   const eea_job* job;
-  int chunk;  /* simulations per task: consecutive ones often share their masses */
+  int chunk;  /* simulations per task: consecutive ones often share their fields */
   atomic_int next;
   atomic_int failed;
 } shared_t;
 
-/* The network of eea.controller, summed in the same order as the reference. */
-static void network(const double* w, const double* x, double* h, double* m) {
-  const double* W_in = w;        /* (3, 8) */
-  const double* w_b1 = w + 24;   /* (3,) */
-  const double* W_rec = w + 27;  /* (3, 3) */
-  const double* W_out = w + 36;  /* (8, 3) */
-  const double* w_b2 = w + 60;   /* (8,) */
-  double hn[NH];
+/* The network of eea.controller, summed in the same order as the reference. h and m are
+ * (n_hidden,) and (n_out,); hn is scratch of n_hidden. */
+static void network(const eea_job* job, const double* w, const double* x, double* h,
+                    double* hn, double* m) {
+  const int NI = job->n_in, NH = job->n_hidden, NO = job->n_out;
+  const double* W_in = w + job->off_w_in;   /* (NH, NI) */
+  const double* w_b1 = w + job->off_b1;     /* (NH,) */
+  const double* W_rec = w + job->off_rec;   /* (NH, NH) */
+  const double* W_out = w + job->off_out;   /* (NO, NH) */
+  const double* w_b2 = w + job->off_b2;     /* (NO,) */
   for (int i = 0; i < NH; i++) {
     double s = 0.0;
-    for (int j = 0; j < NS; j++) s += W_in[i * NS + j] * x[j];
+    for (int j = 0; j < NI; j++) s += W_in[i * NI + j] * x[j];
     s += w_b1[i];
     double r = 0.0;
     for (int j = 0; j < NH; j++) r += W_rec[i * NH + j] * h[j];
     hn[i] = tanh(s + r);
   }
-  for (int i = 0; i < NM; i++) {
+  for (int i = 0; i < NO; i++) {
     double s = 0.0;
     for (int j = 0; j < NH; j++) s += W_out[i * NH + j] * hn[j];
     m[i] = tanh(s + w_b2[i]);
   }
-  memcpy(h, hn, sizeof(hn));
+  memcpy(h, hn, sizeof(double) * (size_t)NH);
 }
 
-static void set_masses(mjModel* m, mjData* d, const eea_job* job, const double* masses) {
-  for (int b = 0; b < NB; b++) {
-    int id = job->body_ids[b];
-    double factor = masses[b] / job->default_masses[b];
-    m->body_mass[id] = masses[b];
-    for (int k = 0; k < 3; k++) m->body_inertia[3 * id + k] = job->default_inertia[3 * b + k] * factor;
+/* Write one simulation's field values into m (a copy of base), as
+ * eea.parameters.write_model does, then recompute the derived constants. */
+static void set_fields(mjModel* m, mjData* d, const mjModel* base, const eea_job* job,
+                       const double* values) {
+  for (int k = 0; k < job->n_writes; k++) {
+    double v = values[job->write_column[k]];
+    int i = job->write_index[k];
+    switch (job->write_code[k]) {
+      case W_BODY_MASS: {
+        double factor = v / base->body_mass[i];
+        m->body_mass[i] = v;
+        for (int c = 0; c < 3; c++) m->body_inertia[3 * i + c] = base->body_inertia[3 * i + c] * factor;
+        break;
+      }
+      case W_GEOM_FRICTION:
+        m->geom_friction[3 * i] = v;
+        break;
+      case W_SERVO_GAIN:
+        m->actuator_gainprm[mjNGAIN * i] = base->actuator_gainprm[mjNGAIN * i] * v;
+        m->actuator_biasprm[mjNBIAS * i + 1] = base->actuator_biasprm[mjNBIAS * i + 1] * v;
+        break;
+      case W_GEAR:
+        m->actuator_gear[6 * i] = base->actuator_gear[6 * i] * v;
+        break;
+      case W_FORCE_LIMIT:
+        m->actuator_forcelimited[i] = 1;
+        m->actuator_forcerange[2 * i] = -v;
+        m->actuator_forcerange[2 * i + 1] = v;
+        break;
+      default: /* W_DOF_DAMPING */
+        m->dof_damping[i] = v;
+    }
   }
   mj_setConst(m, d);
 }
 
-/* What the initial state gives every simulation of one mass set: the step-0 touch
- * sensors and centre of mass, from mj_forward with zero commands. mj_forward only derives
+/* What the initial state gives every simulation of one field set: the step-0 sensor
+ * values and centre of mass, from mj_forward with zero commands. mj_forward only derives
  * quantities from the state, and mj_step recomputes them all, so computing them once per
- * mass set instead of once per simulation changes no result. */
-typedef struct {
-  double touch[NT];
-  double com[3];
-} initial_t;
-
-static void initial_state(const mjModel* m, mjData* d, const eea_job* job, initial_t* init) {
+ * field set instead of once per simulation changes no result. */
+static void initial_state(const mjModel* m, mjData* d, const eea_job* job, double* init) {
   mj_resetDataKeyframe(m, d, job->key);
   mj_forward(m, d);
-  for (int j = 0; j < NT; j++) init->touch[j] = d->sensordata[job->touch_adr[j]];
-  memcpy(init->com, d->subtree_com + 3 * job->root, 3 * sizeof(double));
+  for (int j = 0; j < job->n_in; j++)
+    init[j] = job->in_kind[j] == IN_JOINTPOS ? 0.0 : d->sensordata[job->in_adr[j]];
+  memcpy(init + job->n_in, d->subtree_com + 3 * job->root, 3 * sizeof(double));
 }
 
-static void run_one(mjModel* m, mjData* d, const eea_job* job, int i, const initial_t* init,
-                    double* raw) {
-  const int T = job->steps;
-  const int64_t* lags = job->lags + (size_t)i * NS;
-  const double* w = job->weights + (size_t)i * NW;
-  double* sensors = job->sensors + (size_t)i * T * NS;
-  double* motors = job->motors + (size_t)i * T * NM;
+static double clip1(double a) { return a < -1.0 ? -1.0 : (a > 1.0 ? 1.0 : a); }
+
+/* scratch: raw (steps * n_in), x (n_in), h, hn (n_hidden), out (n_out) */
+static void run_one(mjModel* m, mjData* d, const eea_job* job, int i, const double* init,
+                    double* raw, double* x, double* h, double* hn, double* out) {
+  const int T = job->steps, NI = job->n_in, NO = job->n_out;
+  const int64_t* lags = job->lags + (size_t)i * job->n_sensors;
+  const double* w = job->weights + (size_t)i * job->n_weights;
+  double* sensors = job->sensors + (size_t)i * T * NI;
+  double* motors = job->motors + (size_t)i * T * NO;
   double* com = job->com + (size_t)i * (T + 1) * 3;
   const int root = job->root;
-  double h[NH] = {0.0, 0.0, 0.0};
-  double x[NS], out[NM];
+  memset(h, 0, sizeof(double) * (size_t)job->n_hidden);
 
   mj_resetDataKeyframe(m, d, job->key);
-  memcpy(com, init->com, 3 * sizeof(double));
+  memcpy(com, init + NI, 3 * sizeof(double));
   for (int t = 0; t < T; t++) {
-    double* r = raw + (size_t)t * NS;
-    for (int j = 0; j < NT; j++) {
-      double touch = t == 0 ? init->touch[j] : d->sensordata[job->touch_adr[j]];
-      r[j] = touch > 0.0 ? 1.0 : 0.0;
+    double* r = raw + (size_t)t * NI;
+    for (int j = 0; j < NI; j++) {
+      const int kind = job->in_kind[j];
+      if (kind == IN_JOINTPOS) {
+        r[j] = clip1((d->qpos[job->in_adr[j]] - job->in_offset[j]) / job->in_scale[j]);
+      } else {
+        double v = t == 0 ? init[j] : d->sensordata[job->in_adr[j]];
+        r[j] = kind == IN_TOUCH ? (v > 0.0 ? 1.0 : 0.0) : clip1(v * job->in_scale[j]);
+      }
     }
-    for (int j = 0; j < 4; j++) {
-      double a = d->qpos[job->hip_qpos[j]] / job->angle_scale;
-      r[NT + j] = a < -1.0 ? -1.0 : (a > 1.0 ? 1.0 : a);
+    for (int j = 0; j < NI; j++) {
+      int64_t src = t - lags[job->in_sensor[j]];
+      x[j] = src >= 0 ? raw[(size_t)src * NI + j] : 0.0;
     }
-    for (int j = 0; j < NS; j++) {
-      int64_t src = t - lags[j];
-      x[j] = src >= 0 ? raw[(size_t)src * NS + j] : 0.0;
+    memcpy(sensors + (size_t)t * NI, x, sizeof(double) * (size_t)NI);
+    network(job, w, x, h, hn, out);
+    memcpy(motors + (size_t)t * NO, out, sizeof(double) * (size_t)NO);
+    for (int k = 0; k < NO; k++) {
+      double c = job->act_centre[k];
+      double u = out[k] * job->act_half[k];
+      d->ctrl[job->act_id[k]] = c == 0.0 ? u : u + c;
     }
-    memcpy(sensors + (size_t)t * NS, x, sizeof(x));
-    network(w, x, h, out);
-    memcpy(motors + (size_t)t * NM, out, sizeof(out));
-    for (int k = 0; k < NM; k++) d->ctrl[k] = out[k] * job->angle_scale;
     mj_step(m, d); /* afterwards subtree_com describes the state before the step */
     memcpy(com + 3 * (size_t)t, d->subtree_com + 3 * root, 3 * sizeof(double));
     for (int s = 1; s < job->substeps; s++) mj_step(m, d);
@@ -156,28 +208,37 @@ static void* worker(void* arg) {
   const eea_job* job = sh->job;
   mjModel* m = mj_copyModel(NULL, sh->base);
   mjData* d = m ? mj_makeData(m) : NULL;
-  double* raw = malloc(sizeof(double) * NS * (size_t)(job->steps > 0 ? job->steps : 1));
-  if (!m || !d || !raw) {
+  size_t steps = (size_t)(job->steps > 0 ? job->steps : 1);
+  size_t scratch = steps * (size_t)job->n_in + 2 * (size_t)job->n_in + 3 + 2 * (size_t)job->n_hidden +
+                   (size_t)job->n_out;
+  double* buf = malloc(sizeof(double) * scratch);
+  if (!m || !d || !buf) {
     atomic_store(&sh->failed, 1);
   } else {
+    double* raw = buf;
+    double* init = raw + steps * (size_t)job->n_in;  /* n_in + 3 */
+    double* x = init + job->n_in + 3;
+    double* h = x + job->n_in;
+    double* hn = h + job->n_hidden;
+    double* out = hn + job->n_hidden;
     const double* current = NULL;
-    initial_t init;
+    const size_t row = sizeof(double) * (size_t)job->n_fields;
     for (;;) {
       int start = atomic_fetch_add(&sh->next, sh->chunk);
       if (start >= job->n) break;
       int stop = start + sh->chunk < job->n ? start + sh->chunk : job->n;
       for (int i = start; i < stop; i++) {
-        const double* masses = job->masses + (size_t)i * NB;
-        if (!current || memcmp(current, masses, sizeof(double) * NB) != 0) {
-          set_masses(m, d, job, masses);
-          initial_state(m, d, job, &init);
-          current = masses;
+        const double* values = job->values + (size_t)i * job->n_fields;
+        if (!current || memcmp(current, values, row) != 0) {
+          set_fields(m, d, sh->base, job, values);
+          initial_state(m, d, job, init);
+          current = values;
         }
-        run_one(m, d, job, i, &init, raw);
+        run_one(m, d, job, i, init, raw, x, h, hn, out);
       }
     }
   }
-  free(raw);
+  free(buf);
   if (d) mj_deleteData(d);
   if (m) mj_deleteModel(m);
   return NULL;
@@ -188,17 +249,51 @@ static void* worker(void* arg) {
  * catches any mismatch (another model, a changed robot) as an error instead. */
 static int job_fits_model(const mjModel* m, const eea_job* job) {
   if (job->n < 0 || job->steps < 0 || job->substeps < 1) return 0;
-  if (m->nu != NM || job->key < 0 || job->key >= m->nkey) return 0;
+  if (job->key < 0 || job->key >= m->nkey) return 0;
   if (job->root < 1 || job->root >= m->nbody) return 0;
-  for (int b = 0; b < NB; b++) {
-    if (job->body_ids[b] < 1 || job->body_ids[b] >= m->nbody) return 0;
-    if (!(job->default_masses[b] > 0.0)) return 0;
+  if (job->n_in < 1 || job->n_hidden < 1 || job->n_out < 1 || job->n_sensors < 1) return 0;
+  if (job->n_fields < 0 || job->n_writes < 0) return 0;
+  const int NI = job->n_in, NH = job->n_hidden, NO = job->n_out;
+  if (job->off_w_in != 0 || job->off_b1 != NH * NI || job->off_rec != job->off_b1 + NH ||
+      job->off_out != job->off_rec + NH * NH || job->off_b2 != job->off_out + NO * NH ||
+      job->n_weights != job->off_b2 + NO)
+    return 0;
+  for (int j = 0; j < NI; j++) {
+    int kind = job->in_kind[j], adr = job->in_adr[j];
+    if (job->in_sensor[j] < 0 || job->in_sensor[j] >= job->n_sensors) return 0;
+    if (kind == IN_JOINTPOS) {
+      if (adr < 0 || adr >= m->nq || !(job->in_scale[j] > 0.0)) return 0;
+    } else if (kind == IN_TOUCH || kind == IN_SCALED) {
+      if (adr < 0 || adr >= m->nsensordata) return 0;
+    } else {
+      return 0;
+    }
   }
-  for (int j = 0; j < 4; j++)
-    if (job->hip_qpos[j] < 0 || job->hip_qpos[j] >= m->nq) return 0;
-  for (int j = 0; j < NT; j++)
-    if (job->touch_adr[j] < 0 || job->touch_adr[j] >= m->nsensordata) return 0;
-  for (size_t k = 0; k < (size_t)job->n * NS; k++)
+  for (int k = 0; k < NO; k++)
+    if (job->act_id[k] < 0 || job->act_id[k] >= m->nu) return 0;
+  for (int k = 0; k < job->n_writes; k++) {
+    int c = job->write_column[k], i = job->write_index[k];
+    if (c < 0 || c >= job->n_fields) return 0;
+    switch (job->write_code[k]) {
+      case W_BODY_MASS:
+        if (i < 1 || i >= m->nbody || !(m->body_mass[i] > 0.0)) return 0;
+        break;
+      case W_GEOM_FRICTION:
+        if (i < 0 || i >= m->ngeom) return 0;
+        break;
+      case W_SERVO_GAIN:
+      case W_GEAR:
+      case W_FORCE_LIMIT:
+        if (i < 0 || i >= m->nu) return 0;
+        break;
+      case W_DOF_DAMPING:
+        if (i < 0 || i >= m->nv) return 0;
+        break;
+      default:
+        return 0;
+    }
+  }
+  for (size_t k = 0; k < (size_t)job->n * job->n_sensors; k++)
     if (job->lags[k] < 0) return 0;
   return 1;
 }

@@ -1,7 +1,9 @@
 """What every rollout engine shares: the result, the protocol, the sensor convention.
 
 A rollout runs one (simulator, controller) pair for ``steps`` control steps from the
-standing keyframe and records what the controller received and where the robot went.
+robot's start keyframe and records what the controller received and where the robot
+went. The general rule for any robot's inputs is in `eea.wiring`; for the quadruped it
+reads as follows.
 
 What the controller sees at control step t (the sensor convention, identical on the
 target and in every candidate simulator, whatever the engine or the batch):
@@ -18,8 +20,9 @@ These raw values are then delayed by each sensor's lag (SPEC §3): the delivered
 sensor j at step t is raw_j(t - L_j), or 0 for t < L_j. Delivered values feed the network
 and are what the rollout records.
 
-The centre of mass of all nine bodies (mass weighted) is recorded for the states
-s_0 ... s_steps, so the path has ``steps + 1`` points.
+The centre of mass of the root's subtree (for the quadruped: all nine bodies, mass
+weighted) is recorded for the states s_0 ... s_steps, so the path has ``steps + 1``
+points.
 """
 
 from __future__ import annotations
@@ -39,9 +42,9 @@ class RolloutResult:
     """What a batch of rollouts produced.
 
     Attributes:
-        sensors: (batch, steps, 8) delivered (lagged) sensor values.
-        com: (batch, steps + 1, 3) centre of mass of the nine bodies, states s_0..s_steps.
-        motors: (batch, steps, 8) motor neuron outputs in [-1, 1] (desired angle / (pi/4)).
+        sensors: (batch, steps, inputs) delivered (lagged) network inputs.
+        com: (batch, steps + 1, 3) centre of mass of the robot, states s_0..s_steps.
+        motors: (batch, steps, outputs) motor neuron outputs in [-1, 1].
         unstable: (batch,) True where the physics went non-finite or MuJoCo warned
             (such a rollout's series are not meaningful and must get the worst fitness).
     """
@@ -61,7 +64,7 @@ class Engine(Protocol):
     def rollout(
         self, robot: Robot, params: SimParams, controllers: np.ndarray, steps: int
     ) -> RolloutResult:
-        """Run ``len(params)`` rollouts; ``controllers`` is (batch, 68)."""
+        """Run ``len(params)`` rollouts; ``controllers`` is (batch, robot.shape.weights)."""
         ...
 
 
@@ -69,11 +72,11 @@ def apply_lags(raw: np.ndarray, lags: np.ndarray) -> np.ndarray:
     """Delay each sensor series by its lag (SPEC §3).
 
     Args:
-        raw: (batch, steps, 8) raw sensor values.
-        lags: (batch, 8) non-negative integer lags.
+        raw: (batch, steps, n) raw sensor values.
+        lags: (batch, n) non-negative integer lags.
 
     Returns:
-        (batch, steps, 8) delivered values: ``raw[b, t - L, j]`` for ``t >= L``, else 0.
+        (batch, steps, n) delivered values: ``raw[b, t - L, j]`` for ``t >= L``, else 0.
     """
     b, steps, n = raw.shape
     t = np.arange(steps)[None, :, None] - np.asarray(lags)[:, None, :]
@@ -89,11 +92,17 @@ def default_threads() -> int:
         return os.cpu_count() or 1
 
 
-def check_batch(params: SimParams, controllers: np.ndarray) -> np.ndarray:
-    """The controllers as a C-contiguous (batch, 68) float64 array matching ``params``."""
+def check_batch(robot: Robot, params: SimParams, controllers: np.ndarray) -> np.ndarray:
+    """The controllers as a C-contiguous (batch, weights) float64 array matching ``params``.
+
+    Raises:
+        ValueError: where the simulators or the controllers do not fit the robot.
+    """
+    params.check(robot)
+    w = robot.shape.weights
     c = np.ascontiguousarray(np.atleast_2d(controllers), dtype=np.float64)
-    if c.shape != (len(params), 68):
+    if c.shape != (len(params), w):
         raise ValueError(
-            f"{len(params)} simulators need ({len(params)}, 68) controllers, got {c.shape}"
+            f"{len(params)} simulators need ({len(params)}, {w}) controllers, got {c.shape}"
         )
     return c

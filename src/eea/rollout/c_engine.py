@@ -19,13 +19,17 @@ from pathlib import Path
 import mujoco  # (also loads libmujoco, which the C library links against)
 import numpy as np
 
-from eea.robot import ANGLE_SCALE, N_BODIES, N_SENSORS, N_TOUCH, Robot
+from eea.robot import Robot
 from eea.rollout.base import RolloutResult, check_batch, default_threads
 from eea.simparams import SimParams
 
 _P = ctypes.POINTER
 _BADJOB = 2
 """eea_rollout's code for a job that does not fit the model (EEA_BADJOB in _fastloop.c)."""
+
+
+_I32 = _P(ctypes.c_int32)
+_F64 = _P(ctypes.c_double)
 
 
 class _Job(ctypes.Structure):
@@ -37,18 +41,35 @@ class _Job(ctypes.Structure):
         ("substeps", ctypes.c_int32),
         ("key", ctypes.c_int32),
         ("root", ctypes.c_int32),
-        ("body_ids", ctypes.c_int32 * N_BODIES),
-        ("hip_qpos", ctypes.c_int32 * 4),
-        ("touch_adr", ctypes.c_int32 * N_TOUCH),
-        ("angle_scale", ctypes.c_double),
-        ("default_masses", ctypes.c_double * N_BODIES),
-        ("default_inertia", ctypes.c_double * (N_BODIES * 3)),
-        ("masses", _P(ctypes.c_double)),
+        ("n_in", ctypes.c_int32),
+        ("n_hidden", ctypes.c_int32),
+        ("n_out", ctypes.c_int32),
+        ("n_weights", ctypes.c_int32),
+        ("off_w_in", ctypes.c_int32),
+        ("off_b1", ctypes.c_int32),
+        ("off_rec", ctypes.c_int32),
+        ("off_out", ctypes.c_int32),
+        ("off_b2", ctypes.c_int32),
+        ("n_sensors", ctypes.c_int32),
+        ("in_kind", _I32),
+        ("in_adr", _I32),
+        ("in_sensor", _I32),
+        ("in_offset", _F64),
+        ("in_scale", _F64),
+        ("act_id", _I32),
+        ("act_centre", _F64),
+        ("act_half", _F64),
+        ("n_fields", ctypes.c_int32),
+        ("n_writes", ctypes.c_int32),
+        ("write_column", _I32),
+        ("write_code", _I32),
+        ("write_index", _I32),
+        ("values", _F64),
         ("lags", _P(ctypes.c_int64)),
-        ("weights", _P(ctypes.c_double)),
-        ("sensors", _P(ctypes.c_double)),
-        ("com", _P(ctypes.c_double)),
-        ("motors", _P(ctypes.c_double)),
+        ("weights", _F64),
+        ("sensors", _F64),
+        ("com", _F64),
+        ("motors", _F64),
         ("unstable", _P(ctypes.c_int8)),
     ]
 
@@ -140,47 +161,85 @@ class CEngine:
 
         Args:
             robot: the robot.
-            params: the batch's simulators (masses and lags), batch B.
-            controllers: (B, 68) controller genomes.
+            params: the batch's simulators (field values and lags), batch B.
+            controllers: (B, robot.shape.weights) controller genomes.
             steps: control steps.
 
         Returns:
             The rollouts' delivered sensors, centre-of-mass paths and instability flags.
         """
-        weights = check_batch(params, controllers)
+        weights = check_batch(robot, params, controllers)
         n = len(params)
-        masses = np.ascontiguousarray(params.masses, dtype=np.float64)
+        wiring, shape = robot.wiring, robot.shape
+        writes = robot.writes(params.table(robot))
+        values = np.ascontiguousarray(params.values, dtype=np.float64)
         lags = np.ascontiguousarray(params.lags, dtype=np.int64)
-        sensors = np.empty((n, steps, N_SENSORS))
-        motors = np.empty((n, steps, N_SENSORS))
+        sensors = np.empty((n, steps, shape.inputs))
+        motors = np.empty((n, steps, shape.outputs))
         com = np.empty((n, steps + 1, 3))
         unstable = np.zeros(n, dtype=np.int8)
         model = robot.model
+        keep = [  # the arrays the job points into live until the call returns
+            np.ascontiguousarray(a, dtype=t)
+            for a, t in (
+                (wiring.in_kind, np.int32),
+                (wiring.in_adr, np.int32),
+                (wiring.in_sensor, np.int32),
+                (wiring.in_offset, np.float64),
+                (wiring.in_scale, np.float64),
+                (wiring.act_id, np.int32),
+                (wiring.act_centre, np.float64),
+                (wiring.act_half, np.float64),
+                (writes.column, np.int32),
+                (writes.code, np.int32),
+                (writes.index, np.int32),
+            )
+        ]
+        i32, f64 = ctypes.c_int32, ctypes.c_double
+        off = {k: v[0] for k, v in shape.offsets().items()}
         job = _Job(
             n=n,
             steps=steps,
             substeps=robot.spec.substeps,
             key=robot.stand_key,
-            root=int(robot.body_ids[0]),
-            angle_scale=ANGLE_SCALE,
-            masses=_ptr(masses, ctypes.c_double),
+            root=wiring.root,
+            n_in=shape.inputs,
+            n_hidden=shape.hidden,
+            n_out=shape.outputs,
+            n_weights=shape.weights,
+            off_w_in=off["W_in"],
+            off_b1=off["w_b1"],
+            off_rec=off["W_rec"],
+            off_out=off["W_out"],
+            off_b2=off["w_b2"],
+            n_sensors=wiring.n_sensors,
+            in_kind=_ptr(keep[0], i32),
+            in_adr=_ptr(keep[1], i32),
+            in_sensor=_ptr(keep[2], i32),
+            in_offset=_ptr(keep[3], f64),
+            in_scale=_ptr(keep[4], f64),
+            act_id=_ptr(keep[5], i32),
+            act_centre=_ptr(keep[6], f64),
+            act_half=_ptr(keep[7], f64),
+            n_fields=values.shape[1],
+            n_writes=len(writes.column),
+            write_column=_ptr(keep[8], i32),
+            write_code=_ptr(keep[9], i32),
+            write_index=_ptr(keep[10], i32),
+            values=_ptr(values, f64),
             lags=_ptr(lags, ctypes.c_int64),
-            weights=_ptr(weights, ctypes.c_double),
-            sensors=_ptr(sensors, ctypes.c_double),
-            com=_ptr(com, ctypes.c_double),
-            motors=_ptr(motors, ctypes.c_double),
+            weights=_ptr(weights, f64),
+            sensors=_ptr(sensors, f64),
+            com=_ptr(com, f64),
+            motors=_ptr(motors, f64),
             unstable=_ptr(unstable, ctypes.c_int8),
         )
-        job.body_ids[:] = [int(i) for i in robot.body_ids]
-        job.hip_qpos[:] = [int(i) for i in robot.hip_qpos]
-        job.touch_adr[:] = [int(i) for i in robot.touch_adr]
-        job.default_masses[:] = [float(m) for m in robot.default_masses]
-        job.default_inertia[:] = [float(v) for v in model.body_inertia[robot.body_ids].ravel()]
         code = self._lib.eea_rollout(model._address, ctypes.byref(job), self.threads) if n else 0
         if code == _BADJOB:
             raise ValueError(
                 "the compiled engine refused a job that does not fit the robot's model "
-                "(actuator count, keyframe, body, joint or sensor index, or a negative lag)"
+                "(network sizes, keyframe, root, input, actuator or field index, or a "
+                "negative lag)"
             )
         if code != 0:
             raise MemoryError("the compiled engine could not allocate its MuJoCo data")

@@ -10,11 +10,20 @@ import mujoco
 import numpy as np
 from mujoco.batch import Batch
 
-from eea.controller import N_HIDDEN, network_step, unpack
-from eea.robot import ANGLE_SCALE, N_SENSORS, N_TOUCH, Robot
+from eea.controller import network_step, unpack
+from eea.parameters import (
+    W_BODY_MASS,
+    W_FORCE_LIMIT,
+    W_GEAR,
+    W_GEOM_FRICTION,
+    W_SERVO_GAIN,
+    Writes,
+)
+from eea.robot import Robot
 from eea.rollout.base import RolloutResult, check_batch, default_threads
 from eea.rollout.c_engine import quiet_mujoco_warnings
-from eea.simparams import SimParams, scaled_inertia
+from eea.simparams import SimParams
+from eea.wiring import IN_JOINTPOS, IN_SCALED, IN_TOUCH
 
 
 class NumpyEngine:
@@ -37,52 +46,54 @@ class NumpyEngine:
 
         Args:
             robot: the robot.
-            params: the batch's simulators (masses and lags), batch B.
-            controllers: (B, 68) controller genomes.
+            params: the batch's simulators (field values and lags), batch B.
+            controllers: (B, robot.shape.weights) controller genomes.
             steps: control steps.
 
         Returns:
             The rollouts' delivered sensors, centre-of-mass paths and instability flags.
         """
         n = len(params)
-        weights = unpack(check_batch(params, controllers))
+        shape, wiring = robot.shape, robot.wiring
+        weights = unpack(check_batch(robot, params, controllers), shape)
         substeps = robot.spec.substeps
         batch = Batch(robot.model, n, nthread=min(self.threads, n))
-        ids = robot.body_ids
-        mass = batch.expand("body_mass")
-        inertia = batch.expand("body_inertia")
-        mass[:, ids] = params.masses
-        inertia[:, ids] = scaled_inertia(robot, params.masses)
+        write_fields(batch, robot, robot.writes(params.table(robot)), params.values)
         batch.set_const()
         # Bind every field before the first call: a field bound later reads zero until then.
         qpos = batch.bind("qpos")
         ctrl = batch.bind("ctrl")
         sensordata = batch.bind("sensordata")
         subtree_com = batch.bind("subtree_com")
-        # The standing keyframe, then mj_forward with zero commands: step-0 touch.
+        # The start keyframe, then mj_forward with zero commands: step-0 sensors.
         batch.reset(keyframe=robot.stand_key)
 
-        hips = robot.hip_qpos
-        touch = robot.touch_adr
-        root = int(robot.body_ids[0])  # the torso's subtree holds all nine bodies
-        lags = params.lags
+        kind, adr = wiring.in_kind, wiring.in_adr
+        touch, pos, scaled = kind == IN_TOUCH, kind == IN_JOINTPOS, kind == IN_SCALED
+        offset, scale = wiring.in_offset, wiring.in_scale
+        act, centre, half = wiring.act_id, wiring.act_centre, wiring.act_half
+        root = wiring.root
+        lags = params.lags[:, wiring.in_sensor]  # (n, inputs): each input its sensor's lag
+        n_in = shape.inputs
         rows = np.arange(n)[:, None]
-        cols = np.arange(N_SENSORS)[None, :]
-        raw = np.zeros((n, steps, N_SENSORS))
-        delivered = np.zeros((n, steps, N_SENSORS))
+        cols = np.arange(n_in)[None, :]
+        raw = np.zeros((n, steps, n_in))
+        delivered = np.zeros((n, steps, n_in))
         com = np.empty((n, steps + 1, 3))
         com[:, 0] = subtree_com[:, root]
-        h = np.zeros((n, N_HIDDEN))
-        motors = np.empty((n, steps, N_SENSORS))
+        h = np.zeros((n, shape.hidden))
+        motors = np.empty((n, steps, shape.outputs))
         for t in range(steps):
-            raw[:, t, :N_TOUCH] = sensordata[:, touch] > 0.0
-            raw[:, t, N_TOUCH:] = np.clip(qpos[:, hips] / ANGLE_SCALE, -1.0, 1.0)
+            raw[:, t, touch] = sensordata[:, adr[touch]] > 0.0
+            raw[:, t, pos] = np.clip((qpos[:, adr[pos]] - offset[pos]) / scale[pos], -1.0, 1.0)
+            raw[:, t, scaled] = np.clip(sensordata[:, adr[scaled]] * scale[scaled], -1.0, 1.0)
             src = t - lags
             x = raw[rows, np.maximum(src, 0), cols]
             x[src < 0] = 0.0
             delivered[:, t] = x
             h, m = network_step(weights, x, h, out=motors[:, t])
-            ctrl[:] = m * ANGLE_SCALE
+            u = m * half
+            ctrl[:, act] = np.where(centre == 0.0, u, u + centre)
             # After a call, derived fields describe the state before its last substep:
             # one single substep first makes subtree_com that of s_t.
             batch.step()
@@ -93,3 +104,39 @@ class NumpyEngine:
         com[:, steps] = subtree_com[:, root]
         unstable = (batch.warning[:, :, 1].sum(axis=1) > 0) | ~np.isfinite(com).all(axis=(1, 2))
         return RolloutResult(sensors=delivered, com=com, motors=motors, unstable=unstable)
+
+
+def write_fields(batch: Batch, robot: Robot, writes: Writes, values: np.ndarray) -> None:
+    """Write each simulation's field values into a batch's per-simulation model fields.
+
+    The same rule as `eea.parameters.write_model` and the compiled engine's.
+
+    Args:
+        batch: the batch (one simulation per row of ``values``).
+        robot: the robot (its model holds the defaults).
+        writes: the resolved field table.
+        values: (n, q) field values.
+    """
+    base = robot.model
+    for code in np.unique(writes.code):
+        sel = writes.code == code
+        cols, idx = writes.column[sel], writes.index[sel]
+        v = values[:, cols]  # (n, w)
+        if code == W_BODY_MASS:
+            batch.expand("body_mass")[:, idx] = v
+            inertia = batch.expand("body_inertia")
+            inertia[:, idx] = base.body_inertia[idx][None] * (v / base.body_mass[idx])[:, :, None]
+        elif code == W_GEOM_FRICTION:
+            batch.expand("geom_friction")[:, idx, 0] = v
+        elif code == W_SERVO_GAIN:
+            batch.expand("actuator_gainprm")[:, idx, 0] = base.actuator_gainprm[idx, 0] * v
+            batch.expand("actuator_biasprm")[:, idx, 1] = base.actuator_biasprm[idx, 1] * v
+        elif code == W_GEAR:
+            batch.expand("actuator_gear")[:, idx, 0] = base.actuator_gear[idx, 0] * v
+        elif code == W_FORCE_LIMIT:
+            batch.expand("actuator_forcelimited")[:, idx] = 1
+            forcerange = batch.expand("actuator_forcerange")
+            forcerange[:, idx, 0] = -v
+            forcerange[:, idx, 1] = v
+        else:
+            batch.expand("dof_damping")[:, idx] = v
