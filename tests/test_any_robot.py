@@ -338,3 +338,22 @@ def test_friction_of_every_geom_needs_one_shared_value(tmp_path, capsys):
     assert main(["run", "--out", str(tmp_path / "run"), "--config", str(config), "--quiet"]) == 2
     err = capsys.readouterr().err.strip()
     assert "one sliding friction shared by every geom" in err and len(err.splitlines()) == 1
+
+
+def test_the_shipped_ant_example_fits_its_robot():
+    from eea.config import load_config
+    from eea.target import load_target
+
+    here = Path(__file__).parents[1] / "examples" / "robots" / "ant"
+    config = load_config(here / "ant.toml")
+    ant = robot_for(config)
+    assert (ant.shape.inputs, ant.shape.outputs, ant.shape.weights) == (12, 8, 80)
+    space = estimation_space(config, ant)
+    kinds = {p.kind for p in space.parameters}
+    assert len(kinds - {"sensor_lag"}) >= 3
+    truth = load_target(str(here / "target.toml")).truth(ant, space)
+    np.testing.assert_array_equal(truth, [0.4, 0.7, 0.8, 2.0, 4.0])
+    sim = load_target(str(here / "target.toml")).simulator(ant)
+    assert Field("actuator_gain", "hip_3") in sim.fields  # the unmodelled difference
+    result = make_engine("auto", 1).rollout(ant, sim, np.zeros((1, ant.shape.weights)), 20)
+    assert not result.unstable.any()
