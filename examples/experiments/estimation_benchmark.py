@@ -7,7 +7,10 @@ file, one entry per (run, optimizer), written as each finishes, so a stopped ben
 picks up where it was; ``--table`` prints the mass and lag errors after the given passes.
 
     python examples/experiments/estimation_benchmark.py REPLICATION_DIR --out FILE.json \
-        [--optimizers ga ga_carry cmaes] [--passes 20] [--table 3 5 20]
+        [--optimizers ga ga_carry cmaes] [--passes 20] [--table 3 5 20] [--runs run_000 ...]
+
+Two benchmarks writing different ``--out`` files over disjoint ``--runs`` use two cores;
+``--merge A.json B.json`` prints the table of both.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ import numpy as np
 
 from eea.offline import estimate_offline
 from eea.rollout import make_engine
+from eea.store import read_passes
 
 
 def main() -> None:
@@ -31,13 +35,19 @@ def main() -> None:
     parser.add_argument("--passes", type=int, default=20)
     parser.add_argument("--table", type=int, nargs="+", default=[3, 5, 20])
     parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--runs", nargs="*", help="only these run directories (names)")
+    parser.add_argument("--merge", nargs="*", default=[], help="more result files for the table")
     args = parser.parse_args()
     out = Path(args.out)
     results = json.loads(out.read_text()) if out.exists() else {}
     engine = make_engine("auto", args.threads)
     runs = sorted(
-        d for d in Path(args.replication).glob("run_*") if (d / "baselines.json").exists()
+        d
+        for d in Path(args.replication).glob("run_*")
+        if (d / "passes.csv").exists() and len(read_passes(d)) >= args.passes
     )
+    if args.runs:
+        runs = [d for d in runs if d.name in args.runs]
     for run in runs:
         for name in args.optimizers:
             key = f"{run.name}/{name}"
@@ -53,26 +63,52 @@ def main() -> None:
                 f"after pass {args.passes}, {found.seconds:.0f} s",
                 flush=True,
             )
-    print(
+    for extra in args.merge:
+        results.update(json.loads(Path(extra).read_text()))
+    print(table(results, args.optimizers, args.table))
+    print()
+    print(per_body(results, args.optimizers, args.table))
+
+
+def table(results: dict, optimizers: list[str], passes: list[int]) -> str:
+    """Mean mass and lag error after each of ``passes`` per optimizer, and wall time."""
+    lines = [
         "| optimizer | runs | "
-        + " | ".join(f"mass error after {p} (kg) | lag error after {p}" for p in args.table)
-        + " | seconds |"
-    )
-    print("|---|---|" + "---|---|" * len(args.table) + "---|")
-    for name in args.optimizers:
+        + " | ".join(f"mass error after {p} (kg) | lag error after {p}" for p in passes)
+        + " | seconds per chained run |",
+        "|---|---|" + "---|---|" * len(passes) + "---|",
+    ]
+    for name in optimizers:
         rows = [v for k, v in results.items() if k.endswith(f"/{name}")]
         if not rows:
             continue
         cells = []
-        for p in args.table:
+        for p in passes:
             mass = [r["history"][p - 1]["mean_mass_error"] for r in rows if len(r["history"]) >= p]
             lag = [r["history"][p - 1]["mean_lag_error"] for r in rows if len(r["history"]) >= p]
-            cells += [
-                f"{np.mean(mass):.3f} ± {np.std(mass, ddof=1) if len(mass) > 1 else 0:.3f}",
-                f"{np.mean(lag):.2f}",
-            ]
+            sd = np.std(mass, ddof=1) if len(mass) > 1 else 0.0
+            cells += [f"{np.mean(mass):.3f} ± {sd:.3f}", f"{np.mean(lag):.2f}"]
         secs = np.mean([r["seconds"] for r in rows])
-        print(f"| {name} | {len(rows)} | " + " | ".join(cells) + f" | {secs:.0f} |")
+        lines.append(f"| {name} | {len(rows)} | " + " | ".join(cells) + f" | {secs:.0f} |")
+    return "\n".join(lines)
+
+
+def per_body(results: dict, optimizers: list[str], passes: list[int]) -> str:
+    """Mean error of each body's mass after each of ``passes``, per optimizer."""
+    lines = [
+        "| optimizer | after | " + " | ".join(f"body {b}" for b in range(1, 10)) + " |",
+        "|---|---|" + "---|" * 9,
+    ]
+    for name in optimizers:
+        rows = [v for k, v in results.items() if k.endswith(f"/{name}")]
+        for p in passes:
+            errs = np.array(
+                [r["history"][p - 1]["mass_errors"] for r in rows if len(r["history"]) >= p]
+            )
+            if len(errs):
+                cells = " | ".join(f"{e:.2f}" for e in errs.mean(axis=0))
+                lines.append(f"| {name} | {p} trials | {cells} |")
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

@@ -80,6 +80,8 @@ def _frames(
     from eea.export import _text
 
     root = model.body(_text(model, "eea_root", "torso")).id
+    forward = _text(model, "eea_forward", "x")
+    axis, sign = "xyz".index(forward[-1]), -1.0 if forward.startswith("-") else 1.0
     camera = mujoco.MjvCamera()
     camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
     camera.trackbodyid = root
@@ -90,11 +92,11 @@ def _frames(
 
         def on_step(t: int, data: mujoco.MjData) -> None:
             if not start:
-                start.append(float(data.subtree_com[root][0]))
+                start.append(float(data.subtree_com[root][axis]))
             if t % stride:
                 return
             renderer.update_scene(data, camera)
-            walked = float(data.subtree_com[root][0]) - start[0]
+            walked = sign * (float(data.subtree_com[root][axis]) - start[0])
             text = [title, f"pass {pass_index}  t = {t * dt:5.2f} s", f"distance {walked:6.2f} m"]
             frames.append(_annotate(renderer.render(), text))
 
