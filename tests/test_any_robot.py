@@ -357,3 +357,17 @@ def test_the_shipped_ant_example_fits_its_robot():
     assert Field("actuator_gain", "hip_3") in sim.fields  # the unmodelled difference
     result = make_engine("auto", 1).rollout(ant, sim, np.zeros((1, ant.shape.weights)), 20)
     assert not result.unstable.any()
+
+
+def test_an_mjcf_run_killed_after_a_pass_resumes_to_the_same_files(tmp_path):
+    from tests.helpers import eea, killed_run
+
+    config = _config_file(tmp_path)
+    (tmp_path / "hidden.toml").write_text(HIDDEN)
+    args = ["--config", str(config), "--target", str(tmp_path / "hidden.toml")]
+    killed_run("written:1", "--out", str(tmp_path / "a"), *args)
+    assert eea("resume", str(tmp_path / "a"), "--quiet").returncode == 0
+    assert main(["run", "--out", str(tmp_path / "b"), *args, "--quiet"]) == 0
+    assert (tmp_path / "a" / "passes.csv").read_text() == (
+        tmp_path / "b" / "passes.csv"
+    ).read_text()
