@@ -17,7 +17,7 @@ from typing import Any
 from eea.ensemble import AGGREGATES, SOURCES
 from eea.errors import ConfigError
 from eea.ga import GASettings, brood_sizes
-from eea.parameters import ENTITY, EVERY_GEOM, KINDS, Parameter
+from eea.parameters import ENTITY, EVERY_GEOM, Parameter, parse_head
 from eea.robot import MAX_MASS, RobotSpec
 from eea.rollout import ENGINES
 from eea.trial_choice import RULES as TRIAL_RULES
@@ -359,21 +359,7 @@ def _parameters(where: str, raw: Any) -> tuple[Parameter, ...]:
     out: list[Parameter] = []
     for i, table in enumerate(raw):
         at = f"config [[estimation.parameters]] {i + 1}"
-        kind = table.get("kind")
-        if kind not in KINDS:
-            raise ConfigError(f"{at} kind must be one of {', '.join(KINDS)}, got {kind!r}")
-        key = ENTITY[kind]
-        allowed = {"kind", key, "range"}
-        for k in table:
-            if k not in allowed:
-                raise ConfigError(
-                    f"{at} has an unknown key {k!r}; allowed: {', '.join(sorted(allowed))}"
-                )
-        name = table.get(key)
-        if not isinstance(name, str) or not name:
-            raise ConfigError(f'{at} needs {key} = "NAME" (what the {kind} changes)')
-        if name == EVERY_GEOM and kind != "geom_friction":
-            raise ConfigError(f'{at} {key} = "*" is only allowed for geom_friction')
+        kind, name = parse_head(at, table, "range")
         lo_ok, hi_ok = _PARAMETER_BOUNDS[kind]
         allowed_range = f"[{lo_ok:g}, {hi_ok:g}]"
         rng = table.get("range")

@@ -39,6 +39,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from eea.errors import ConfigError
+
 KINDS: tuple[str, ...] = (
     "body_mass",
     "sensor_lag",
@@ -142,6 +144,35 @@ class Writes:
     column: np.ndarray
     code: np.ndarray
     index: np.ndarray
+
+
+def parse_head(at: str, table: dict, value_key: str) -> tuple[str, str]:
+    """The kind and the name of one ``[[...parameters]]`` table, checked.
+
+    Args:
+        at: where the table is, for messages (``config [[estimation.parameters]] 2``).
+        table: the parsed table.
+        value_key: its one other key (``range`` or ``value``).
+
+    Raises:
+        ConfigError: one line, for an unknown kind or key, or a missing name.
+    """
+    kind = table.get("kind")
+    if kind not in KINDS:
+        raise ConfigError(f"{at} kind must be one of {', '.join(KINDS)}, got {kind!r}")
+    key = ENTITY[kind]
+    allowed = {"kind", key, value_key}
+    for k in table:
+        if k not in allowed:
+            raise ConfigError(
+                f"{at} has an unknown key {k!r}; allowed: {', '.join(sorted(allowed))}"
+            )
+    name = table.get(key)
+    if not isinstance(name, str) or not name:
+        raise ConfigError(f'{at} needs {key} = "NAME" (what the {kind} changes)')
+    if name == EVERY_GEOM and kind != "geom_friction":
+        raise ConfigError(f'{at} {key} = "*" is only allowed for geom_friction')
+    return kind, name
 
 
 def _id(model: mujoco.MjModel, obj: mujoco.mjtObj, name: str, what: str) -> int:

@@ -25,7 +25,7 @@ import numpy as np
 from eea.config import dump_toml, read_toml, toml_value
 from eea.errors import ConfigError
 from eea.metrics import FORWARD_X, forward_distance
-from eea.parameters import ENTITY, KINDS, Field, default_values
+from eea.parameters import ENTITY, Field, default_values, parse_head
 from eea.robot import MAX_MASS, Robot
 from eea.rollout import Engine
 from eea.simparams import EstimationSpace, SimParams
@@ -182,19 +182,7 @@ def _parameters(where: str, raw: object, max_lag: int) -> tuple[tuple[str, str, 
     out = []
     for i, table in enumerate(raw):
         at = f"{where} [[target.parameters]] {i + 1}"
-        kind = table.get("kind")
-        if kind not in KINDS:
-            raise ConfigError(f"{at} kind must be one of {', '.join(KINDS)}, got {kind!r}")
-        key = ENTITY[kind]
-        allowed = {"kind", key, "value"}
-        for k in table:
-            if k not in allowed:
-                raise ConfigError(
-                    f"{at} has an unknown key {k!r}; allowed: {', '.join(sorted(allowed))}"
-                )
-        name = table.get(key)
-        if not isinstance(name, str) or not name:
-            raise ConfigError(f'{at} needs {key} = "NAME" (what the {kind} changes)')
+        kind, name = parse_head(at, table, "value")
         if "value" not in table:
             raise ConfigError(f"{at} is missing value")
         bounds = {"sensor_lag": (0, max_lag), "actuator_gain": (0, 1000)}.get(kind, (0, 1e7))

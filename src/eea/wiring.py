@@ -115,6 +115,32 @@ def _names(model: mujoco.MjModel, obj: mujoco.mjtObj, count: int) -> list[str]:
     return [mujoco.mj_id2name(model, obj, i) or "" for i in range(count)]
 
 
+def _select(
+    model: mujoco.MjModel, obj: mujoco.mjtObj, wanted: tuple[str, ...], what: str
+) -> tuple[list[int], list[str]]:
+    """Ids and names of the wanted sensors or actuators (all, in file order, if none).
+
+    Raises:
+        WiringError: for a name the model lacks, or a model with none at all.
+    """
+    count = model.nsensor if what == "sensor" else model.nu
+    field = f"config [robot] {what}s"
+    if wanted:
+        ids = [mujoco.mj_name2id(model, obj, n) for n in wanted]
+        for name, i in zip(wanted, ids):
+            if i < 0:
+                raise WiringError(f"{field}: no {what} named {name!r} in the model")
+    else:
+        ids = list(range(count))
+    if not ids:
+        tag = "<sensor>" if what == "sensor" else "<actuator>"
+        raise WiringError(
+            f"{field}: the model has no {tag} to {'read' if what == 'sensor' else 'drive'}"
+        )
+    every = _names(model, obj, count)
+    return ids, [every[i] or f"{what}{i}" for i in ids]
+
+
 def wire(
     model: mujoco.MjModel,
     sensors: tuple[str, ...] = (),
@@ -137,17 +163,7 @@ def wire(
         WiringError: one line naming the ``[robot]`` field and what is wrong.
     """
     scales = scales or {}
-    if sensors:
-        sensor_ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, n) for n in sensors]
-        for name, sid in zip(sensors, sensor_ids):
-            if sid < 0:
-                raise WiringError(f"config [robot] sensors: no sensor named {name!r} in the model")
-    else:
-        sensor_ids = list(range(model.nsensor))
-    if not sensor_ids:
-        raise WiringError("config [robot] sensors: the model has no <sensor> to read")
-    all_sensors = _names(model, mujoco.mjtObj.mjOBJ_SENSOR, model.nsensor)
-    names = [all_sensors[i] or f"sensor{i}" for i in sensor_ids]
+    sensor_ids, names = _select(model, mujoco.mjtObj.mjOBJ_SENSOR, sensors, "sensor")
     kind, adr, owner, offset, scale = [], [], [], [], []
     for s, (name, sid) in enumerate(zip(names, sensor_ids)):
         stype = int(model.sensor_type[sid])
@@ -183,19 +199,7 @@ def wire(
             owner.append(s)
             offset.append(0.0)
             scale.append(1.0 if label == "touch" else float(scales.get(label, 1.0)))
-    if actuators:
-        act_ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in actuators]
-        for name, aid in zip(actuators, act_ids):
-            if aid < 0:
-                raise WiringError(
-                    f"config [robot] actuators: no actuator named {name!r} in the model"
-                )
-    else:
-        act_ids = list(range(model.nu))
-    if not act_ids:
-        raise WiringError("config [robot] actuators: the model has no <actuator> to drive")
-    act_all = _names(model, mujoco.mjtObj.mjOBJ_ACTUATOR, model.nu)
-    act_names = [act_all[i] or f"actuator{i}" for i in act_ids]
+    act_ids, act_names = _select(model, mujoco.mjtObj.mjOBJ_ACTUATOR, actuators, "actuator")
     ids, centre, half = [], [], []
     for name, aid in zip(act_names, act_ids):
         lo, hi = (float(v) for v in model.actuator_ctrlrange[aid])
