@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import re
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -151,3 +153,45 @@ def test_a_replication_continues_after_a_new_config_field():
     old["run"]["passes"] = 3
     assert not _same_config(old, Config())
     assert not _same_config({"run": {"passes": "x"}}, Config())
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="prctl(PR_SET_PDEATHSIG)")
+def test_a_killed_replicate_takes_its_workers_with_it(tmp_path):
+    import signal
+    import subprocess
+    import time
+
+    cfg = tmp_path / "rep.toml"
+    cfg.write_text(REPLICATE_TINY.replace("passes = 1\n", "passes = 50\n"))
+    out = tmp_path / "rep"
+    args = ["replicate", "--out", str(out), "--config", str(cfg), "--runs", "2", "--workers", "2"]
+    driver = subprocess.Popen([sys.executable, "-m", "eea", *args, "--quiet"])
+    try:
+        deadline = time.monotonic() + 120
+        while not (out / "run_001" / "passes.csv").exists() and time.monotonic() < deadline:
+            time.sleep(0.2)
+        children = Path(f"/proc/{driver.pid}/task/{driver.pid}/children").read_text().split()
+        workers = [int(c) for c in children if "spawn_main" in _cmdline(int(c))]
+        assert workers, "the driver has no worker processes"
+        driver.send_signal(signal.SIGKILL)
+        driver.wait()
+        time.sleep(2.0)
+        alive = [w for w in workers if Path(f"/proc/{w}").exists() and _state(w) != "Z"]
+        assert not alive, f"workers {alive} outlived their killed driver"
+    finally:
+        driver.kill()
+
+
+def _cmdline(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+    except OSError:
+        return ""
+
+
+def _state(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(") ")[-1].split()[0]
+    except OSError:
+        return "Z"

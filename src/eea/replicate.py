@@ -11,9 +11,13 @@ their checkpoints, and computes missing baselines; asked for more runs, it adds 
 
 from __future__ import annotations
 
+import ctypes
 import json
 import multiprocessing
+import os
 import shutil
+import signal
+import sys
 import time
 import tomllib
 from collections.abc import Callable
@@ -95,13 +99,37 @@ Job = tuple[str, str, str, bool]
 whether to run the baselines."""
 
 
+def _die_with_parent() -> None:
+    """Pool initializer: on Linux, have the kernel end this worker when its driver dies.
+
+    A driver killed outright (SIGKILL, or SIGTERM, which the pool does not forward) would
+    otherwise leave its workers running the same runs as a replication started again,
+    both writing the same files. Elsewhere a no-op.
+    """
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    except (OSError, AttributeError):  # pragma: no cover - a libc without prctl
+        return
+    if os.getppid() == 1:  # the driver died before the call: go now
+        os._exit(1)
+
+
+PR_SET_PDEATHSIG = 1
+"""prctl option: the signal this process gets when its parent thread dies."""
+
+
 def _run_on_pool(
     out: Path, todo: list[int], job: Job, workers: int, report: Callable[[int, int], None]
 ) -> None:
     """Run the runs ``todo`` on local worker processes; fail fast on the first error."""
     context = multiprocessing.get_context("spawn")
     text, target_text, name, baselines = job
-    with ProcessPoolExecutor(max_workers=max(1, workers), mp_context=context) as pool:
+    with ProcessPoolExecutor(
+        max_workers=max(1, workers), mp_context=context, initializer=_die_with_parent
+    ) as pool:
         index: dict[Future[int], int] = {
             pool.submit(_one_run, str(out), text, target_text, name, i, baselines): i for i in todo
         }
