@@ -8,7 +8,6 @@ message names the field and what is allowed.
 from __future__ import annotations
 
 import math
-import tomllib
 import typing
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -17,9 +16,10 @@ from typing import Any
 from eea.ensemble import AGGREGATES, SOURCES
 from eea.errors import ConfigError
 from eea.ga import GASettings, brood_sizes
-from eea.parameters import ENTITY, EVERY_GEOM, Parameter, parse_head
-from eea.robot import MAX_MASS, RobotSpec
+from eea.parameters import ENTITY, MAX_MASS, Parameter, parse_parameters
+from eea.robot import RobotSpec
 from eea.rollout import ENGINES
+from eea.toml_io import dump_toml, read_toml
 from eea.trial_choice import RULES as TRIAL_RULES
 from eea.wiring import FORWARDS
 
@@ -312,7 +312,7 @@ def _section(name: str, raw: Any) -> Any:
         where = f"config [{name}] {key}"
         kind = hints[key]
         if (name, key) == ("estimation", "parameters"):
-            values[key] = _parameters(where, value)
+            values[key] = parse_parameters(where, value)
         elif kind == tuple[str, ...]:
             if not isinstance(value, list) or not all(isinstance(v, str) and v for v in value):
                 raise ConfigError(f"{where} must be a list of names, got {value!r}")
@@ -339,50 +339,6 @@ def _section(name: str, raw: Any) -> Any:
         else:
             values[key] = _check_number(where, value, kind, _RANGES[name][key])
     return cls(**values)
-
-
-_PARAMETER_BOUNDS: dict[str, tuple[float, float]] = {
-    "body_mass": (0.0, MAX_MASS),
-    "sensor_lag": (0, 100_000),
-    "geom_friction": (0.0, 100.0),
-    "actuator_gain": (0.0, 1000.0),
-    "actuator_force_limit": (0.0, 1e7),
-    "joint_damping": (0.0, 1e7),
-}
-"""Where each kind's range must lie (kg added, steps, coefficient, factor, N or N m, N s/m)."""
-
-
-def _parameters(where: str, raw: Any) -> tuple[Parameter, ...]:
-    """``[[estimation.parameters]]``: one bounded unknown per table (`eea.parameters`)."""
-    if not isinstance(raw, list) or not all(isinstance(t, dict) for t in raw):
-        raise ConfigError(f"{where} must be a list of tables ([[estimation.parameters]])")
-    out: list[Parameter] = []
-    for i, table in enumerate(raw):
-        at = f"config [[estimation.parameters]] {i + 1}"
-        kind, name = parse_head(at, table, "range")
-        lo_ok, hi_ok = _PARAMETER_BOUNDS[kind]
-        allowed_range = f"[{lo_ok:g}, {hi_ok:g}]"
-        rng = table.get("range")
-        integer = kind == "sensor_lag"
-        if (
-            not isinstance(rng, list)
-            or len(rng) != 2
-            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in rng)
-            or (integer and not all(isinstance(v, int) for v in rng))
-            or not all(math.isfinite(v) for v in rng)
-        ):
-            what = "whole numbers" if integer else "numbers"
-            raise ConfigError(f"{at} range must be [low, high], two {what} in {allowed_range}")
-        low, high = float(rng[0]), float(rng[1])
-        if low > high:
-            raise ConfigError(f"{at} range must have low <= high, got [{rng[0]}, {rng[1]}]")
-        if low < lo_ok or high > hi_ok:
-            raise ConfigError(f"{at} range must lie in {allowed_range}, got [{rng[0]}, {rng[1]}]")
-        p = Parameter(kind, name, low, high, name if name != EVERY_GEOM else "all")
-        if any(q.column == p.column for q in out):
-            raise ConfigError(f"{at} declares {kind} of {name!r} a second time")
-        out.append(p)
-    return tuple(out)
 
 
 def from_dict(raw: dict[str, Any]) -> Config:
@@ -463,19 +419,6 @@ def overlay_file(raw: dict[str, dict[str, Any]], path: str | Path) -> dict[str, 
     return merged
 
 
-def read_toml(path: str | Path, what: str) -> dict[str, Any]:
-    """Parse a TOML file, turning every failure into a one-line `ConfigError`."""
-    try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except OSError as err:
-        raise ConfigError(f"cannot read {what} file {str(path)!r}: {err.strerror}") from None
-    except tomllib.TOMLDecodeError as err:
-        raise ConfigError(f"{what} file {str(path)!r} is not valid TOML: {err}") from None
-    except UnicodeDecodeError:
-        raise ConfigError(f"{what} file {str(path)!r} is not valid TOML: not UTF-8") from None
-
-
 def _plain(key: str, value: Any) -> Any:
     if key == "parameters":
         return [{"kind": p.kind, ENTITY[p.kind]: p.name, "range": _range(p)} for p in value]
@@ -495,47 +438,6 @@ def to_dict(config: Config) -> dict[str, dict[str, Any]]:
         section = getattr(config, name)
         out[name] = {f.name: _plain(f.name, getattr(section, f.name)) for f in fields(section)}
     return out
-
-
-def toml_value(value: Any) -> str:
-    """One value in TOML syntax (numbers, booleans, strings and lists of them)."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        if not math.isfinite(value):
-            raise ValueError(f"TOML cannot hold {value!r}")
-        return repr(value)
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(toml_value(v) for v in value) + "]"
-    raise TypeError(f"cannot write {type(value).__name__} as TOML")
-
-
-def dump_toml(tables: dict[str, dict[str, Any]], comments: dict[str, str] | None = None) -> str:
-    """Tables of plain values as a TOML document, with an optional comment per table."""
-    out = []
-    for name, table in tables.items():
-        if comments and name in comments:
-            out.append(f"# {comments[name]}")
-        out.append(f"[{name}]")
-        arrays = {}
-        for k, v in table.items():
-            if isinstance(v, list) and v and all(isinstance(t, dict) for t in v):
-                arrays[k] = v  # an array of tables, written after the plain keys
-            elif isinstance(v, list) and not v and k == "parameters":
-                continue  # no declared tables: the defaults
-            else:
-                out.append(f"{k} = {toml_value(v)}")
-        out.append("")
-        for k, tables_ in arrays.items():
-            for t in tables_:
-                out.append(f"[[{name}.{k}]]")
-                out.extend(f"{kk} = {toml_value(vv)}" for kk, vv in t.items())
-                out.append("")
-    return "\n".join(out)
 
 
 _COMMENTS = {

@@ -34,12 +34,17 @@ of a joint), checked against the model before anything is stepped.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
 
 from eea.errors import ConfigError
+
+MAX_MASS = 10_000.0
+"""The largest body mass (kg) a configuration or a target file may give."""
 
 KINDS: tuple[str, ...] = (
     "body_mass",
@@ -173,6 +178,50 @@ def parse_head(at: str, table: dict, value_key: str) -> tuple[str, str]:
     if name == EVERY_GEOM and kind != "geom_friction":
         raise ConfigError(f'{at} {key} = "*" is only allowed for geom_friction')
     return kind, name
+
+
+_PARAMETER_BOUNDS: dict[str, tuple[float, float]] = {
+    "body_mass": (0.0, MAX_MASS),
+    "sensor_lag": (0, 100_000),
+    "geom_friction": (0.0, 100.0),
+    "actuator_gain": (0.0, 1000.0),
+    "actuator_force_limit": (0.0, 1e7),
+    "joint_damping": (0.0, 1e7),
+}
+"""Where each kind's range must lie (kg added, steps, coefficient, factor, N or N m, N s/m)."""
+
+
+def parse_parameters(where: str, raw: Any) -> tuple[Parameter, ...]:
+    """``[[estimation.parameters]]``: one bounded unknown per table (`eea.parameters`)."""
+    if not isinstance(raw, list) or not all(isinstance(t, dict) for t in raw):
+        raise ConfigError(f"{where} must be a list of tables ([[estimation.parameters]])")
+    out: list[Parameter] = []
+    for i, table in enumerate(raw):
+        at = f"config [[estimation.parameters]] {i + 1}"
+        kind, name = parse_head(at, table, "range")
+        lo_ok, hi_ok = _PARAMETER_BOUNDS[kind]
+        allowed_range = f"[{lo_ok:g}, {hi_ok:g}]"
+        rng = table.get("range")
+        integer = kind == "sensor_lag"
+        if (
+            not isinstance(rng, list)
+            or len(rng) != 2
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in rng)
+            or (integer and not all(isinstance(v, int) for v in rng))
+            or not all(math.isfinite(v) for v in rng)
+        ):
+            what = "whole numbers" if integer else "numbers"
+            raise ConfigError(f"{at} range must be [low, high], two {what} in {allowed_range}")
+        low, high = float(rng[0]), float(rng[1])
+        if low > high:
+            raise ConfigError(f"{at} range must have low <= high, got [{rng[0]}, {rng[1]}]")
+        if low < lo_ok or high > hi_ok:
+            raise ConfigError(f"{at} range must lie in {allowed_range}, got [{rng[0]}, {rng[1]}]")
+        p = Parameter(kind, name, low, high, name if name != EVERY_GEOM else "all")
+        if any(q.column == p.column for q in out):
+            raise ConfigError(f"{at} declares {kind} of {name!r} a second time")
+        out.append(p)
+    return tuple(out)
 
 
 def _id(model: mujoco.MjModel, obj: mujoco.mjtObj, name: str, what: str) -> int:

@@ -21,7 +21,7 @@ from typing import Any
 from eea import __version__
 from eea.algorithm import CycleState, PassRecord, Progress, run_cycle
 from eea.checkpoint import read_checkpoint, resume_state, write_checkpoint
-from eea.config import Config, config_toml, load_config, read_toml
+from eea.config import Config, config_toml, load_config
 from eea.errors import EeaError, RunDirError
 from eea.ledger import Ledger, LedgeredTarget
 from eea.robot import Robot, robot_for
@@ -37,6 +37,7 @@ from eea.store import (
 )
 from eea.target import SimulatedTarget, Target, TargetSpec, parse_target
 from eea.target_cmd import CommandTarget, check_command
+from eea.toml_io import read_toml
 
 RUN_META = "run.json"
 

@@ -22,13 +22,13 @@ from typing import Protocol
 
 import numpy as np
 
-from eea.config import dump_toml, read_toml, toml_value
 from eea.errors import ConfigError
 from eea.metrics import FORWARD_X, forward_distance
-from eea.parameters import ENTITY, Field, default_values, parse_head
-from eea.robot import MAX_MASS, Robot
+from eea.parameters import ENTITY, MAX_MASS, Field, default_values, parse_head
+from eea.robot import Robot
 from eea.rollout import Engine
 from eea.simparams import EstimationSpace, SimParams
+from eea.toml_io import dump_toml, read_toml, toml_value
 
 BUILTIN_TARGETS = ("paper",)
 
