@@ -33,7 +33,7 @@ import numpy as np
 
 from eea.controller import Shape
 from eea.parameters import Field, Writes, resolve
-from eea.wiring import Wiring, WiringError, wire
+from eea.wiring import IN_JOINTPOS, IN_TOUCH, Wiring, WiringError, wire
 
 __all__ = ["WiringError"]
 
@@ -325,13 +325,13 @@ class Robot:
     def touch_adr(self) -> np.ndarray:
         """Sensordata addresses of the touch inputs (T1-T4 of the quadruped), shape (t,)."""
         w = self.wiring
-        return w.in_adr[w.in_kind == 0].astype(np.intp)
+        return w.in_adr[w.in_kind == IN_TOUCH].astype(np.intp)
 
     @cached_property
     def hip_qpos(self) -> np.ndarray:
         """Qpos addresses of the jointpos inputs (the hips M1-M4 of the quadruped)."""
         w = self.wiring
-        return w.in_adr[w.in_kind == 1].astype(np.intp)
+        return w.in_adr[w.in_kind == IN_JOINTPOS].astype(np.intp)
 
     @cached_property
     def stand_key(self) -> int:
