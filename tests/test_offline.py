@@ -46,7 +46,7 @@ def test_estimate_reproduces_the_runs_own_estimate_bit_for_bit(run, capsys, p):
     )
 
 
-@pytest.mark.parametrize("optimizer", ["ga_carry", "cmaes"])
+@pytest.mark.parametrize("optimizer", ["ga_carry", "cmaes", "alternating"])
 def test_other_optimizers_are_deterministic_and_spend_the_budget(run, capsys, optimizer):
     a = offline(capsys, str(run), "--optimizer", optimizer, "--seed", "9")
     b = offline(capsys, str(run), "--optimizer", optimizer, "--seed", "9")
@@ -110,7 +110,7 @@ def test_bad_optimizer_in_a_config_is_one_line():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("optimizer", ["ga_carry", "cmaes"])
+@pytest.mark.parametrize("optimizer", ["ga_carry", "cmaes", "alternating"])
 def test_a_resumed_run_carries_the_population_as_an_uninterrupted_one(tmp_path, optimizer):
 
     from tests.helpers import eea, killed_run

@@ -99,8 +99,10 @@ class EstimationSettings:
         max_mass_increase: largest mass increase a gene encodes (kg).
         max_lag: largest sensor lag a gene encodes (steps).
         optimizer: the search: ``ga`` (the paper), ``ga_carry`` (the paper's GA from the
-            previous pass's whole final population) or ``cmaes`` (CMA-ES from the previous
-            estimate); the same evaluation budget each (SPEC §7).
+            previous pass's whole final population), ``cmaes`` (CMA-ES from the previous
+            estimate) or ``alternating`` (sweeps of every lag between CMA-ES runs on the
+            continuous parameters, `eea.alternating`); the same evaluation budget each
+            (SPEC §7).
         uncertainty_tolerance: how far below the best fitness a parameter value still
             counts as consistent with the recordings, for each parameter's spread
             (`eea.uncertainty`).
@@ -193,7 +195,7 @@ _SECTIONS: dict[str, type] = {
     "baselines": BaselineSettings,
 }
 
-OPTIMIZERS = ("ga", "ga_carry", "cmaes")
+OPTIMIZERS = ("ga", "ga_carry", "cmaes", "alternating")
 _BIG = 10**9
 _CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
     "run": {"engine": ENGINES},

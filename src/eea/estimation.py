@@ -1,6 +1,7 @@
 """Estimation (SPEC §7): simulator changes that reproduce every recording.
 
-Searched by the paper's GA, the GA carrying its population, or CMA-ES; with the best
+Searched by the paper's GA, the GA carrying its population, CMA-ES, or sweeps of the lags
+alternating with CMA-ES on the rest; with the best
 distinct estimates and each parameter's spread.
 """
 
@@ -10,9 +11,10 @@ from collections.abc import Callable
 
 import numpy as np
 
+from eea.alternating import alternating_search
 from eea.cmaes_search import cmaes_budget, cmaes_search
 from eea.config import Config
-from eea.ga import GeneticAlgorithm
+from eea.ga import GeneticAlgorithm, evaluations_per_pass
 from eea.metrics import rolling_mean_fitness
 from eea.robot import Robot
 from eea.rollout import Engine
@@ -120,7 +122,9 @@ def estimate(
     enters the rolling mean metric. ``[estimation] optimizer`` picks the search, each with
     the same evaluation budget: ``ga`` (the paper: random genomes plus one copy of the
     previous best), ``ga_carry`` (the paper's GA starting from the previous pass's whole
-    final population) or ``cmaes`` (`eea.cmaes_search`, from the previous best).
+    final population), ``cmaes`` (`eea.cmaes_search`, from the previous best) or
+    ``alternating`` (`eea.alternating`: sweeps of the lags between CMA-ES runs on the
+    continuous parameters, from the previous best).
 
     Args:
         config: the configuration.
@@ -139,18 +143,18 @@ def estimate(
     c = len(recordings)
     space = estimation_space(config, robot)
     evaluate = estimation_fitness(config, robot, engine, recordings)
-    if est.optimizer == "cmaes":
-        lam, generations = cmaes_budget(config.ga, est.population, est.generations)
-        genomes, fitness, evaluations, unstable = cmaes_search(
-            evaluate,
-            space,
-            lam,
-            generations,
-            est.population,
-            rng,
-            seed_genome,
-            report,
-        )
+    if est.optimizer in ("cmaes", "alternating"):
+        if est.optimizer == "cmaes":
+            lam, generations = cmaes_budget(config.ga, est.population, est.generations)
+            found = cmaes_search(
+                evaluate, space, lam, generations, est.population, rng, seed_genome, report
+            )
+        else:
+            budget = evaluations_per_pass(est.population, est.generations, config.ga)
+            found = alternating_search(
+                evaluate, space, budget, est.population, rng, seed_genome, report
+            )
+        genomes, fitness, evaluations, unstable = found
         return SearchResult(
             genomes[0].copy(),
             float(fitness[0]),
