@@ -40,6 +40,7 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--runs", nargs="*", help="only these run directories (names)")
     parser.add_argument("--merge", nargs="*", default=[], help="more result files for the table")
+    parser.add_argument("--plot", help="PNG: mean mass and lag error over passes per optimizer")
     args = parser.parse_args()
     out = Path(args.out)
     results = json.loads(out.read_text()) if out.exists() else {}
@@ -71,6 +72,8 @@ def main() -> None:
     print(table(results, args.optimizers, args.table))
     print()
     print(per_body(results, args.optimizers, args.table))
+    if args.plot:
+        plot(results, args.optimizers, args.plot)
 
 
 def table(results: dict, optimizers: list[str], passes: list[int]) -> str:
@@ -112,6 +115,38 @@ def per_body(results: dict, optimizers: list[str], passes: list[int]) -> str:
                 cells = " | ".join(f"{e:.2f}" for e in errs.mean(axis=0))
                 lines.append(f"| {name} | {p} trials | {cells} |")
     return "\n".join(lines)
+
+
+def plot(results: dict, optimizers: list[str], path: str) -> None:
+    """Mean mass error (log scale, band: min-max over runs) and mean lag error per pass."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(10, 4), layout="constrained")
+    mass_ax, lag_ax = fig.subplots(1, 2)
+    for name in optimizers:
+        rows = [v["history"] for k, v in results.items() if k.endswith(f"/{name}")]
+        if not rows:
+            continue
+        n = min(len(h) for h in rows)
+        mass = np.array([[h[p]["mean_mass_error"] for p in range(n)] for h in rows])
+        lag = np.array([[h[p]["mean_lag_error"] for p in range(n)] for h in rows])
+        passes = np.arange(1, n + 1)
+        (line,) = mass_ax.plot(passes, mass.mean(axis=0), label=f"{name} ({len(rows)} runs)")
+        mass_ax.fill_between(
+            passes, mass.min(axis=0), mass.max(axis=0), alpha=0.15, color=line.get_color()
+        )
+        lag_ax.plot(passes, lag.mean(axis=0), color=line.get_color(), label=name)
+    mass_ax.set(
+        yscale="log",
+        xlabel="target trials",
+        ylabel="mean mass error (kg)",
+        title="masses (band: best and worst run)",
+    )
+    mass_ax.axhline(0.15, color="grey", lw=0.8, ls=":", label="goal after 5 trials")
+    mass_ax.axhline(0.05, color="grey", lw=0.8, ls="--", label="goal after 20 trials")
+    lag_ax.set(xlabel="target trials", ylabel="mean lag error (steps)", title="lags")
+    mass_ax.legend(fontsize=8)
+    fig.savefig(path, dpi=120)
 
 
 if __name__ == "__main__":
