@@ -48,9 +48,12 @@ def test_estimate_reproduces_the_runs_own_estimate_bit_for_bit(run, capsys, p):
 
 @pytest.mark.parametrize("optimizer", ["ga_carry", "cmaes", "alternating"])
 def test_other_optimizers_are_deterministic_and_spend_the_budget(run, capsys, optimizer):
-    a = offline(capsys, str(run), "--optimizer", optimizer, "--seed", "9")
-    b = offline(capsys, str(run), "--optimizer", optimizer, "--seed", "9")
-    c = offline(capsys, str(run), "--optimizer", optimizer, "--seed", "10")
+    # alternating keeps the previous estimate unless a candidate beats it, which 29
+    # evaluations near a pass-2 estimate need not do: pass 1 starts from the middle
+    where = ["--pass", "1"] if optimizer == "alternating" else []
+    a = offline(capsys, str(run), "--optimizer", optimizer, "--seed", "9", *where)
+    b = offline(capsys, str(run), "--optimizer", optimizer, "--seed", "9", *where)
+    c = offline(capsys, str(run), "--optimizer", optimizer, "--seed", "10", *where)
     assert a["genome"] == b["genome"] and a["fitness"] == b["fitness"]
     assert a["genome"] != c["genome"]
     budget = evaluations_per_pass(12, 4, Config().ga)  # the GA's: 12 + 3 x 6 = 30
