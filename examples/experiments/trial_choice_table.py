@@ -1,5 +1,7 @@
 """Mass and lag errors after given trials for replications that differ in trial choice.
 
+They may differ in the estimation's optimizer too; each row names both.
+
     python examples/experiments/trial_choice_table.py runs/paper runs/disagreement \
         runs/best_informative [--after 3 5 20] [--runs 3]
 
@@ -25,11 +27,11 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=None)
     args = parser.parse_args()
     print(
-        "| trial choice | runs | "
+        "| trial choice | optimizer | runs | "
         + " | ".join(f"mass error after {a} (kg) | lags exact after {a}" for a in args.after)
         + " | target distance at the last (m) |"
     )
-    print("|---|---|" + "---|---|" * len(args.after) + "---|")
+    print("|---|---|---|" + "---|---|" * len(args.after) + "---|")
     for path in args.replications:
         rep = load_replication(Path(path))
         n = args.runs or len(rep.dirs)
@@ -42,8 +44,9 @@ def main() -> None:
             sd = err.std(ddof=1) if len(err) > 1 else 0.0
             cells += [f"{err.mean():.3f} ± {sd:.3f}", f"{exact:.0%}"]
         target = rep.target[:n, -1]
-        choice = rep.config.exploration.trial_choice
-        print(f"| {choice} | {n} | " + " | ".join(cells) + f" | {target.mean():.2f} |")
+        choice, optimizer = rep.config.exploration.trial_choice, rep.config.estimation.optimizer
+        row = f"| {choice} | {optimizer} | {n} | " + " | ".join(cells)
+        print(row + f" | {target.mean():.2f} |")
 
 
 if __name__ == "__main__":

@@ -6,7 +6,7 @@ simulation transfer to the target robot after a handful of target trials.
 
 from __future__ import annotations
 
-__version__ = "0.3.0"
+__version__ = "0.4.0"
 
 from eea.algorithm import PassRecord, estimate, explore, run_cycle
 from eea.config import Config, config_toml, load_config
