@@ -31,7 +31,9 @@ from collections.abc import Callable
 import numpy as np
 from cmaes import CMA
 
+from eea.cmaes_search import to_minimise
 from eea.ga import rank
+from eea.search import Evaluate
 from eea.simparams import EstimationSpace
 
 STEP_SIZE = 0.3
@@ -42,8 +44,6 @@ LAMBDA = 20
 """CMA-ES's genomes per generation."""
 SWEEP_SHARE = 4
 """A sweep spends at most 1 / SWEEP_SHARE of the pass's budget."""
-
-Evaluate = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
 def snap(space: EstimationSpace, genomes: np.ndarray) -> np.ndarray:
@@ -174,9 +174,7 @@ class _Pass:
             trial[:, cont] = np.clip(z, -1.0, 1.0)
             f = self.score(trial)
             if size == lam:
-                worst = np.min(f[np.isfinite(f)]) - 1.0 if np.isfinite(f).any() else -1.0
-                told = [(zi, -(v if np.isfinite(v) else worst)) for zi, v in zip(z, f)]
-                self.optimizer.tell(told)
+                self.optimizer.tell(list(zip(z, to_minimise(f))))
 
 
 def alternating_search(

@@ -33,6 +33,21 @@ FIRST_STEP_SIZE = 0.5
 """Initial step size in pass 1, from the middle of the range."""
 
 
+def to_minimise(fitness: np.ndarray) -> list[float]:
+    """What CMA-ES is told (it minimises): -fitness, a non-finite one just below the worst.
+
+    Args:
+        fitness: (k,) fitness, higher is better; -inf or NaN for unstable candidates.
+
+    Returns:
+        k finite values.
+    """
+    f = np.asarray(fitness, dtype=np.float64)
+    finite = np.isfinite(f)
+    worst = float(np.min(f[finite])) - 1.0 if finite.any() else -1.0
+    return [-float(v) for v in np.where(finite, f, worst)]
+
+
 def cmaes_budget(settings: GASettings, population: int, generations: int) -> tuple[int, int]:
     """CMA-ES's (population, generations) for the GA's evaluation budget per pass."""
     _, children, _ = brood_sizes(settings, population)
@@ -87,8 +102,7 @@ def cmaes_search(
         f, bad = evaluate(np.clip(x_eval, -1.0, 1.0))
         f = np.where(bad | ~np.isfinite(f), -np.inf, f)
         unstable += int(bad.sum())
-        worst = np.min(f[np.isfinite(f)]) - 1.0 if np.isfinite(f).any() else -1.0
-        optimizer.tell([(a[1], -(v if np.isfinite(v) else worst)) for a, v in zip(asked, f)])
+        optimizer.tell(list(zip([a[1] for a in asked], to_minimise(f))))
         genomes.append(x_eval)
         fitness.append(f)
         best = float(np.max(np.concatenate(fitness)))
