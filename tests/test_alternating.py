@@ -81,6 +81,23 @@ def test_sweep_grids_cover_every_lag_or_a_window_that_fits():
     assert sweep_grids(_space(lags=0), np.zeros(3), 100) == []
 
 
+def test_any_budget_is_kept_and_every_lag_stays_on_its_grid():
+    space = _space()
+    evaluate = _coupled(space, snap(space, np.array([0.3, 0.1, -0.2, 0.5, -0.5])))
+    for budget in (1, 2, 3, 7, 20, 41, 90):
+        g, f, evaluations, _ = alternating_search(
+            evaluate, space, budget, 4, np.random.default_rng(budget)
+        )
+        assert evaluations <= budget and len(g) == min(4, evaluations)
+        assert np.array_equal(snap(space, g), g)
+    only_lags = _space(masses=0, lags=2)
+    truth = snap(only_lags, np.array([0.2, -0.6]))  # lags 12 and 4
+    g, _, evaluations, _ = alternating_search(
+        _coupled(only_lags, truth), only_lags, 200, 1, np.random.default_rng(0)
+    )
+    assert np.array_equal(g[0], truth) and evaluations <= 200  # sweeps alone, to the end
+
+
 def test_an_unstable_candidate_never_becomes_the_estimate():
     space = _space(masses=2, lags=1)
     truth = snap(space, np.array([0.5, 0.5, 0.0]))

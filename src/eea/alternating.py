@@ -153,10 +153,11 @@ class _Pass:
         remainder is drawn from the final search distribution and evaluated too (not
         told), so that the pass spends its budget.
         """
+        new = fresh or self.optimizer is None
         lam = min(LAMBDA, evaluations)
-        if len(cont) == 0 or (fresh and lam < 2):
+        if len(cont) == 0 or (new and lam < 4):
             return
-        if fresh or self.optimizer is None:
+        if new:
             self.held = self.x.copy()
             self.optimizer = CMA(
                 mean=self.held[cont],
