@@ -57,10 +57,9 @@ def snap(space: EstimationSpace, genomes: np.ndarray) -> np.ndarray:
         Genes of the same shape, continuous genes unchanged.
     """
     g = np.array(genomes, dtype=np.float64)
-    span = space.high - space.low
-    whole = space.is_lag & (span > 0)
-    unit = np.rint((np.clip(g[..., whole], -1.0, 1.0) + 1.0) / 2.0 * span[whole])
-    g[..., whole] = unit / span[whole] * 2.0 - 1.0
+    whole = space.is_lag & (space.high > space.low)
+    on_grid = space.encode(space.decode(g))  # decode rounds the lags: the one rounding rule
+    g[..., whole] = on_grid.reshape(g.shape)[..., whole]
     return g
 
 

@@ -143,29 +143,29 @@ def estimate(
     c = len(recordings)
     space = estimation_space(config, robot)
     evaluate = estimation_fitness(config, robot, engine, recordings)
-    if est.optimizer in ("cmaes", "alternating"):
-        if est.optimizer == "cmaes":
-            lam, generations = cmaes_budget(config.ga, est.population, est.generations)
-            found = cmaes_search(
-                evaluate, space, lam, generations, est.population, rng, seed_genome, report
-            )
-        else:
-            budget = evaluations_per_pass(est.population, est.generations, config.ga)
-            found = alternating_search(
-                evaluate, space, budget, est.population, rng, seed_genome, report
-            )
-        genomes, fitness, evaluations, unstable = found
-        return SearchResult(
-            genomes[0].copy(),
-            float(fitness[0]),
-            evaluations,
-            evaluations * c,
-            unstable,
-            genomes,
-            fitness,
+    if est.optimizer in ("ga", "ga_carry"):
+        seeds = carried if est.optimizer == "ga_carry" and carried is not None else seed_genome
+        ga = GeneticAlgorithm(
+            config.ga, space.n_genes, est.population, est.generations, rng, seeds=seeds
         )
-    seeds = carried if est.optimizer == "ga_carry" and carried is not None else seed_genome
-    ga = GeneticAlgorithm(
-        config.ga, space.n_genes, est.population, est.generations, rng, seeds=seeds
+        return run_search(ga, evaluate, c, report)
+    if est.optimizer == "cmaes":
+        lam, generations = cmaes_budget(config.ga, est.population, est.generations)
+        found = cmaes_search(
+            evaluate, space, lam, generations, est.population, rng, seed_genome, report
+        )
+    else:
+        budget = evaluations_per_pass(est.population, est.generations, config.ga)
+        found = alternating_search(
+            evaluate, space, budget, est.population, rng, seed_genome, report
+        )
+    genomes, fitness, evaluations, unstable = found
+    return SearchResult(
+        genomes[0].copy(),
+        float(fitness[0]),
+        evaluations,
+        evaluations * c,
+        unstable,
+        genomes,
+        fitness,
     )
-    return run_search(ga, evaluate, c, report)
