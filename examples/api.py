@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from eea import (
+    Problem,
     Recording,
     SimulatedTarget,
     load_config,
@@ -50,7 +51,7 @@ def main() -> None:
     engine = make_engine("auto", threads=0)
     hidden = load_target(str(here / "targets" / "dev.toml"), config.estimation.max_lag)
     target = FlakyTouchTarget(SimulatedTarget(robot, hidden, engine))
-    for record, _state in run_cycle(config, robot, engine, target):
+    for record, _state in run_cycle(Problem.build(config, robot), engine, target):
         print(
             f"pass {record.index}: sim {record.sim_distance:.2f} m, target "
             f"{record.target_distance:.2f} m, lags {record.lags.tolist()} "

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from eea.config import Config, from_dict
-from eea.robot import Robot, build_robot
+from eea.robot.build import build_robot
+from eea.robot.model import Robot
 from eea.rollout import CEngine, NumpyEngine, load_error
 
 

@@ -5,14 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from eea.alternating import alternating_search, snap, sweep_grids
 from eea.config import from_dict
-from eea.estimation import estimate
-from eea.parameters import Parameter
-from eea.robot import robot_for
+from eea.cycle.estimation import estimate
+from eea.cycle.problem import Problem
+from eea.robot.build import robot_for
+from eea.robot.parameters import Parameter
+from eea.robot.simparams import EstimationSpace, estimation_space
 from eea.rollout import make_engine
-from eea.simparams import EstimationSpace, estimation_space
-from eea.target import SimulatedTarget, parse_target
+from eea.runs.targets import SimulatedTarget, parse_target
+from eea.search.alternating import alternating_search, snap, sweep_grids
 
 NO = np.zeros(0, bool)
 
@@ -147,7 +148,7 @@ def test_hidden_masses_and_lags_of_the_quadruped_are_recovered(hidden_lags):
     target = SimulatedTarget(robot, parse_target({"target": {"parameters": hidden}}, "h"), engine)
     rng = np.random.default_rng(2)
     recordings = [target.trial(rng.uniform(-1, 1, robot.shape.weights), 20) for _ in range(3)]
-    found = estimate(config, robot, engine, recordings, np.random.default_rng(0))
+    found = estimate(Problem.build(config, robot), engine, recordings, np.random.default_rng(0))
     torso, leg, t2, a1 = estimation_space(config, robot).decode(found.genome)[0]
     assert found.evaluations == 610  # the GA's budget: 20 + 59 x 10
     assert (t2, a1) == hidden_lags

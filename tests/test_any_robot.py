@@ -11,13 +11,14 @@ import pytest
 
 from eea.cli import main
 from eea.config import from_dict
-from eea.estimation import estimate
-from eea.export import estimated_mjcf, run_controller
-from eea.parameters import Field, changed_model
-from eea.robot import robot_for
+from eea.cycle.estimation import estimate
+from eea.cycle.problem import Problem
+from eea.outputs.export import estimated_mjcf, run_controller
+from eea.robot.build import robot_for
+from eea.robot.parameters import Field, changed_model
+from eea.robot.simparams import SimParams, estimation_space
 from eea.rollout import NumpyEngine, load_error, make_engine
-from eea.simparams import SimParams, estimation_space
-from eea.target import SimulatedTarget, parse_target
+from eea.runs.targets import SimulatedTarget, parse_target
 
 CRAWLER = Path(__file__).parent / "data" / "crawler.xml"
 """12 inputs (touch, jointpos, jointvel, gyro x 3, accelerometer x 3, framepos x 3) from
@@ -204,7 +205,7 @@ def test_a_hidden_friction_and_gain_are_recovered(robot):
     target = SimulatedTarget(bot, parse_target({"target": hidden}, "hidden"), engine)
     rng = np.random.default_rng(1)
     recordings = [target.trial(rng.uniform(-1, 1, bot.shape.weights), 80) for _ in range(3)]
-    found = estimate(config, bot, engine, recordings, np.random.default_rng(0))
+    found = estimate(Problem.build(config, bot), engine, recordings, np.random.default_rng(0))
     friction, gain = estimation_space(config, bot).decode(found.genome)[0]
     assert found.evaluations == 210
     assert abs(friction - 0.6) < 0.05 and abs(gain - 1.4) < 0.05  # ranges 1.3 and 1.5 wide
@@ -342,7 +343,7 @@ def test_friction_of_every_geom_needs_one_shared_value(tmp_path, capsys):
 
 def test_the_shipped_ant_example_fits_its_robot():
     from eea.config import load_config
-    from eea.target import load_target
+    from eea.runs.targets import load_target
 
     here = Path(__file__).parents[1] / "examples" / "robots" / "ant"
     config = load_config(here / "ant.toml")

@@ -15,8 +15,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from eea.config import ConfigError, config_toml, from_dict
-from eea.target import parse_target
+from eea.config import config_toml, from_dict
+from eea.errors import ConfigError
+from eea.runs.targets import parse_target
 from tests.helpers import eea
 
 GOOD_TARGET = (
@@ -218,7 +219,7 @@ def _section_keys(name: str) -> st.SearchStrategy[str]:
     """Keys of one section: mostly its own fields, sometimes a stranger."""
     from dataclasses import fields
 
-    from eea.config import _SECTIONS
+    from eea.config.schema import _SECTIONS
 
     own = [f.name for f in fields(_SECTIONS[name])]
     return st.one_of(st.sampled_from(own), st.sampled_from(own), st.just("bogus"))

@@ -10,7 +10,8 @@ import pytest
 
 from eea.cli import main
 from eea.config import Config, from_dict
-from eea.store import PASS_ARRAYS, PASS_COLUMNS, load_pass, read_passes
+from eea.cycle.problem import Problem
+from eea.runs.store import PASS_ARRAYS, PASS_COLUMNS, load_pass, read_passes
 from tests.helpers import eea
 
 TINY = """
@@ -115,12 +116,12 @@ def test_same_seed_same_results_whatever_the_threads(tmp_path, tiny_file):
 
 
 def test_sim_distance_is_the_explorations_fitness(robot, engine, tiny_config):
-    from eea.algorithm import run_cycle
-    from eea.target import SimulatedTarget, load_target
+    from eea.cycle.algorithm import run_cycle
+    from eea.runs.targets import SimulatedTarget, load_target
 
     config = tiny_config()
     target = SimulatedTarget(robot, load_target("paper"), engine)
-    for record, _ in run_cycle(config, robot, engine, target):
+    for record, _ in run_cycle(Problem.build(config, robot), engine, target):
         assert record.sim_distance == record.exploration.fitness  # deterministic, batch-free
         assert record.target_trials == record.index
 
@@ -175,7 +176,7 @@ def test_bad_config_file_and_unusable_out(tmp_path):
 
 
 def test_bench_measures_against_the_ceiling(robot, engine):
-    from eea.bench import format_rows, measure
+    from eea.study.bench import format_rows, measure
 
     (row,) = measure(robot, [engine], "estimation", batch=20, steps=20, threads=1, repeats=1)
     assert row.engine_steps_per_s > 0 and row.ceiling_steps_per_s > 0
@@ -188,9 +189,9 @@ def test_the_ceiling_replays_the_same_physics(robot, engine, case):
     import mujoco
     from mujoco import rollout as mj_rollout
 
-    from eea.bench import ENSEMBLE_K, _initial_state, workload
-    from eea.robot import ANGLE_SCALE
-    from eea.simparams import apply_to_model
+    from eea.robot.quadruped import ANGLE_SCALE
+    from eea.robot.simparams import apply_to_model
+    from eea.study.bench import ENSEMBLE_K, _initial_state, workload
 
     batch, steps = 2 * ENSEMBLE_K, 60
     params, controllers = workload(robot, case, batch)

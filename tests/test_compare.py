@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from eea.cli import main
-from eea.plots import curve_at
+from eea.outputs.plots import curve_at
 
 pytestmark = pytest.mark.slow  # real runs end to end
 

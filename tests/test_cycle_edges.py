@@ -7,11 +7,12 @@ import numpy as np
 import pytest
 
 from eea.cli import main
-from eea.ledger import Ledger
-from eea.robot import RobotSpec, build_robot
+from eea.cycle.trial import Recording
+from eea.robot.build import build_robot
+from eea.robot.simparams import SimParams
+from eea.robot.spec import RobotSpec
 from eea.rollout import CEngine, NumpyEngine, load_error
-from eea.simparams import SimParams
-from eea.target import Recording
+from eea.runs.ledger import Ledger
 from tests.helpers import eea, killed_run
 
 TINY = (

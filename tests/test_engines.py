@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import eea.rollout as rollout
-from eea.controller import PAPER
+from eea.robot.controller import PAPER
+from eea.robot.simparams import SimParams
 from eea.rollout import CEngine, NumpyEngine, c_engine, load_error, make_engine
-from eea.simparams import SimParams
 
 needs_c = pytest.mark.skipif(bool(load_error()), reason=load_error() or "compiled engine")
 
@@ -132,7 +132,7 @@ def test_engine_names():
 def test_compiled_engine_refuses_a_job_that_does_not_fit_the_model(what, change):
     import dataclasses
 
-    from eea.robot import build_robot
+    from eea.robot.build import build_robot
 
     bad = build_robot()  # a stale or foreign robot: its tables no longer fit its model
     default = SimParams.default(bad)

@@ -7,14 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from eea.algorithm import ENSEMBLE, ensemble_spec, explore, pass_rng, run_cycle
-from eea.ensemble import aggregate, member_source
+from eea.cycle.algorithm import ENSEMBLE, explore, pass_rng, run_cycle
+from eea.cycle.ensemble import aggregate, member_source
+from eea.cycle.problem import Problem
 from eea.errors import ConfigError
-from eea.replicate import resolve
+from eea.robot.simparams import SimParams
 from eea.rollout import CEngine, NumpyEngine, load_error
-from eea.sensitivity import distance_spread, perturbation_names
-from eea.simparams import SimParams
-from eea.target import SimulatedTarget, TargetSpec
+from eea.runs.targets import SimulatedTarget, TargetSpec
+from eea.study.replicate import resolve
+from eea.study.sensitivity import distance_spread, perturbation_names
 
 
 def make(threads: int = 1):
@@ -47,10 +48,10 @@ def test_k_copies_without_noise_equal_plain_exploration(robot, how, tiny_config)
     cfg = tiny_config(exploration={"ensemble": 3, "aggregate": how})
     engine = make()
     sim = SimParams.default(robot)
-    plain = explore(plain_cfg, robot, engine, sim, np.random.default_rng(5))
-    spec = ensemble_spec(cfg, robot)
+    plain = explore(Problem.build(plain_cfg, robot), engine, sim, np.random.default_rng(5))
+    spec = Problem.build(cfg, robot).ensemble
     members = member_source(spec, sim, None, np.random.default_rng(9))
-    ens = explore(cfg, robot, engine, sim, np.random.default_rng(5), members=members)
+    ens = explore(Problem.build(cfg, robot), engine, sim, np.random.default_rng(5), members=members)
     assert np.array_equal(plain.genome, ens.genome)
     assert plain.fitness == ens.fitness
     assert np.array_equal(plain.population_fitness, ens.population_fitness)
@@ -61,7 +62,7 @@ def test_fresh_noise_each_generation_member_zero_is_the_estimate(robot, tiny_con
     cfg = tiny_config(
         exploration={"ensemble": 4, "ensemble_mass_sd": 0.2, "ensemble_lag_jitter": 2}
     )
-    spec = ensemble_spec(cfg, robot)
+    spec = Problem.build(cfg, robot).ensemble
     estimate = SimParams(robot.default_masses[None] + 1.0, np.full((1, 8), 5))
     draw = member_source(spec, estimate, None, pass_rng(3, 1, ENSEMBLE))
     a, b = draw(), draw()
@@ -92,7 +93,7 @@ def test_noisy_ensemble_cycle_is_reproducible_and_thread_independent(robot, tiny
     for threads in (1, 2):
         engine = make(threads)
         target = SimulatedTarget(robot, spec, engine)
-        results.append([r for r, _ in run_cycle(cfg, robot, engine, target)])
+        results.append([r for r, _ in run_cycle(Problem.build(cfg, robot), engine, target)])
     for a, b in zip(*results):
         assert np.array_equal(a.controller, b.controller)
         assert a.predicted_distance == b.predicted_distance
@@ -109,7 +110,12 @@ def test_estimation_sourced_ensembles_run(robot, source, tiny_config):
     )
     engine = make()
     spec = TargetSpec("t", robot.default_masses + 0.3, np.zeros(8, dtype=int))
-    records = [r for r, _ in run_cycle(cfg, robot, engine, SimulatedTarget(robot, spec, engine))]
+    records = [
+        r
+        for r, _ in run_cycle(
+            Problem.build(cfg, robot), engine, SimulatedTarget(robot, spec, engine)
+        )
+    ]
     assert len(records) == 2
     assert records[0].top_estimates.shape[1] == 17
     assert np.array_equal(records[0].top_estimates[0], records[0].estimation.genome)
@@ -120,7 +126,9 @@ def test_plain_exploration_predicts_its_simulated_distance(robot, tiny_config):
     cfg = tiny_config(run={"passes": 1})
     engine = make()
     spec = TargetSpec("t", robot.default_masses, np.zeros(8, dtype=int))
-    ((record, _),) = list(run_cycle(cfg, robot, engine, SimulatedTarget(robot, spec, engine)))
+    ((record, _),) = list(
+        run_cycle(Problem.build(cfg, robot), engine, SimulatedTarget(robot, spec, engine))
+    )
     assert record.predicted_distance == record.sim_distance
     assert record.predicted_sd == 0.0
 

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from eea.cli import main
-from eea.export import lags_of, run_controller
-from eea.robot import BODY_NAMES
+from eea.outputs.export import lags_of, run_controller
+from eea.robot.quadruped import BODY_NAMES
 from eea.rollout import load_error
-from eea.store import load_pass
+from eea.runs.store import load_pass
 from tests.helpers import tiny_run
 
 TINY = (

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from eea.ga import (
+from eea.search.ga import (
     GASettings,
     GeneticAlgorithm,
     brood_sizes,

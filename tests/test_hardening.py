@@ -129,7 +129,7 @@ def test_atomic_writes_flush_the_directory(tmp_path, monkeypatch):
     import os
     import stat
 
-    from eea.store import atomic_write
+    from eea.runs.store import atomic_write
 
     synced = []
     real = os.fsync
@@ -145,7 +145,7 @@ def test_atomic_writes_flush_the_directory(tmp_path, monkeypatch):
 
 def test_a_replication_continues_after_a_new_config_field():
     from eea.config import Config, to_dict
-    from eea.replicate import _same_config
+    from eea.study.replicate import _same_config
 
     old = to_dict(Config())
     del old["exploration"]["cvar_fraction"]  # as written by an eea without that field

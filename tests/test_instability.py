@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from eea.algorithm import explore
 from eea.cli import main
 from eea.config import from_dict
-from eea.robot import RobotSpec, build_robot
+from eea.cycle.algorithm import explore
+from eea.cycle.problem import Problem
+from eea.robot.build import build_robot
+from eea.robot.simparams import SimParams
+from eea.robot.spec import RobotSpec
 from eea.rollout import make_engine
-from eea.simparams import SimParams
-from eea.store import read_passes
+from eea.runs.store import read_passes
 from tests.conftest import ENGINE_NAMES
 
 # Servos 13 times stiffer than eea 0.1's (25 times the default), with that version's
@@ -35,7 +37,9 @@ def test_unstable_controllers_get_the_worst_fitness(tmp_path):
     )
     robot = build_robot(config.robot)
     engine = make_engine("auto", 1)
-    result = explore(config, robot, engine, SimParams.default(robot), np.random.default_rng(1))
+    result = explore(
+        Problem.build(config, robot), engine, SimParams.default(robot), np.random.default_rng(1)
+    )
     assert result.unstable > 0
     assert np.isfinite(result.fitness)  # the best is a stable controller
     check = engine.rollout(robot, SimParams.default(robot), result.genome[None], 100)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from eea.metrics import rolling_mean_fitness
+from eea.cycle.metrics import rolling_mean_fitness
 
 
 def test_identical_series_score_exactly_one():

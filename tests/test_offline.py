@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from eea.cli import main
-from eea.cmaes_search import cmaes_budget
 from eea.config import Config
-from eea.ga import evaluations_per_pass
-from eea.store import load_pass, read_passes
+from eea.runs.store import load_pass, read_passes
+from eea.search.cmaes_search import cmaes_budget
+from eea.search.ga import evaluations_per_pass
 from tests.helpers import tiny_run
 
 TINY = (
@@ -68,9 +68,9 @@ def test_cmaes_budget_matches_the_gas_at_the_papers_settings():
 
 
 def test_cmaes_finds_a_known_optimum_on_the_lag_grid():
-    from eea.cmaes_search import cmaes_search
-    from eea.parameters import Parameter
-    from eea.simparams import EstimationSpace
+    from eea.robot.parameters import Parameter
+    from eea.robot.simparams import EstimationSpace
+    from eea.search.cmaes_search import cmaes_search
 
     params = tuple(Parameter("body_mass", f"b{i}", 0.0, 3.0, str(i)) for i in range(3))
     params += tuple(Parameter("sensor_lag", f"s{i}", 0.0, 20.0, str(i)) for i in range(2))

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from eea.algorithm import run_cycle
-from eea.target import SimulatedTarget, TargetSpec
+from eea.cycle.algorithm import run_cycle
+from eea.cycle.problem import Problem
+from eea.runs.targets import SimulatedTarget, TargetSpec
 
 pytestmark = pytest.mark.slow  # real runs end to end
 
@@ -27,7 +28,7 @@ def test_recovers_hidden_touch_lags_within_one_step(robot, engine, tiny_config):
         ga={"mutation_rate": 0.05},
     )
     target = SimulatedTarget(robot, spec, engine)
-    records = [record for record, _ in run_cycle(config, robot, engine, target)]
+    records = [record for record, _ in run_cycle(Problem.build(config, robot), engine, target)]
     assert target.trials == 4
     lags = records[-1].lags
     assert np.abs(lags[:4] - truth[:4]).max() <= 1, lags

@@ -11,10 +11,10 @@ import pytest
 
 from eea.cli import main
 from eea.config import config_toml, from_dict
-from eea.report import claims, load_replication, write_report
-from eea.stats import welch
-from eea.store import PASS_COLUMNS, write_pass_npz, write_passes_csv
-from eea.target import load_target
+from eea.outputs.report import claims, load_replication, write_report
+from eea.runs.store import PASS_COLUMNS, write_pass_npz, write_passes_csv
+from eea.runs.targets import load_target
+from eea.study.stats import welch
 
 TRUTH = load_target("paper")
 TRUE_INC = TRUTH.masses - np.array([5.0] + [1.0] * 8)

@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from eea.checkpoint import NAME as CHECKPOINT
 from eea.cli import main
+from eea.runs.checkpoint import NAME as CHECKPOINT
 from tests.helpers import eea
 
 pytestmark = pytest.mark.slow  # runs, kills and resumes real runs

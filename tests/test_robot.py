@@ -7,9 +7,11 @@ import math
 import mujoco
 import numpy as np
 
-from eea.controller import PAPER
-from eea.robot import BODY_NAMES, MOTOR_NAMES, RobotSpec, build_robot, robot_mjcf
-from eea.simparams import SimParams
+from eea.robot.build import build_robot
+from eea.robot.controller import PAPER
+from eea.robot.quadruped import BODY_NAMES, MOTOR_NAMES, robot_mjcf
+from eea.robot.simparams import SimParams
+from eea.robot.spec import RobotSpec
 
 
 def test_model_matches_table_1(robot):

@@ -7,11 +7,11 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from eea.controller import PAPER, network_step, unpack
-from eea.metrics import forward_distance
-from eea.robot import ANGLE_SCALE
+from eea.cycle.metrics import forward_distance
+from eea.robot.controller import PAPER, network_step, unpack
+from eea.robot.quadruped import ANGLE_SCALE
+from eea.robot.simparams import SimParams, apply_to_model
 from eea.rollout import NumpyEngine, apply_lags
-from eea.simparams import SimParams, apply_to_model
 
 
 def reference_rollout(robot, masses, lags, genome, steps):

@@ -6,8 +6,8 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from eea.robot import build_robot
-from eea.simparams import SimParams, apply_to_model, paper_space, scaled_inertia
+from eea.robot.build import build_robot
+from eea.robot.simparams import SimParams, apply_to_model, paper_space, scaled_inertia
 
 _ROBOT = build_robot()
 
@@ -48,7 +48,7 @@ def test_encode_then_decode_recovers_the_values(increases, lags):
 
 def test_simulators_add_increases_to_default_masses(robot):
     space = paper_space(robot)
-    sims = space.simulators(robot, np.ones((2, 17)))
+    sims = space.simulators(np.ones((2, 17)))
     np.testing.assert_array_equal(sims.masses, np.tile(robot.default_masses + 3.0, (2, 1)))
     np.testing.assert_array_equal(sims.lags, 20)
 

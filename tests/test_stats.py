@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from eea.stats import first_pass_not_significant, lag_recovery, mass_error, mean_sd, welch
+from eea.study.stats import first_pass_not_significant, lag_recovery, mass_error, mean_sd, welch
 
 
 def test_welch_against_a_hand_value():

@@ -5,12 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from eea.algorithm import estimate
-from eea.controller import PAPER
+from eea.cycle.algorithm import estimate
+from eea.cycle.metrics import rolling_mean_fitness
+from eea.cycle.problem import Problem
 from eea.errors import ConfigError
-from eea.metrics import rolling_mean_fitness
-from eea.simparams import SimParams, paper_space
-from eea.target import SimulatedTarget, load_target, parse_target
+from eea.robot.controller import PAPER
+from eea.robot.simparams import SimParams, paper_space
+from eea.runs.targets import SimulatedTarget, load_target, parse_target
 
 
 def test_paper_target_is_table_1():
@@ -80,6 +81,6 @@ def test_true_simulator_reproduces_the_target_exactly(robot, engine, rng, tiny_c
     space = paper_space(robot)
     genome = space.encode(space.join(spec.masses - robot.default_masses, spec.lags))
     config = tiny_config(estimation={"population": 8, "generations": 1})
-    result = estimate(config, robot, engine, recordings, rng, seed_genome=genome)
+    result = estimate(Problem.build(config, robot), engine, recordings, rng, seed_genome=genome)
     assert result.fitness == 1.0
     np.testing.assert_array_equal(result.genome, genome[0])

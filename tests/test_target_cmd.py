@@ -11,7 +11,7 @@ import pytest
 
 from eea.cli import main
 from eea.errors import EeaError
-from eea.target_cmd import CommandTarget, TrialError, make_request, parse_request
+from eea.runs.target_program import CommandTarget, TrialError, make_request, parse_request
 from tests.helpers import eea
 
 TINY = """
@@ -94,7 +94,7 @@ def test_request_documents_the_layout():
 
 def test_eea_target_answers_a_request_like_the_simulated_target(robot):
     from eea.rollout import make_engine
-    from eea.target import SimulatedTarget, load_target
+    from eea.runs.targets import SimulatedTarget, load_target
 
     controller = np.random.default_rng(0).uniform(-1, 1, 68)
     request = json.dumps(make_request(controller, 30, 1))

@@ -5,11 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from eea.algorithm import run_cycle
+from eea.cycle.algorithm import run_cycle
+from eea.cycle.problem import Problem
+from eea.cycle.trial_choice import disagreement, pick
 from eea.rollout import CEngine, NumpyEngine, load_error
-from eea.store import read_passes
-from eea.target import SimulatedTarget, TargetSpec
-from eea.trial_choice import disagreement, pick
+from eea.runs.store import read_passes
+from eea.runs.targets import SimulatedTarget, TargetSpec
 
 
 def test_disagreement_is_the_variance_across_models():
@@ -40,7 +41,7 @@ def test_cycle_tries_the_chosen_controller(robot, tiny_config, rule):
     engine = NumpyEngine(1) if load_error() else CEngine(1)
     spec = TargetSpec("t", robot.default_masses + 0.7, np.array([2, 0, 3, 1, 4, 0, 2, 1]))
     target = SimulatedTarget(robot, spec, engine)
-    records = [r for r, _ in run_cycle(cfg, robot, engine, target)]
+    records = [r for r, _ in run_cycle(Problem.build(cfg, robot), engine, target)]
     assert records[0].trial_rank == 0  # pass 1: no estimation models yet
     for r in records:
         assert np.array_equal(r.controller, r.exploration.population[r.trial_rank])
@@ -66,7 +67,7 @@ def test_a_run_begun_before_a_column_existed_resumes_with_its_own_columns(tmp_pa
     import csv
     import json
 
-    from eea.checkpoint import read_checkpoint, resume_state, write_checkpoint
+    from eea.runs.checkpoint import read_checkpoint, resume_state, write_checkpoint
     from tests.helpers import eea, killed_run
 
     cfg = tmp_path / "c.toml"

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from eea.simparams import paper_space
-from eea.uncertainty import MASS_POINTS, parameter_spreads, profile_sd
+from eea.cycle.uncertainty import MASS_POINTS, parameter_spreads, profile_sd
+from eea.robot.simparams import paper_space
 
 
 def test_profile_sd_hand_values():
@@ -43,7 +43,7 @@ def test_a_parameter_the_data_cannot_see_gets_a_wide_spread(robot):
 
 def test_runs_write_a_spread_for_every_parameter(tmp_path):
     from eea.cli import main
-    from eea.store import read_passes
+    from eea.runs.store import read_passes
 
     cfg = tmp_path / "c.toml"
     cfg.write_text(

@@ -20,7 +20,7 @@ def run(tmp_path_factory):
 
 
 def _render(run, path, side):
-    from eea.video import make_video
+    from eea.outputs.video import make_video
 
     try:
         return make_video(run, 2, path, side)
@@ -35,7 +35,7 @@ def _render(run, path, side):
 def test_video_has_the_expected_frames_and_size(run, tmp_path, side):
     import imageio.v2 as imageio
 
-    from eea.video import FPS, SIZE
+    from eea.outputs.video import FPS, SIZE
 
     path = tmp_path / "v.mp4"
     frames = _render(run, path, side)

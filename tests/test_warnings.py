@@ -14,9 +14,10 @@ SCRIPT = textwrap.dedent(
     assert mujoco.get_mju_user_warning() is None, "import eea installed a warning handler"
     if {hide}:
         c_engine._load = lambda: (None, "hidden for the test")
-    from eea.robot import RobotSpec, build_robot
+    from eea.robot.spec import RobotSpec
+    from eea.robot.build import build_robot
     from eea.rollout.numpy_engine import NumpyEngine
-    from eea.simparams import SimParams
+    from eea.robot.simparams import SimParams
     engine = NumpyEngine(2)
     robot = build_robot(RobotSpec(kp=2000.0, max_torque=60.0))
     rng = np.random.default_rng(0)

@@ -17,11 +17,12 @@ from pathlib import Path
 import numpy as np
 
 from eea.config import load_config
-from eea.estimation import estimate
-from eea.robot import robot_for
+from eea.cycle.estimation import estimate
+from eea.cycle.problem import Problem
+from eea.robot.build import robot_for
+from eea.robot.simparams import estimation_space
 from eea.rollout import make_engine
-from eea.simparams import estimation_space
-from eea.target import SimulatedTarget, load_target
+from eea.runs.targets import SimulatedTarget, load_target
 
 HERE = Path(__file__).parents[1] / "robots" / "ant"
 
@@ -51,7 +52,11 @@ def main() -> None:
         start, t0 = None, time.perf_counter()
         for p in range(1, args.passes + 1):
             found = estimate(
-                config, ant, engine, recordings[: p + 2], np.random.default_rng(p), start
+                Problem.build(config, ant),
+                engine,
+                recordings[: p + 2],
+                np.random.default_rng(p),
+                start,
             )
             start = found.genome
             values = space.decode(found.genome)[0]

@@ -22,9 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
-from eea.offline import estimate_offline
 from eea.rollout import make_engine
-from eea.store import read_passes
+from eea.runs.store import read_passes
+from eea.study.offline import estimate_offline
 
 
 def main() -> None:

@@ -21,16 +21,17 @@ from pathlib import Path
 
 import numpy as np
 
-from eea.estimation import estimate
-from eea.ledger import Ledger
-from eea.offline import offline_config
-from eea.robot import robot_for
+from eea.cycle.estimation import estimate
+from eea.cycle.problem import Problem
+from eea.robot.build import robot_for
+from eea.robot.simparams import estimation_space
 from eea.rollout import make_engine
-from eea.runner import read_run
-from eea.search import ESTIMATION, pass_rng
-from eea.simparams import estimation_space
-from eea.store import read_passes
-from eea.target import read_truth
+from eea.runs.ledger import Ledger
+from eea.runs.runner import read_run
+from eea.runs.store import read_passes
+from eea.runs.targets import read_truth
+from eea.search.base import ESTIMATION, pass_rng
+from eea.study.offline import offline_config
 
 
 def unseeded(run: Path, engine, p: int, cfg: Path, optimizer: str) -> dict:
@@ -39,7 +40,9 @@ def unseeded(run: Path, engine, p: int, cfg: Path, optimizer: str) -> dict:
     robot = robot_for(config)
     recordings = [Ledger(run).read(i)[0] for i in range(1, p + 1)]
     started = time.perf_counter()
-    result = estimate(config, robot, engine, recordings, pass_rng(config.run.seed, p, ESTIMATION))
+    result = estimate(
+        Problem.build(config, robot), engine, recordings, pass_rng(config.run.seed, p, ESTIMATION)
+    )
     seconds = time.perf_counter() - started
     truth = read_truth(run)
     assert truth is not None, f"{run} has no truth.toml"

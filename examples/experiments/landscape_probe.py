@@ -18,12 +18,13 @@ from pathlib import Path
 import numpy as np
 
 from eea.config import load_config
-from eea.estimation import estimation_fitness
-from eea.ledger import Ledger
-from eea.robot import robot_for
+from eea.cycle.estimation import estimation_fitness
+from eea.cycle.problem import Problem
+from eea.robot.build import robot_for
+from eea.robot.simparams import estimation_space
 from eea.rollout import make_engine
-from eea.simparams import estimation_space
-from eea.target import read_truth
+from eea.runs.ledger import Ledger
+from eea.runs.targets import read_truth
 
 DELTAS = (0.0, 0.01, 0.05, 0.1, 0.3)
 SDS = (0.02, 0.05, 0.1, 0.2, 0.5)
@@ -49,7 +50,7 @@ def main() -> None:
         c = config.replace("estimation", header=header)
         space = estimation_space(c, robot)
         true = truth.truth(robot, space)
-        evaluate = estimation_fitness(c, robot, engine, recordings)
+        evaluate = estimation_fitness(Problem.build(c, robot), engine, recordings)
         mass = np.flatnonzero(space.is_mass)
         one_body = {}
         for d in DELTAS:

@@ -21,12 +21,13 @@ import numpy as np
 from cmaes import CMA, CMAwM
 
 from eea.config import load_config
-from eea.estimation import estimation_fitness
-from eea.ledger import Ledger
-from eea.robot import robot_for
+from eea.cycle.estimation import estimation_fitness
+from eea.cycle.problem import Problem
+from eea.robot.build import robot_for
+from eea.robot.simparams import estimation_space
 from eea.rollout import make_engine
-from eea.simparams import estimation_space
-from eea.target import read_truth
+from eea.runs.ledger import Ledger
+from eea.runs.targets import read_truth
 
 
 def main() -> None:
@@ -48,7 +49,7 @@ def main() -> None:
     assert truth_spec is not None, "the run needs a truth.toml"
     truth = truth_spec.truth(robot, space)
     recordings = [Ledger(run).read(i)[0] for i in range(1, args.trials + 1)]
-    evaluate = estimation_fitness(config, robot, make_engine("auto", 1), recordings)
+    evaluate = estimation_fitness(Problem.build(config, robot), make_engine("auto", 1), recordings)
     true_genes = space.encode(truth)[0]
     mass, lag = space.is_mass, space.is_lag
     n, lam = space.n_genes, 20

@@ -17,22 +17,22 @@ import json
 
 import numpy as np
 
-from eea.algorithm import (
+from eea.config import load_config
+from eea.cycle.algorithm import (
     ENSEMBLE,
     EXPLORATION,
     PREDICTION,
-    ensemble_spec,
     explore,
     pass_rng,
     predict,
 )
-from eea.config import load_config
-from eea.ensemble import member_source
-from eea.metrics import forward_distance
-from eea.robot import build_robot
+from eea.cycle.ensemble import member_source
+from eea.cycle.metrics import forward_distance
+from eea.cycle.problem import Problem
+from eea.robot.build import build_robot
+from eea.robot.simparams import SimParams
 from eea.rollout import make_engine
-from eea.simparams import SimParams
-from eea.target import SimulatedTarget, load_target
+from eea.runs.targets import SimulatedTarget, load_target
 
 
 def main() -> None:
@@ -50,7 +50,8 @@ def main() -> None:
     engine = make_engine(config.run.engine, args.threads)
     spec_t = load_target(args.target, config.estimation.max_lag)
     target = SimulatedTarget(robot, spec_t, engine)
-    ens = ensemble_spec(config, robot)
+    problem = Problem.build(config, robot)
+    ens = problem.ensemble
     rows = []
     for seed in args.seeds:
         rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(99,)))
@@ -60,13 +61,13 @@ def main() -> None:
         members = None
         if ens.size > 1:
             members = member_source(ens, sim, None, pass_rng(seed, 1, ENSEMBLE))
-        found = explore(config, robot, engine, sim, pass_rng(seed, 1, EXPLORATION), members=members)
+        found = explore(problem, engine, sim, pass_rng(seed, 1, EXPLORATION), members=members)
         twin = float(forward_distance(engine.rollout(robot, sim, found.genome[None], 1000).com[0]))
         if members is None:
             pred, sd = twin, 0.0
         else:
             draw = member_source(ens, sim, None, pass_rng(seed, 1, PREDICTION))
-            pred, sd = predict(config, robot, engine, found.genome, draw)
+            pred, sd = predict(problem, engine, found.genome, draw)
         real = target.trial(found.genome, config.exploration.steps).distance
         rows.append(
             {

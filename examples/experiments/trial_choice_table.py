@@ -5,7 +5,7 @@ They may differ in the estimation's optimizer too; each row names both.
     python examples/experiments/trial_choice_table.py runs/paper runs/disagreement \
         runs/best_informative [--after 3 5 20] [--runs 3]
 
-Each replication's runs are read with `eea.replication.load_replication` (their hidden
+Each replication's runs are read with `eea.study.replication.load_replication` (their hidden
 truth from truth.toml); the first ``--runs`` runs of each (the same seeds) are compared.
 """
 
@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from eea.replication import load_replication
+from eea.study.replication import load_replication
 
 
 def main() -> None:

@@ -2,21 +2,29 @@
 
 Co-evolve a robot's controller and its simulator so that controllers evolved in
 simulation transfer to the target robot after a handful of target trials.
+
+This module is the public facade: it re-exports the names a user needs from the layers
+(docs/architecture.md), lowest first: `eea.robot`, `eea.rollout`, `eea.search`,
+`eea.config`, `eea.cycle`, `eea.runs`, `eea.study`, `eea.outputs`, `eea.cli`. No layer
+imports it.
 """
 
 from __future__ import annotations
 
-__version__ = "0.4.0"
-
-from eea.algorithm import PassRecord, estimate, explore, run_cycle
 from eea.config import Config, config_toml, load_config
+from eea.cycle.algorithm import PassRecord, estimate, explore, run_cycle
+from eea.cycle.metrics import forward_distance, rolling_mean_fitness
+from eea.cycle.problem import Problem
+from eea.cycle.trial import Recording, Target
 from eea.errors import ConfigError, EeaError, RunDirError
-from eea.ga import GASettings, GeneticAlgorithm
-from eea.metrics import forward_distance, rolling_mean_fitness
-from eea.robot import Robot, RobotSpec, build_robot, robot_for
+from eea.robot.build import build_robot, robot_for
+from eea.robot.model import Robot
+from eea.robot.simparams import EstimationSpace, SimParams
+from eea.robot.spec import RobotSpec
 from eea.rollout import CEngine, NumpyEngine, RolloutResult, apply_lags, make_engine
-from eea.simparams import EstimationSpace, SimParams
-from eea.target import Recording, SimulatedTarget, Target, TargetSpec, load_target
+from eea.runs.targets import SimulatedTarget, TargetSpec, load_target
+from eea.search.ga import GASettings, GeneticAlgorithm
+from eea.version import __version__
 
 __all__ = [
     "Config",
@@ -29,6 +37,7 @@ __all__ = [
     "NumpyEngine",
     "make_engine",
     "PassRecord",
+    "Problem",
     "Recording",
     "Robot",
     "RobotSpec",

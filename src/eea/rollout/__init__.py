@@ -3,6 +3,8 @@
 Two engines implement one `Engine` protocol with one sensor convention (`base`):
 `CEngine`, compiled at install time, and `NumpyEngine`, the reference. `make_engine`
 picks one.
+
+Layer 2: may import `eea.errors`, `eea.robot`, MuJoCo and NumPy.
 """
 
 from __future__ import annotations

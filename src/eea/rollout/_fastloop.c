@@ -3,7 +3,7 @@
  * One call runs n independent (simulator, controller) rollouts on nthread threads (the
  * caller's included). Each thread owns a copy of the model and one mjData; a simulation's
  * field values (masses with inertia scaled by the same factor, frictions, gains, force
- * limits, dampings; the table comes from eea.parameters) are written into the thread's
+ * limits, dampings; the table comes from eea.robot.parameters) are written into the thread's
  * model, then mj_setConst, only when they differ from the previous simulation it ran.
  * Network sizes, input channels, actuators and the genome's block offsets come from
  * Python in the job, and every index is checked against the model before anything runs. Simulations are
@@ -40,10 +40,10 @@
 
 typedef struct {
   int32_t n, steps, substeps, key, root;
-  /* network sizes and the genome's block offsets (eea.controller.Shape) */
+  /* network sizes and the genome's block offsets (eea.robot.controller.Shape) */
   int32_t n_in, n_hidden, n_out, n_weights;
   int32_t off_w_in, off_b1, off_rec, off_out, off_b2;
-  /* inputs (eea.wiring) */
+  /* inputs (eea.robot.wiring) */
   int32_t n_sensors;
   const int32_t* in_kind;    /* (n_in,) */
   const int32_t* in_adr;     /* (n_in,) sensordata or qpos address */
@@ -54,7 +54,7 @@ typedef struct {
   const int32_t* act_id;     /* (n_out,) */
   const double* act_centre;  /* (n_out,) */
   const double* act_half;    /* (n_out,) */
-  /* simulator fields (eea.parameters) */
+  /* simulator fields (eea.robot.parameters) */
   int32_t n_fields, n_writes;
   const int32_t* write_column;  /* (n_writes,) */
   const int32_t* write_code;    /* (n_writes,) */
@@ -76,7 +76,7 @@ typedef struct {
   atomic_int failed;
 } shared_t;
 
-/* The network of eea.controller, summed in the same order as the reference. h and m are
+/* The network of eea.robot.controller, summed in the same order as the reference. h and m are
  * (n_hidden,) and (n_out,); hn is scratch of n_hidden. */
 static void network(const eea_job* job, const double* w, const double* x, double* h,
                     double* hn, double* m) {
@@ -103,7 +103,7 @@ static void network(const eea_job* job, const double* w, const double* x, double
 }
 
 /* Write one simulation's field values into m (a copy of base), as
- * eea.parameters.write_model does, then recompute the derived constants. */
+ * eea.robot.parameters.write_model does, then recompute the derived constants. */
 static void set_fields(mjModel* m, mjData* d, const mjModel* base, const eea_job* job,
                        const double* values) {
   for (int k = 0; k < job->n_writes; k++) {

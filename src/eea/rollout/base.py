@@ -2,7 +2,7 @@
 
 A rollout runs one (simulator, controller) pair for ``steps`` control steps from the
 robot's start keyframe and records what the controller received and where the robot
-went. The general rule for any robot's inputs is in `eea.wiring`; for the quadruped it
+went. The general rule for any robot's inputs is in `eea.robot.wiring`; for the quadruped it
 reads as follows.
 
 What the controller sees at control step t (the sensor convention, identical on the
@@ -33,8 +33,8 @@ from typing import Protocol
 
 import numpy as np
 
-from eea.robot import Robot
-from eea.simparams import SimParams
+from eea.robot.model import Robot
+from eea.robot.simparams import SimParams
 
 
 @dataclass(frozen=True)

@@ -19,9 +19,9 @@ from pathlib import Path
 import mujoco  # (also loads libmujoco, which the C library links against)
 import numpy as np
 
-from eea.robot import Robot
+from eea.robot.model import Robot
+from eea.robot.simparams import SimParams
 from eea.rollout.base import RolloutResult, check_batch, default_threads
-from eea.simparams import SimParams
 
 _P = ctypes.POINTER
 _BADJOB = 2

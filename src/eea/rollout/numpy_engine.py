@@ -10,8 +10,9 @@ import mujoco
 import numpy as np
 from mujoco.batch import Batch
 
-from eea.controller import network_step, unpack
-from eea.parameters import (
+from eea.robot.controller import network_step, unpack
+from eea.robot.model import Robot
+from eea.robot.parameters import (
     W_BODY_MASS,
     W_FORCE_LIMIT,
     W_GEAR,
@@ -19,11 +20,10 @@ from eea.parameters import (
     W_SERVO_GAIN,
     Writes,
 )
-from eea.robot import Robot
+from eea.robot.simparams import SimParams
+from eea.robot.wiring import IN_JOINTPOS, IN_SCALED, IN_TOUCH
 from eea.rollout.base import RolloutResult, check_batch, default_threads
 from eea.rollout.c_engine import quiet_mujoco_warnings
-from eea.simparams import SimParams
-from eea.wiring import IN_JOINTPOS, IN_SCALED, IN_TOUCH
 
 
 class NumpyEngine:
@@ -109,7 +109,7 @@ class NumpyEngine:
 def write_fields(batch: Batch, robot: Robot, writes: Writes, values: np.ndarray) -> None:
     """Write each simulation's field values into a batch's per-simulation model fields.
 
-    The same rule as `eea.parameters.write_model` and the compiled engine's.
+    The same rule as `eea.robot.parameters.write_model` and the compiled engine's.
 
     Args:
         batch: the batch (one simulation per row of ``values``).

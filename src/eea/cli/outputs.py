@@ -1,0 +1,56 @@
+"""``eea export``, ``eea video``, ``eea config`` and ``eea model``: files to look at or load."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from eea.config import config_toml, load_config
+from eea.errors import EeaError
+from eea.robot.build import robot_for
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    """``eea export``: the estimated simulator of a pass as MJCF."""
+    from eea.outputs.export import export_pass
+    from eea.runs.store import atomic_write
+
+    target = Path(args.out)
+    if not target.parent.is_dir():
+        raise EeaError(f"--out {args.out!r}: directory {str(target.parent)!r} does not exist")
+    if target.is_dir():
+        raise EeaError(f"--out {args.out!r} is a directory; give a file name")
+    document, p = export_pass(Path(args.dir), args.pass_index)
+    atomic_write(target, document.encode())
+    print(f"pass {p}'s estimated simulator written to {target}", file=sys.stderr)
+    return 0
+
+
+def cmd_video(args: argparse.Namespace) -> int:
+    """``eea video``: render a pass's controller to MP4."""
+    from eea.outputs.video import make_video
+    from eea.runs.store import read_passes
+
+    out = Path(args.dir)
+    if not (out / "passes.csv").exists():
+        raise EeaError(f"{args.dir!r} is not a run directory (no passes.csv)")
+    p = args.pass_index or len(read_passes(out))
+    target = Path(args.out) if args.out else out / f"video_pass_{p:03d}.mp4"
+    if not target.parent.is_dir():
+        raise EeaError(f"--out {str(target)!r}: directory {str(target.parent)!r} does not exist")
+    frames = make_video(out, p, target, args.side_by_side)
+    print(f"{frames} frames written to {target}", file=sys.stderr)
+    return 0
+
+
+def cmd_config(args: argparse.Namespace) -> int:
+    """``eea config``: print the (default or given) configuration, resolved."""
+    sys.stdout.write(config_toml(load_config(args.config)))
+    return 0
+
+
+def cmd_model(args: argparse.Namespace) -> int:
+    """``eea model``: print the robot's MJCF."""
+    sys.stdout.write(robot_for(load_config(args.config)).mjcf)
+    return 0

@@ -1,0 +1,90 @@
+"""``eea replicate``, ``eea report`` and ``eea compare``: many runs, and what they show."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from eea.cli.common import engine_for
+from eea.errors import EeaError
+from eea.runs.targets import load_target
+
+
+def cmd_replicate(args: argparse.Namespace) -> int:
+    """``eea replicate``: N runs on W workers, baselines, then the report."""
+    from eea.outputs.report import write_report
+    from eea.rollout import default_threads
+    from eea.study.replicate import Status, replicate, resolve
+
+    runs, config = resolve(args.preset, args.config)
+    runs = args.runs if args.runs is not None else runs
+    workers = args.workers if args.workers is not None else default_threads()
+    if runs < 1 or workers < 1:
+        raise EeaError("--runs and --workers must be at least 1")
+    spec = load_target(args.target, config.estimation.max_lag)
+    live = sys.stderr.isatty() and not args.quiet
+    started = time.monotonic()
+
+    last: list[tuple[int, int]] = []
+
+    def status(s: Status) -> None:
+        if args.quiet or (not live and last and last[-1] == (s.done, s.passes_done)):
+            return  # off a terminal, a line only when something changed
+        last.append((s.done, s.passes_done))
+        eta = "?" if s.eta_s is None else f"{s.eta_s / 60:.1f} min"
+        line = (
+            f"runs done {s.done}/{s.runs}, running {s.running}, passes {s.passes_done}/"
+            f"{s.passes}, elapsed {(time.monotonic() - started) / 60:.1f} min, left ~{eta}"
+        )
+        print(
+            ("\r\033[K" + line) if live else line,
+            end="" if live else "\n",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    out = replicate(
+        args.out,
+        runs,
+        args.seed,
+        workers,
+        config,
+        spec,
+        args.preset,
+        status,
+        baselines=not args.no_baselines,
+        ray_address=args.ray,
+    )
+    report = write_report(out, engine=engine_for(config.run.engine, workers))
+    if not args.quiet:
+        print(("\n" if live else "") + f"report written to {report}", file=sys.stderr)
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """``eea report``: the report of a run or replication directory."""
+    from eea.outputs.report import write_report
+
+    path = Path(args.dir)
+    if not path.is_dir():
+        raise EeaError(f"{str(path)!r} is not a directory")
+    engine = None if args.no_sensitivity else engine_for("auto", 0)
+    report = write_report(path, engine=engine, video=not args.no_video)
+    print(f"report written to {report}", file=sys.stderr)
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    """``eea compare``: two replications side by side."""
+    from eea.outputs.compare import compare
+
+    for d in (args.a, args.b):
+        if not Path(d).is_dir():
+            raise EeaError(f"{d!r} is not a directory")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise EeaError(f"--out {args.out!r} exists and is not a directory")
+    print(f"comparison written to {compare(Path(args.a), Path(args.b), out)}", file=sys.stderr)
+    return 0

@@ -1,0 +1,70 @@
+"""Configuration files: read (paths made absolute), laid over others, and written.
+
+``eea config`` prints the complete default configuration (`config_toml`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from eea.config.schema import Config, from_dict, to_dict
+from eea.config.toml_io import dump_toml, read_toml
+from eea.errors import ConfigError
+
+
+def load_config(path: str | Path | None = None) -> Config:
+    """Read and validate a TOML configuration file (``None``: the defaults).
+
+    Raises:
+        ConfigError: if the file cannot be read or parsed, or is invalid.
+    """
+    if path is None:
+        return Config()
+    return from_dict(resolve_paths(read_toml(path, "config"), Path(path).parent))
+
+
+def resolve_paths(raw: dict[str, Any], base: Path) -> dict[str, Any]:
+    """``[robot] mjcf`` made absolute against the directory of the file it was read from.
+
+    A run's recorded configuration then names the same file wherever it is read.
+    """
+    robot = raw.get("robot")
+    if isinstance(robot, dict) and isinstance(robot.get("mjcf"), str) and robot["mjcf"]:
+        mjcf = Path(robot["mjcf"]).expanduser()
+        if not mjcf.is_absolute():
+            raw = {**raw, "robot": {**robot, "mjcf": str((base / mjcf).resolve())}}
+    return raw
+
+
+def overlay_file(raw: dict[str, dict[str, Any]], path: str | Path) -> dict[str, dict[str, Any]]:
+    """A configuration file's sections laid over raw sections (a copy; keys replaced).
+
+    Raises:
+        ConfigError: if the file cannot be read or a section is not a table.
+    """
+    merged = {k: dict(v) for k, v in raw.items()}
+    for section, values in resolve_paths(read_toml(path, "config"), Path(path).parent).items():
+        if not isinstance(values, dict):
+            raise ConfigError(f"config [{section}] must be a table, got {values!r}")
+        merged.setdefault(section, {}).update(values)
+    return merged
+
+
+_COMMENTS = {
+    "run": "passes, seed, physics threads (0: every core), optional early stops (0: off)",
+    "exploration": "controller search: GA population and generations, steps per trial, "
+    "robust ensemble (1: off)",
+    "estimation": "simulator search: GA, rolling-mean header and window, gene ranges",
+    "ga": "operators of both GAs; fractions, so that any population size works",
+    "robot": "the quadruped: sizes (m), masses (kg), servo gains, physics timestep (s); "
+    "or an MJCF file (mjcf) with its sensors, actuators, start, forward and scales",
+    "controller": "the network: recurrent hidden neurons (inputs and outputs: the robot's)",
+    "trial": "a target program (--target-cmd): seconds per trial, retries after a failure",
+    "baselines": "eea replicate's baselines: no estimation, evolution on the target, noise",
+}
+
+
+def config_toml(config: Config) -> str:
+    """The configuration as a complete TOML document (what ``eea config`` prints)."""
+    return dump_toml(to_dict(config), _COMMENTS)

@@ -1,0 +1,160 @@
+"""The sections of a configuration: frozen settings, every default from the paper (SPEC).
+
+Also the names each choice allows (optimizers, ensemble sources and aggregates, trial
+choices): the layers above implement them and import these names from here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from eea.robot.parameters import Parameter
+
+OPTIMIZERS = ("ga", "ga_carry", "cmaes", "alternating")
+"""``[estimation] optimizer``: the searches of `eea.cycle.estimation`."""
+SOURCES = ("noise", "estimation", "both")
+"""``[exploration] ensemble_source``: where ensemble members come from (`eea.cycle.ensemble`)."""
+AGGREGATES = ("mean", "mean_minus_std", "cvar")
+"""``[exploration] aggregate``: how K distances become one fitness (`eea.cycle.ensemble`)."""
+TRIAL_RULES = ("best", "disagreement", "best_informative")
+"""``[exploration] trial_choice``: which controller is tried (`eea.cycle.trial_choice`)."""
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """The ``[run]`` section.
+
+    Attributes:
+        passes: estimation-exploration cycles (each costs one target trial).
+        seed: the run's only seed.
+        threads: physics threads (0: every core). Results do not depend on it.
+        transfer_tolerance: stop early once |target - sim| <= tolerance * |sim| for the
+            pass's controller (0: never).
+        stall_passes: stop early once the estimation fitness has not improved for this
+            many passes (0: never).
+        engine: rollout engine: ``auto`` (compiled where available), ``c`` or ``numpy``.
+            Results agree to rounding (1e-9 over 50 steps), not bit for bit, because the
+            engines' tanh differ in the last bit.
+    """
+
+    passes: int = 20
+    seed: int = 0
+    threads: int = 0
+    transfer_tolerance: float = 0.0
+    stall_passes: int = 0
+    engine: str = "auto"
+
+
+@dataclass(frozen=True)
+class ExplorationSettings:
+    """The ``[exploration]`` section: the controller search.
+
+    Attributes:
+        population: genomes per generation.
+        generations: generations per pass (the initial population is the first).
+        steps: control steps of an evaluation (and of a target trial).
+        ensemble: K, simulators each controller is scored in (1: the paper; see
+            `eea.cycle.ensemble`).
+        ensemble_source: where the members come from: ``noise``, ``estimation``, ``both``.
+        ensemble_mass_sd: SD of the Gaussian noise on every body's mass (kg).
+        ensemble_lag_jitter: largest jitter of every lag (steps, uniform in -j..j).
+        aggregate: how K distances become one fitness: ``mean``, ``mean_minus_std``,
+            ``cvar``.
+        aggregate_weight: w in mean - w * SD.
+        cvar_fraction: share of the worst members that ``cvar`` averages.
+        trial_choice: which controller of the final population is tried on the target:
+            ``best`` (the paper), ``disagreement`` or ``best_informative``
+            (`eea.cycle.trial_choice`).
+        disagreement_models: K, the best distinct estimation models whose predictions of
+            the first ``header`` steps are compared.
+    """
+
+    population: int = 100
+    generations: int = 30
+    steps: int = 1000
+    ensemble: int = 1
+    ensemble_source: str = "noise"
+    ensemble_mass_sd: float = 0.0
+    ensemble_lag_jitter: int = 0
+    aggregate: str = "mean"
+    aggregate_weight: float = 1.0
+    cvar_fraction: float = 0.5
+    trial_choice: str = "best"
+    disagreement_models: int = 5
+
+
+@dataclass(frozen=True)
+class EstimationSettings:
+    """The ``[estimation]`` section: the simulator search.
+
+    Attributes:
+        population: genomes per generation.
+        generations: generations per pass.
+        header: initial steps of each series compared by the rolling mean metric.
+        window: width of the rolling window (odd).
+        max_mass_increase: largest mass increase a gene encodes (kg).
+        max_lag: largest sensor lag a gene encodes (steps).
+        optimizer: the search: ``ga`` (the paper), ``ga_carry`` (the paper's GA from the
+            previous pass's whole final population), ``cmaes`` (CMA-ES from the previous
+            estimate) or ``alternating`` (sweeps of every lag between CMA-ES runs on the
+            continuous parameters, `eea.search.alternating`); the same evaluation budget each
+            (SPEC §7).
+        uncertainty_tolerance: how far below the best fitness a parameter value still
+            counts as consistent with the recordings, for each parameter's spread
+            (`eea.cycle.uncertainty`).
+        parameters: the unknowns (``[[estimation.parameters]]``, `eea.robot.parameters`), in
+            gene order; empty: every mass body's mass increase in [0, max_mass_increase]
+            and every sensor's lag in [0, max_lag] (the paper's 17 for the quadruped).
+    """
+
+    population: int = 100
+    generations: int = 30
+    header: int = 20
+    window: int = 5
+    max_mass_increase: float = 3.0
+    max_lag: int = 20
+    optimizer: str = "ga"
+    uncertainty_tolerance: float = 1e-4
+    parameters: tuple[Parameter, ...] = ()
+
+
+@dataclass(frozen=True)
+class ControllerSettings:
+    """The ``[controller]`` section: the network's size.
+
+    Its inputs and outputs come from the robot's sensors and actuators.
+
+    Attributes:
+        hidden: recurrent hidden neurons (the paper: 3).
+    """
+
+    hidden: int = 3
+
+
+@dataclass(frozen=True)
+class TrialSettings:
+    """The ``[trial]`` section: how a target program (``--target-cmd``) is run.
+
+    Attributes:
+        timeout_s: seconds one target trial may take.
+        retries: further attempts after a failed trial (0: the run stops at the first).
+    """
+
+    timeout_s: float = 600.0
+    retries: int = 0
+
+
+@dataclass(frozen=True)
+class BaselineSettings:
+    """The ``[baselines]`` section (used by ``eea replicate``).
+
+    Attributes:
+        no_estimation_trials: controllers evolved in the default simulator and transferred.
+        target_generations: generation budget of evolution on the target (population as in
+            exploration; the initial population is the first generation).
+        noise_simulators: K, the prior simulators each noise-injection evaluation averages.
+    """
+
+    no_estimation_trials: int = 5
+    target_generations: int = 90
+    noise_simulators: int = 4

@@ -1,0 +1,296 @@
+"""The estimation-exploration algorithm (SPEC §8): the cycle of the two searches.
+
+No I/O here: the cycle yields one `PassRecord` per pass and reports progress through an
+optional callback; the caller decides what to store and show. The searches live in
+`eea.cycle.exploration` and `eea.cycle.estimation` (re-exported here), what they share
+in `eea.search.base`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from eea.config import Config
+from eea.cycle.ensemble import ensemble_spec, member_source
+from eea.cycle.estimation import (
+    TOP_ESTIMATES,
+    distinct_best,
+    estimate,
+    estimate_spreads,
+    estimation_fitness,
+    top_estimates,
+)
+from eea.cycle.exploration import Members, choose_trial, ensemble_members, explore, predict
+from eea.cycle.metrics import forward_distance
+from eea.cycle.problem import Problem
+from eea.cycle.trial import Recording, Target
+from eea.robot.simparams import SimParams
+from eea.rollout import Engine, RolloutResult
+from eea.search.base import ENSEMBLE, ESTIMATION, EXPLORATION, PREDICTION, SearchResult, pass_rng
+
+__all__ = [
+    "ENSEMBLE",
+    "ESTIMATION",
+    "EXPLORATION",
+    "PREDICTION",
+    "TOP_ESTIMATES",
+    "CycleState",
+    "Members",
+    "PassRecord",
+    "Problem",
+    "Progress",
+    "SearchResult",
+    "choose_trial",
+    "distinct_best",
+    "ensemble_members",
+    "ensemble_spec",
+    "estimate",
+    "estimate_spreads",
+    "estimation_fitness",
+    "explore",
+    "pass_rng",
+    "predict",
+    "run_cycle",
+    "top_estimates",
+]
+
+
+@dataclass(frozen=True)
+class Progress:
+    """One generation done (for progress displays).
+
+    Attributes:
+        pass_index: the pass, from 1.
+        phase: ``"exploration"`` or ``"estimation"``.
+        generation: the generation just evaluated, from 1.
+        generations: generations in the phase.
+        best_fitness: the best fitness so far in the phase.
+    """
+
+    pass_index: int
+    phase: str
+    generation: int
+    generations: int
+    best_fitness: float
+
+
+ProgressFn = Callable[[Progress], None]
+
+
+@dataclass(frozen=True)
+class PassRecord:
+    """Everything one pass produced (SPEC §8).
+
+    Attributes:
+        index: the pass, from 1.
+        controller: (weights,) C_i, the controller tried on the target (the exploration's best
+            unless ``[exploration] trial_choice`` says otherwise).
+        exploration: that search's outcome (fitness: simulated distance in the GA).
+        simulator: the simulator the exploration used (batch 1).
+        sim: the rollout of C_i in that simulator (its "simulated twin").
+        recording: the target trial of C_i.
+        estimation: this pass's estimation outcome (genome: the new best estimate).
+        parameters: (p,) the decoded estimate, one value per estimated parameter.
+        names: (p,) their passes.csv columns.
+        integer: (p,) True for the whole-numbered ones (lags).
+        target_trials: target trials spent so far.
+        predicted_distance: the exploration ensemble's mean distance of C_i over a fresh
+            draw of K members (m); the simulated distance when K = 1.
+        predicted_sd: their SD (m); 0 when K = 1.
+        top_estimates: (m, p) the estimation's best distinct genomes, best first.
+        trial_rank: the rank of C_i in the exploration's final population (0: the best;
+            other trial choices may try another, `eea.cycle.trial_choice`).
+        spreads: (p,) each parameter's spread around the estimate (kg, steps), from a
+            profile of the estimation fitness (`eea.cycle.uncertainty`).
+        spread_evaluations: candidates that profile evaluated.
+    """
+
+    index: int
+    controller: np.ndarray
+    exploration: SearchResult
+    simulator: SimParams
+    sim: RolloutResult
+    recording: Recording
+    estimation: SearchResult
+    parameters: np.ndarray
+    names: tuple[str, ...]
+    integer: np.ndarray
+    target_trials: int
+    predicted_distance: float
+    predicted_sd: float
+    top_estimates: np.ndarray
+    trial_rank: int = 0
+    spreads: np.ndarray | None = None
+    spread_evaluations: int = 0
+
+    @property
+    def increases(self) -> np.ndarray:
+        """The estimate's mass increases (kg), in column order."""
+        return self.parameters[[n.startswith("mass_increase_") for n in self.names]]
+
+    @property
+    def lags(self) -> np.ndarray:
+        """The estimate's lags (steps), in column order."""
+        return self.parameters[self.integer].astype(np.int64)
+
+    @property
+    def sim_distance(self) -> float:
+        """Forward distance of C_i in the simulator it was evolved in (m)."""
+        return float(forward_distance(self.sim.com[0], self.forward))
+
+    @property
+    def target_distance(self) -> float:
+        """Forward distance of C_i on the target (m)."""
+        return self.recording.distance
+
+    @property
+    def forward(self) -> tuple[int, float]:
+        """The forward axis and sign the distances are measured along."""
+        return self.recording.forward
+
+
+@dataclass(frozen=True)
+class CycleState:
+    """Where the cycle stands between two passes: everything it needs to go on.
+
+    The random generators need no state of their own: pass p's are derived from the seed
+    and p (`pass_rng`), so a cycle resumed at pass p draws exactly what it would have.
+
+    Attributes:
+        passes_done: passes finished.
+        recordings: the target trials of those passes, in order.
+        best_estimate: (p,) the last pass's best estimation genome, or None before pass 1.
+        top_estimates: (m, p) the last estimation's best distinct genomes (the first is
+            ``best_estimate``), or None before pass 1.
+        estimation_population: (pop, p) the last estimation's final population, best
+            first (``ga_carry`` starts from it), or None before pass 1.
+        best_fitness: the best estimation fitness so far (for the stall criterion).
+        stalled: passes since the estimation fitness last improved.
+        finished: whether an early-stop criterion ended the cycle.
+    """
+
+    passes_done: int = 0
+    recordings: tuple[Recording, ...] = ()
+    best_estimate: np.ndarray | None = None
+    top_estimates: np.ndarray | None = None
+    estimation_population: np.ndarray | None = None
+    best_fitness: float = -np.inf
+    stalled: int = 0
+    finished: bool = False
+
+
+def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleState:
+    fitness = record.estimation.fitness
+    stalled = state.stalled + 1 if fitness <= state.best_fitness else 0
+    tol = config.run.transfer_tolerance
+    gap = abs(record.target_distance - record.sim_distance)
+    transferred = tol > 0 and gap <= tol * abs(record.sim_distance)
+    stall = config.run.stall_passes
+    return CycleState(
+        passes_done=record.index,
+        recordings=(*state.recordings, record.recording),
+        best_estimate=record.estimation.genome,
+        top_estimates=record.top_estimates,
+        estimation_population=record.estimation.population,
+        best_fitness=max(state.best_fitness, fitness),
+        stalled=stalled,
+        finished=transferred or (stall > 0 and stalled >= stall),
+    )
+
+
+def run_cycle(
+    problem: Problem,
+    engine: Engine,
+    target: Target,
+    progress: ProgressFn | None = None,
+    start: CycleState | None = None,
+) -> Iterator[tuple[PassRecord, CycleState]]:
+    """The estimation-exploration cycle: one (record, state after it) per pass, as each ends.
+
+    Pass i explores in the current simulator (pass 1: the default), tries the best
+    controller once on the target, then estimates a new simulator from every recording
+    so far. Stops after ``passes`` passes, or earlier where an early stop is configured.
+
+    Args:
+        problem: the configuration resolved on its robot (`Problem.build`).
+        engine: the rollout engine.
+        target: the target; one trial per pass.
+        progress: called after every generation of either phase.
+        start: the state to continue from (a resumed run); None starts afresh.
+    """
+    config, robot, space, spec = problem.config, problem.robot, problem.space, problem.ensemble
+    seed = config.run.seed
+    state = start or CycleState()
+
+    def reporter(p: int, phase: str, generations: int) -> Callable[[int, float], None]:
+        def report(generation: int, best: float) -> None:
+            if progress is not None:
+                progress(Progress(p, phase, generation, generations, best))
+
+        return report
+
+    for p in range(state.passes_done + 1, config.run.passes + 1):
+        if state.finished:
+            return
+        if state.best_estimate is None:
+            simulator = SimParams.default(robot, fields=space.fields)
+        else:
+            simulator = space.simulators(state.best_estimate)
+        candidates = None
+        if state.top_estimates is not None:
+            candidates = space.simulators(state.top_estimates)
+
+        explored = explore(
+            problem,
+            engine,
+            simulator,
+            pass_rng(seed, p, EXPLORATION),
+            reporter(p, "exploration", config.exploration.generations),
+            ensemble_members(spec, simulator, candidates, pass_rng(seed, p, ENSEMBLE)),
+        )
+        rank = choose_trial(problem, engine, explored, candidates)
+        controller = explored.population[rank]
+        twin = engine.rollout(robot, simulator, controller[None], config.exploration.steps)
+        if spec.size == 1:
+            predicted = float(forward_distance(twin.com[0], robot.forward)), 0.0
+        else:
+            draw = member_source(spec, simulator, candidates, pass_rng(seed, p, PREDICTION))
+            predicted = predict(problem, engine, controller, draw)
+        recording = target.trial(controller, config.exploration.steps)
+        estimated = estimate(
+            problem,
+            engine,
+            [*state.recordings, recording],
+            pass_rng(seed, p, ESTIMATION),
+            state.best_estimate,
+            reporter(p, "estimation", config.estimation.generations),
+            state.estimation_population,
+        )
+        decoded = space.decode(estimated.genome)[0]
+        spreads, spread_evaluations = estimate_spreads(
+            problem, engine, [*state.recordings, recording], estimated.genome
+        )
+        record = PassRecord(
+            index=p,
+            controller=controller,
+            exploration=explored,
+            simulator=simulator,
+            sim=twin,
+            recording=recording,
+            estimation=estimated,
+            parameters=decoded,
+            names=space.names,
+            integer=space.is_lag,
+            target_trials=target.trials,
+            predicted_distance=predicted[0],
+            predicted_sd=predicted[1],
+            top_estimates=top_estimates(problem, estimated),
+            trial_rank=rank,
+            spreads=spreads,
+            spread_evaluations=spread_evaluations,
+        )
+        state = _next_state(config, state, record)
+        yield record, state

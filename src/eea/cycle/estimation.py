@@ -1,0 +1,161 @@
+"""Estimation (SPEC §7): simulator changes that reproduce every recording.
+
+Searched by the paper's GA, the GA carrying its population, CMA-ES, or sweeps of the lags
+alternating with CMA-ES on the rest; with the best
+distinct estimates and each parameter's spread.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from eea.cycle.metrics import rolling_mean_fitness
+from eea.cycle.problem import Problem
+from eea.cycle.trial import Recording
+from eea.cycle.uncertainty import parameter_spreads
+from eea.rollout import Engine
+from eea.search.alternating import alternating_search
+from eea.search.base import Evaluate, SearchResult, run_search
+from eea.search.cmaes_search import cmaes_budget, cmaes_search
+from eea.search.ga import GeneticAlgorithm, evaluations_per_pass
+
+TOP_ESTIMATES = 10
+"""Best distinct estimation genomes kept after each pass (at least K of an ensemble)."""
+
+
+def distinct_best(keys: np.ndarray, m: int) -> np.ndarray:
+    """Indices of the first ``m`` rows whose keys differ from every earlier kept row.
+
+    Args:
+        keys: (n, q) one key per genome, best genome first.
+        m: how many to keep at most.
+
+    Returns:
+        (<= m,) indices in rank order.
+    """
+    kept: list[int] = []
+    seen: set[bytes] = set()
+    for i, row in enumerate(np.ascontiguousarray(keys)):
+        key = row.tobytes()
+        if key not in seen:
+            seen.add(key)
+            kept.append(i)
+            if len(kept) == m:
+                break
+    return np.array(kept, dtype=np.intp)
+
+
+def top_estimates(problem: Problem, result: SearchResult) -> np.ndarray:
+    """The best distinct genomes of an estimation's final population, best first.
+
+    Two genomes count as distinct where their decoded simulators differ (any parameter
+    to 1e-3 of its unit, or any lag).
+
+    Returns:
+        (m, p) genomes, m <= max(TOP_ESTIMATES, ensemble).
+    """
+    space = problem.space
+    values = space.decode(result.population)
+    keys = np.where(space.is_lag, values, np.rint(values * 1000)).astype(np.int64)
+    m = max(TOP_ESTIMATES, problem.config.exploration.ensemble)
+    return result.population[distinct_best(keys, m)]
+
+
+def estimation_fitness(problem: Problem, engine: Engine, recordings: list[Recording]) -> Evaluate:
+    """The estimation's fitness: (k, p) genomes -> ((k,) fitness, (k,) unstable).
+
+    Each candidate runs every tried controller for ``header`` steps in one batched call,
+    and its delivered sensors are scored against the recordings by the rolling mean
+    metric (SPEC §7).
+    """
+    est, space, robot = problem.config.estimation, problem.space, problem.robot
+    controllers = np.stack([r.controller for r in recordings])  # (c, weights)
+    actual = np.stack([r.sensors[: est.header] for r in recordings])  # (c, h, inputs)
+    c = len(recordings)
+
+    def evaluate(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        k = len(genomes)
+        params = space.simulators(genomes).repeat(c)  # candidate-major: (k * c)
+        result = engine.rollout(robot, params, np.tile(controllers, (k, 1)), est.header)
+        observed = result.sensors.reshape(k, c, est.header, -1)
+        fitness = rolling_mean_fitness(actual, observed, est.header, est.window)
+        return fitness, result.unstable.reshape(k, c).any(axis=1)
+
+    return evaluate
+
+
+def estimate_spreads(
+    problem: Problem, engine: Engine, recordings: list[Recording], genome: np.ndarray
+) -> tuple[np.ndarray, int]:
+    """Each parameter's spread around an estimate (`eea.cycle.uncertainty`): (p,), evaluations."""
+    return parameter_spreads(
+        estimation_fitness(problem, engine, recordings),
+        genome,
+        problem.space,
+        problem.config.estimation.uncertainty_tolerance,
+    )
+
+
+def estimate(
+    problem: Problem,
+    engine: Engine,
+    recordings: list[Recording],
+    rng: np.random.Generator,
+    seed_genome: np.ndarray | None = None,
+    report: Callable[[int, float], None] = lambda g, f: None,
+    carried: np.ndarray | None = None,
+) -> SearchResult:
+    """Search simulator modifications that reproduce every recording (SPEC §7).
+
+    Each candidate runs every tried controller for only ``header`` steps: nothing later
+    enters the rolling mean metric. ``[estimation] optimizer`` picks the search, each with
+    the same evaluation budget: ``ga`` (the paper: random genomes plus one copy of the
+    previous best), ``ga_carry`` (the paper's GA starting from the previous pass's whole
+    final population), ``cmaes`` (`eea.search.cmaes_search`, from the previous best) or
+    ``alternating`` (`eea.search.alternating`: sweeps of the lags between CMA-ES runs on the
+    continuous parameters, from the previous best).
+
+    Args:
+        problem: the configuration resolved on its robot.
+        engine: the rollout engine.
+        recordings: the target trials so far (c of them).
+        rng: the phase's generator.
+        seed_genome: (p,) the previous pass's best, placed once in the initial population.
+        report: called with (generation, best fitness) after each generation.
+        carried: (pop, p) the previous pass's final population (``ga_carry``), or None.
+
+    Returns:
+        The best estimation genome (p,) and its rolling mean fitness.
+    """
+    config, space = problem.config, problem.space
+    est = config.estimation
+    c = len(recordings)
+    evaluate = estimation_fitness(problem, engine, recordings)
+    if est.optimizer in ("ga", "ga_carry"):
+        seeds = carried if est.optimizer == "ga_carry" and carried is not None else seed_genome
+        ga = GeneticAlgorithm(
+            config.ga, space.n_genes, est.population, est.generations, rng, seeds=seeds
+        )
+        return run_search(ga, evaluate, c, report)
+    if est.optimizer == "cmaes":
+        lam, generations = cmaes_budget(config.ga, est.population, est.generations)
+        found = cmaes_search(
+            evaluate, space, lam, generations, est.population, rng, seed_genome, report
+        )
+    else:
+        budget = evaluations_per_pass(est.population, est.generations, config.ga)
+        found = alternating_search(
+            evaluate, space, budget, est.population, rng, seed_genome, report
+        )
+    genomes, fitness, evaluations, unstable = found
+    return SearchResult(
+        genomes[0].copy(),
+        float(fitness[0]),
+        evaluations,
+        evaluations * c,
+        unstable,
+        genomes,
+        fitness,
+    )

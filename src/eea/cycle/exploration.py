@@ -1,0 +1,126 @@
+"""Exploration (SPEC §5, §12): a controller that walks far in a simulator or an ensemble.
+
+Also its predicted distance, and which controller of the final population is tried.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from eea.cycle.ensemble import EnsembleSpec, aggregate, member_source
+from eea.cycle.metrics import forward_distance
+from eea.cycle.problem import Problem
+from eea.cycle.trial_choice import disagreement, pick
+from eea.robot.simparams import SimParams
+from eea.rollout import Engine
+from eea.search.base import SearchResult, run_search
+from eea.search.ga import GeneticAlgorithm
+
+Members = Callable[[], SimParams]
+"""Gives the K simulators of an ensemble for the next generation (`eea.cycle.ensemble`)."""
+
+
+def explore(
+    problem: Problem,
+    engine: Engine,
+    simulator: SimParams,
+    rng: np.random.Generator,
+    report: Callable[[int, float], None] = lambda g, f: None,
+    members: Members | None = None,
+) -> SearchResult:
+    """Evolve a controller that walks far in one simulator or an ensemble (SPEC §5).
+
+    With an ensemble, each generation's genomes are run in all K members in one batched
+    engine call (genome-major: genome i's K rollouts are contiguous) and the K distances
+    are aggregated as ``[exploration] aggregate`` says; a genome whose rollout went
+    unstable in any member gets the worst fitness.
+
+    Args:
+        problem: the configuration resolved on its robot.
+        engine: the rollout engine.
+        simulator: the simulator to explore in, batch 1 (used where ``members`` is None).
+        rng: the phase's generator.
+        report: called with (generation, best fitness) after each generation.
+        members: gives the ensemble for each generation; None: ``simulator`` alone.
+
+    Returns:
+        The best controller genome (weights,) and its fitness (m): its forward distance in the
+        simulator, or its aggregate over the ensemble.
+    """
+    config, robot = problem.config, problem.robot
+    exp = config.exploration
+    ga = GeneticAlgorithm(config.ga, robot.shape.weights, exp.population, exp.generations, rng)
+    draw = members if members is not None else (lambda: simulator)
+    k = exp.ensemble if members is not None else 1
+
+    def evaluate(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        sims = draw()
+        n = len(genomes)
+        result = engine.rollout(robot, sims.tile(n), np.repeat(genomes, k, axis=0), exp.steps)
+        if k == 1:
+            return forward_distance(result.com, robot.forward), result.unstable
+        distance = forward_distance(result.com, robot.forward).reshape(n, k)
+        score = aggregate(distance, exp.aggregate, exp.aggregate_weight, exp.cvar_fraction)
+        return score, result.unstable.reshape(n, k).any(axis=1)
+
+    return run_search(ga, evaluate, k, report)
+
+
+def predict(
+    problem: Problem, engine: Engine, controller: np.ndarray, members: Members
+) -> tuple[float, float]:
+    """The ensemble's prediction of a controller's distance: mean and SD (ddof 0), m.
+
+    Args:
+        problem: the configuration resolved on its robot.
+        engine: the rollout engine.
+        controller: (weights,) the controller.
+        members: gives the K simulators to predict with: a fresh draw from its own
+            generator for a noisy ensemble, not the draws the controller was selected on
+            (a noiseless ``estimation`` ensemble has only its fixed members).
+    """
+    sims, robot, steps = members(), problem.robot, problem.config.exploration.steps
+    result = engine.rollout(robot, sims, np.repeat(controller[None], len(sims), axis=0), steps)
+    d = forward_distance(result.com, robot.forward)
+    return float(d.mean()), float(d.std())
+
+
+def choose_trial(
+    problem: Problem,
+    engine: Engine,
+    explored: SearchResult,
+    candidates: SimParams | None,
+) -> int:
+    """The rank, in the exploration's final population, of the controller to try.
+
+    Args:
+        problem: the configuration (``[exploration] trial_choice``) on its robot.
+        engine: the engine.
+        explored: the exploration's outcome (population best first).
+        candidates: the last estimation's best distinct simulators, or None in pass 1.
+
+    Returns:
+        0 for the best (always with ``best``, and before the first estimation).
+    """
+    config, robot = problem.config, problem.robot
+    exp = config.exploration
+    if exp.trial_choice == "best" or candidates is None:
+        return 0
+    models = candidates.take(slice(0, exp.disagreement_models))
+    n, k, h = len(explored.population), len(models), config.estimation.header
+    result = engine.rollout(robot, models.tile(n), np.repeat(explored.population, k, 0), h)
+    series = result.sensors.reshape(n, k, h, -1)
+    spread = np.where(result.unstable.reshape(n, k).any(axis=1), -np.inf, disagreement(series))
+    return pick(exp.trial_choice, explored.population_fitness, spread)
+
+
+def ensemble_members(
+    spec: EnsembleSpec,
+    simulator: SimParams,
+    candidates: SimParams | None,
+    rng: np.random.Generator,
+) -> Members | None:
+    """The ensemble's member source, or None for the paper's single simulator."""
+    return None if spec.size == 1 else member_source(spec, simulator, candidates, rng)

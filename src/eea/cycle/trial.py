@@ -1,0 +1,50 @@
+"""What a target trial is: the `Target` protocol and the `Recording` a trial returns.
+
+The cycle only ever calls `Target.trial` and reads the `Recording` it returns; simulated
+targets, target files and target programs live in `eea.runs`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from eea.cycle.metrics import FORWARD_X, forward_distance
+
+
+@dataclass(frozen=True)
+class Recording:
+    """One target trial.
+
+    Attributes:
+        controller: (weights,) the controller genome that was run.
+        sensors: (steps, 8) delivered sensor series (T1-T4, A1-A4).
+        com: (steps + 1, 3) centre-of-mass path, or None where the target cannot
+            measure it.
+        forward: (axis, sign) of the forward direction its distance is measured along.
+    """
+
+    controller: np.ndarray
+    sensors: np.ndarray
+    com: np.ndarray | None
+    forward: tuple[int, float] = FORWARD_X
+
+    @property
+    def distance(self) -> float:
+        """Forward distance travelled (m), NaN without a centre-of-mass path."""
+        if self.com is None:
+            return math.nan
+        return float(forward_distance(self.com, self.forward))
+
+
+class Target(Protocol):
+    """Something controllers can be tried on; every call of `trial` is one target trial."""
+
+    trials: int
+
+    def trial(self, controller: np.ndarray, steps: int) -> Recording:
+        """Run ``controller`` (weights,) for ``steps`` control steps and record it."""
+        ...

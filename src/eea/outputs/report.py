@@ -1,0 +1,290 @@
+"""``eea report DIR``: figures 4-6, the claims table and the baselines, as Markdown + PNG.
+
+DIR is a replication (``run_NNN/`` directories) or a single run directory.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from eea.outputs import plots
+from eea.outputs.claims import claims
+from eea.outputs.markdown import p_value as _p
+from eea.outputs.markdown import pm as _pm
+from eea.outputs.markdown import ratio as _ratio
+from eea.outputs.markdown import table as _table
+from eea.rollout import Engine
+from eea.runs.store import load_pass
+from eea.study.replication import BASELINE_NAMES, Replication, load_replication
+from eea.study.sensitivity import perturbation_names, run_sensitivity
+from eea.study.stats import lag_recovery, mass_error, mean_sd, welch_per_pass
+
+__all__ = ["Replication", "claims", "load_replication", "write_report"]
+
+SENSITIVITY_SAMPLES = 8
+SENSITIVITY_COLUMN = "mass_1e-03"
+"""The perturbation the per-pass table shows."""
+
+
+def _parameter_rows(rep: Replication) -> list[list[str]]:
+    """One row per estimated parameter: its range, final estimate, truth and error."""
+    assert rep.values is not None and rep.ranges is not None
+    rows = []
+    for k, name in enumerate(rep.names):
+        final = rep.values[:, -1, k]
+        low, high = rep.ranges[k]
+        truth = None if rep.true_values is None else float(rep.true_values[k])
+        rows.append(
+            [
+                f"`{name}`",
+                f"[{low:g}, {high:g}]",
+                f"{final.mean():.3f} ± {final.std():.3f}",
+                "n/a" if truth is None else f"{truth:g}",
+                "n/a" if truth is None else f"{np.abs(final - truth).mean():.3f}",
+            ]
+        )
+    return rows
+
+
+def _labels(columns: tuple[str, ...]) -> list[str]:
+    return [c.removeprefix("mass_increase_") for c in columns]
+
+
+def sensitivity_arrays(
+    rep: Replication, engine: Engine, samples: int = SENSITIVITY_SAMPLES
+) -> dict[str, np.ndarray]:
+    """Relative distance spread of every run's C_i per perturbation (cached per run).
+
+    Returns:
+        perturbation name -> (runs, passes) SD / |distance| (`eea.study.sensitivity`).
+    """
+    passes = rep.sim.shape[1]
+    names = perturbation_names()
+    out = {n: np.zeros((len(rep.dirs), passes)) for n in names}
+    for r, d in enumerate(rep.dirs):
+        spreads = run_sensitivity(d, engine, samples, 0, list(range(1, passes + 1)), cache=True)
+        for p, rows in spreads.items():
+            for x in rows:
+                out[x.name][r, p - 1] = x.relative
+    return out
+
+
+def _inside(rep: Replication) -> np.ndarray:
+    """(passes,) share of runs whose target distance lies within the prediction +-2 SD."""
+    return (np.abs(rep.target - rep.predicted) <= 2 * rep.predicted_sd).mean(axis=0)
+
+
+def _videos(rep: Replication, path: Path) -> list[str]:
+    """Render (once) and link the first run's first and last pass as MP4 (`eea.outputs.video`)."""
+    from eea.errors import EeaError
+    from eea.outputs.video import make_video
+
+    run = rep.dirs[0]
+    passes = rep.sim.shape[1]
+    side = (run / "truth.toml").exists()
+    lines = ["## Videos", ""]
+    (path / "videos").mkdir(exist_ok=True)
+    for p in sorted({1, passes}):
+        file = path / "videos" / f"{run.name}_pass_{p:03d}.mp4"
+        if not file.exists():
+            try:
+                make_video(run, p, file, side)
+            except EeaError as err:
+                return ["## Videos", "", f"Not rendered: {err}.", ""]
+        what = "simulator (left) and target (right)" if side else "simulator"
+        lines.append(f"- [`{run.name}`, C_{p}: {what}](videos/{file.name})")
+    return [*lines, ""]
+
+
+def write_report(
+    path: Path, title: str = "eea report", engine: Engine | None = None, video: bool = False
+) -> Path:
+    """Write ``path/report.md`` and its figures; return the report's path.
+
+    Args:
+        path: a replication or a run directory.
+        title: the report's title (a replication's is made from replication.json).
+        engine: measures the sensitivity of every C_i (`eea.study.sensitivity`, cached in each
+            run's sensitivity.json); None leaves the sensitivity out.
+        video: render (unless already there) and link videos of the first run's first and
+            last pass in ``path/videos/``.
+    """
+    rep = load_replication(path)
+    meta = path / "replication.json"
+    if title == "eea report" and meta.exists():
+        info = json.loads(meta.read_text())
+        title = (
+            f"eea replication: preset {info.get('preset')}, {info.get('runs')} runs, "
+            f"seed {info.get('seed')}"
+        )
+    runs, passes = rep.sim.shape
+    assert rep.values is not None and rep.ranges is not None
+    plots.figure4(
+        rep.values, rep.names, rep.true_values, rep.ranges, path / "figure4.png", rep.all_spreads
+    )
+    first_pass, last_pass = load_pass(rep.dirs[0], 1), load_pass(rep.dirs[0], passes)
+    plots.figure5(first_pass, last_pass, (1, passes), path / "figure5.png")
+    plots.figure6(rep.sim, rep.target, path / "figure6.png")
+    p = welch_per_pass(rep.sim, rep.target)
+    if rep.true_lags is not None and rep.true_increases is not None:
+        recovered = lag_recovery(rep.lags, rep.true_lags)
+        errors = mass_error(rep.increases, rep.true_increases)
+    else:
+        recovered = np.full(passes, np.nan)
+        errors = np.full((passes, len(rep.mass_names)), np.nan)
+    sim_m, sim_sd = mean_sd(rep.sim)
+    tgt_m, tgt_sd = mean_sd(rep.target)
+    pred_m, _ = mean_sd(rep.predicted)
+    ensemble = bool((rep.predicted_sd > 0).any())
+    inside = _inside(rep)
+    sens = None if engine is None else sensitivity_arrays(rep, engine)
+    if sens is not None:
+        plots.sensitivity_figure(sens, path / "sensitivity.png")
+    per_pass = [
+        [
+            str(i + 1),
+            str(int(rep.trials[0, i])),
+            f"{sim_m[i]:.2f} ± {sim_sd[i]:.2f}",
+            f"{tgt_m[i]:.2f} ± {tgt_sd[i]:.2f}",
+            _ratio(tgt_m[i], sim_m[i]),
+            _p(p[i]),
+            f"{pred_m[i]:.2f}",
+            _ratio(tgt_m[i], pred_m[i]),
+            f"{inside[i]:.0%}" if ensemble else "n/a",
+            "n/a" if sens is None else f"{sens[SENSITIVITY_COLUMN][:, i].mean():.1%}",
+            "n/a" if math.isnan(recovered[i]) else f"{recovered[i]:.0%}",
+            f"{errors[i].mean():.2f}" if errors.shape[1] else "n/a",
+            " ".join(f"{e:.2f}" for e in errors[i]) or "n/a",
+        ]
+        for i in range(passes)
+    ]
+    parts = [
+        f"# {title}",
+        "",
+        f"{runs} runs x {passes} passes, from `{path}`. Distances in metres (mean ± 1 SD over "
+        "runs); Welch's t-test between simulated and target distances of the same controllers. "
+        "Predicted: the exploration ensemble's mean distance of C_i over a fresh draw of its "
+        "members (the simulated distance without an ensemble).",
+        "",
+        "## Claims of the paper",
+        "",
+        _table(["claim", "holds if", "measured", "holds"], [list(c) for c in claims(rep)]),
+        "",
+        "## Per pass",
+        "",
+        _table(
+            [
+                "pass",
+                "target trials",
+                "sim distance",
+                "target distance",
+                "target / sim",
+                "Welch p",
+                "predicted",
+                "target / predicted",
+                "target inside predicted ± 2 SD",
+                f"distance SD at {SENSITIVITY_COLUMN}",
+                "lags within 1 step",
+                "mean mass error (kg)",
+                f"mass error per body ({', '.join(_labels(rep.mass_names))}) (kg)",
+            ],
+            per_pass,
+        ),
+        "",
+        "## Estimated parameters after the last pass",
+        "",
+        _table(
+            ["parameter", "range", "estimate (mean ± SD over runs)", "truth", "mean error"],
+            _parameter_rows(rep),
+        ),
+        "",
+        "## Figures",
+        "",
+        "![Figure 4](figure4.png)",
+        "",
+        f"Figure 4: each run's best estimate of the {len(rep.names)} estimated parameters"
+        " after each pass;"
+        " the truth dashed, circled"
+        + (
+            "; bands: each estimate +- its spread (the values the recordings cannot tell"
+            " from it, `eea.cycle.uncertainty`)."
+            if rep.spreads is not None
+            else " (these runs predate the recorded spreads: no bands)."
+        ),
+        "",
+        f"![Figure 5](figure5.png)\n\nFigure 5: run `{rep.dirs[0].name}`, centre of mass"
+        f" (forward against height) of C_1 and C_{passes} in simulation (thin) and on the"
+        " target (thick).",
+        "",
+        "![Figure 6](figure6.png)\n\nFigure 6: per pass, mean distance of C_i in simulation"
+        " (light) and on the target (dark), error bars 2 SD.",
+        "",
+    ]
+    if sens is not None:
+        parts += [
+            "![Sensitivity](sensitivity.png)\n\nSensitivity: per pass, the SD of C_i's"
+            f" distance over {SENSITIVITY_SAMPLES} copies of its simulator with every mass"
+            " moved by +-delta kg (or every lag by -1, 0 or +1 step), as a share of its"
+            " distance, mean over runs (`eea sensitivity`).",
+            "",
+        ]
+    if any(rep.baselines):
+        parts += _baselines_section(rep, path)
+    if video:
+        parts += _videos(rep, path)
+    out = path / "report.md"
+    out.write_text("\n".join(parts))
+    return out
+
+
+def _baselines_section(rep: Replication, path: Path) -> list[str]:
+    have = [b for b in rep.baselines if b]
+    rows = [
+        [
+            "EEA (final pass)",
+            f"{rep.trials[0, -1]:.0f}",
+            _pm(rep.target[:, -1]),
+            f"best pass per run: {np.max(rep.target, axis=1).mean():.2f}",
+        ]
+    ]
+    points: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    for name in BASELINE_NAMES:
+        results = [b[name] for b in have]
+        trials = np.array([r["trials"] for r in results], dtype=float)
+        if name == "no_estimation":
+            dist = np.array([np.mean(r["target_distances"]) for r in results])
+            note = "mean over its transferred controllers"
+        elif name == "target_evolution":
+            dist = np.array([r["best_target_distance"] for r in results])
+            note = f"reached the EEA's final distance in {sum(r['reached'] for r in results)}"
+            note += f"/{len(results)} runs"
+        else:
+            dist = np.array([r["target_distance"] for r in results])
+            note = f"sim distance {np.mean([r['sim_distance'] for r in results]):.2f}"
+        points[name] = (trials, dist)
+        rows.append(
+            [
+                name.replace("_", " "),
+                f"{trials.mean():.0f}",
+                _pm(dist),
+                note,
+            ]
+        )
+    curves = [b["target_evolution"]["curve"] for b in have]
+    plots.baselines_figure(rep.target, points, curves, path / "baselines.png")
+    return [
+        "## Baselines",
+        "",
+        f"On the same {len(have)} seeds and target. Target distance: mean ± 1 SD over runs.",
+        "",
+        _table(["method", "target trials", "target distance (m)", "note"], rows),
+        "",
+        "![Baselines](baselines.png)",
+        "",
+        "Target distance against target trials spent (log scale).",
+        "",
+    ]

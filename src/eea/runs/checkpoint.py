@@ -1,0 +1,127 @@
+"""Checkpoints: after every pass, what a stopped run needs to go on, written atomically.
+
+``DIR/checkpoint.json`` names the format, the eea version and engine that made the run,
+the passes done, the estimation stall state, and the SHA-256 of every file the passes
+wrote (``passes.csv`` and each ``pass_NNN.npz``). The last pass's best estimate is read
+back from its ``pass_NNN.npz``, the target trials from the ledger; the random generators
+are derived from the seed and the pass number, so they need no state. The whole document
+carries its own checksum: a damaged, truncated or foreign checkpoint is refused, never
+half-read.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from eea.cycle.algorithm import CycleState
+from eea.errors import EeaError
+from eea.runs.store import atomic_write, load_pass
+from eea.version import __version__
+
+FORMAT = 1
+NAME = "checkpoint.json"
+
+
+class CheckpointError(EeaError):
+    """A checkpoint is missing, damaged or from an incompatible version."""
+
+
+def _digest(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def _checksum(doc: dict[str, Any]) -> str:
+    return _digest(json.dumps(doc, sort_keys=True, allow_nan=False).encode())
+
+
+def pass_files(passes_done: int) -> list[str]:
+    """The files a run has written after ``passes_done`` passes."""
+    return ["passes.csv", *(f"pass_{i:03d}.npz" for i in range(1, passes_done + 1))]
+
+
+def write_checkpoint(out: Path, state: CycleState, engine: str) -> None:
+    """Record that the run stands at ``state`` (after its files were written)."""
+    doc: dict[str, Any] = {
+        "format": FORMAT,
+        "eea": __version__,
+        "engine": engine,
+        "passes_done": state.passes_done,
+        "best_fitness": None if math.isinf(state.best_fitness) else state.best_fitness,
+        "stalled": state.stalled,
+        "finished": state.finished,
+        "files": {
+            name: _digest((out / name).read_bytes()) for name in pass_files(state.passes_done)
+        },
+    }
+    doc["checksum"] = _checksum(doc)
+    atomic_write(out / NAME, json.dumps(doc, indent=1, allow_nan=False).encode())
+
+
+def read_checkpoint(out: Path) -> dict[str, Any]:
+    """The checkpoint of a run directory, verified.
+
+    Raises:
+        CheckpointError: if it is missing, unreadable, damaged, from another format, or
+            if a file it lists no longer has the content it recorded.
+    """
+    path = out / NAME
+    where = f"checkpoint {str(path)!r}"
+    try:
+        doc = json.loads(path.read_bytes())
+    except FileNotFoundError:
+        if (out / "config.toml").exists() and not (out / "trials").exists():
+            raise CheckpointError(
+                f"the run in {str(out)!r} was stopped before its first checkpoint, before any "
+                "target trial: delete the directory and start it again"
+            ) from None
+        raise CheckpointError(f"{where} does not exist: is this a run directory?") from None
+    except (OSError, ValueError) as err:
+        raise CheckpointError(f"{where} is damaged ({err}); it cannot be resumed") from None
+    if not isinstance(doc, dict) or "checksum" not in doc:
+        raise CheckpointError(f"{where} is damaged (no checksum); it cannot be resumed")
+    stored = doc.pop("checksum")
+    if doc.get("format") != FORMAT:
+        raise CheckpointError(
+            f"{where} has format {doc.get('format')!r} (eea {doc.get('eea')!r}); this eea "
+            f"{__version__} reads format {FORMAT} only"
+        )
+    try:
+        valid = stored == _checksum(doc)
+    except (TypeError, ValueError):
+        valid = False
+    if not valid:
+        raise CheckpointError(f"{where} is damaged (checksum mismatch); it cannot be resumed")
+    for name, digest in doc["files"].items():
+        file = out / name
+        if not file.exists() or _digest(file.read_bytes()) != digest:
+            raise CheckpointError(
+                f"{str(file)!r} differs from what {where} recorded; the run is damaged"
+            )
+    return doc
+
+
+def resume_state(out: Path, doc: dict[str, Any]) -> CycleState:
+    """The cycle state a verified checkpoint describes (recordings left empty)."""
+    done = int(doc["passes_done"])
+    best = top = population = None
+    if done > 0:
+        arrays = load_pass(out, done)
+        best = np.asarray(arrays["estimate"])
+        top = np.asarray(arrays.get("top_estimates", best[None]))
+        population = arrays.get("estimation_population")
+    fitness = doc["best_fitness"]
+    return CycleState(
+        passes_done=done,
+        best_estimate=best,
+        top_estimates=top,
+        estimation_population=population,
+        best_fitness=-math.inf if fitness is None else float(fitness),
+        stalled=int(doc["stalled"]),
+        finished=bool(doc["finished"]),
+    )

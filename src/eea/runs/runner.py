@@ -1,0 +1,243 @@
+"""A run in its directory: start it, checkpoint every pass, resume it after any stop.
+
+Files of a run directory beyond those of `eea.runs.store`: ``run.json`` (what ran it: eea
+version, engine, target), ``checkpoint.json`` (`eea.runs.checkpoint`) and ``trials/``
+(`eea.runs.ledger`). Each pass writes, in this order: its target trial (before the
+estimation uses it), ``pass_NNN.npz``, ``passes.csv``, ``checkpoint.json``. A run killed
+anywhere resumes at the first pass not checkpointed; what that pass recomputes is
+deterministic, and its target trial comes from the ledger if it was made, so the finished
+run is bit-identical to one never interrupted.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from eea.config import Config, config_toml, load_config
+from eea.config.toml_io import read_toml
+from eea.cycle.algorithm import CycleState, PassRecord, Progress, run_cycle
+from eea.cycle.problem import Problem
+from eea.cycle.trial import Target
+from eea.errors import EeaError, RunDirError
+from eea.rollout import Engine
+from eea.runs.checkpoint import read_checkpoint, resume_state, write_checkpoint
+from eea.runs.ledger import Ledger, LedgeredTarget
+from eea.runs.store import (
+    RunWriter,
+    atomic_write,
+    fault,
+    pass_columns,
+    prepare_run_dir,
+    remove_partial_writes,
+)
+from eea.runs.target_program import CommandTarget, check_command
+from eea.runs.targets import SimulatedTarget, TargetSpec, parse_target
+from eea.version import __version__
+
+RUN_META = "run.json"
+
+
+@dataclass(frozen=True)
+class TargetChoice:
+    """Which target a run uses: a simulated hidden robot, or a program.
+
+    Attributes:
+        spec: the simulated target's hidden values, or None.
+        command: the target program's command line, or None.
+    """
+
+    spec: TargetSpec | None = None
+    command: str | None = None
+
+    def describe(self) -> dict[str, Any]:
+        """What run.json records of it (never the hidden values)."""
+        if self.command is not None:
+            return {"kind": "command", "command": self.command}
+        assert self.spec is not None
+        return {"kind": "simulated", "source": self.spec.name}
+
+    def make(self, problem: Problem, engine: Engine) -> Target:
+        """The target object."""
+        robot = problem.robot
+        if self.command is not None:
+            t = problem.config.trial
+            return CommandTarget(self.command, t.timeout_s, t.retries, robot.shape, robot.wiring)
+        assert self.spec is not None
+        return SimulatedTarget(robot, self.spec, engine)
+
+
+def checked_problem(config: Config, choice: TargetChoice | None = None) -> Problem:
+    """The configuration resolved on its robot, with the target checked against it.
+
+    Raises:
+        ConfigError: one line, for a robot, an unknown or a simulated target that does
+            not fit (nothing has been written yet).
+    """
+    problem = Problem.build(config)
+    if choice is not None and choice.spec is not None:
+        choice.spec.simulator(problem.robot)  # raises ConfigError naming the field
+    return problem
+
+
+PassFn = Callable[[PassRecord], None]
+
+
+def _faulty(progress: Callable[[Progress], None] | None) -> Callable[[Progress], None]:
+    def report(p: Progress) -> None:
+        if progress is not None:
+            progress(p)
+        fault(f"{p.phase}:{p.pass_index}:{p.generation}")
+
+    return report
+
+
+def _drive(
+    out: Path,
+    problem: Problem,
+    engine: Engine,
+    target: LedgeredTarget,
+    writer: RunWriter,
+    start: CycleState,
+    progress: Callable[[Progress], None] | None,
+    on_pass: PassFn | None,
+) -> CycleState:
+    state = start
+    cycle = run_cycle(problem, engine, target, _faulty(progress), start)
+    for record, state in cycle:
+        writer.add_pass(record)
+        write_checkpoint(out, state, engine.name)
+        fault(f"written:{record.index}")
+        if on_pass is not None:
+            on_pass(record)
+    return state
+
+
+def start_run(
+    out_arg: str,
+    config: Config,
+    choice: TargetChoice,
+    engine: Engine,
+    progress: Callable[[Progress], None] | None = None,
+    on_pass: PassFn | None = None,
+) -> Path:
+    """Create a run directory and run the cycle in it.
+
+    Raises:
+        RunDirError: if the directory cannot be used.
+        EeaError: if a target trial fails (everything so far is kept; resume later).
+    """
+    problem = checked_problem(config, choice)
+    out = prepare_run_dir(out_arg)
+    writer = RunWriter(out, columns=pass_columns(problem.space.names))
+    writer.write_text("config.toml", config_toml(config))
+    if choice.spec is not None:
+        writer.write_text("truth.toml", choice.spec.to_toml())
+    meta = {"format": 1, "eea": __version__, "engine": engine.name, "target": choice.describe()}
+    atomic_write(out / RUN_META, json.dumps(meta, indent=1).encode())
+    writer.begin()
+    write_checkpoint(out, CycleState(), engine.name)
+    target = LedgeredTarget(choice.make(problem, engine), Ledger(out, problem.robot.forward))
+    _drive(out, problem, engine, target, writer, CycleState(), progress, on_pass)
+    return out
+
+
+@dataclass(frozen=True)
+class ResumeInfo:
+    """What a resumed run found.
+
+    Attributes:
+        passes_done: passes already finished when it resumed.
+        trials_in_ledger: target trials found in the ledger.
+        cleaned: temporary files of interrupted writes that were removed.
+        engine: the engine the run uses.
+        config: the run's configuration.
+    """
+
+    passes_done: int
+    trials_in_ledger: int
+    cleaned: list[str]
+    engine: str
+    config: Config
+
+
+def read_run(out: Path) -> tuple[Config, dict[str, Any], dict[str, Any]]:
+    """A run directory's configuration, run.json and verified checkpoint.
+
+    Raises:
+        RunDirError, CheckpointError: if the directory is not a resumable run.
+    """
+    if not out.is_dir():
+        raise RunDirError(f"run directory {str(out)!r} does not exist")
+    doc = read_checkpoint(out)
+    try:
+        meta = json.loads((out / RUN_META).read_text())
+        if meta.get("format") != 1 or "target" not in meta or "engine" not in meta:
+            raise ValueError("unknown format")
+    except (OSError, ValueError) as err:
+        raise RunDirError(f"{str(out / RUN_META)!r} is missing or damaged ({err})") from None
+    return load_config(out / "config.toml"), meta, doc
+
+
+def resume_run(
+    out: Path,
+    make_engine: Callable[[str, int], Engine],
+    threads: int | None = None,
+    engine_name: str | None = None,
+    target_cmd: str | None = None,
+    progress: Callable[[Progress], None] | None = None,
+    on_pass: PassFn | None = None,
+    on_resume: Callable[[ResumeInfo], None] | None = None,
+) -> CycleState:
+    """Continue a stopped run where its checkpoint says it stands.
+
+    Args:
+        out: the run directory.
+        make_engine: makes an engine from a name and a thread count.
+        threads: overrides the run's thread count (results do not depend on it).
+        engine_name: overrides the engine the run used (results then differ by rounding).
+        target_cmd: overrides the target program's command line (same robot, new path).
+        progress: called after every generation.
+        on_pass: called after every pass written.
+        on_resume: told what was found before the run goes on.
+
+    Raises:
+        RunDirError, CheckpointError, LedgerError: for a directory that cannot be resumed.
+        EeaError: if a target trial fails.
+    """
+    config, meta, doc = read_run(out)
+    if target_cmd is not None and meta["target"].get("kind") != "command":
+        raise EeaError(
+            "--target-cmd: this run's target is simulated (truth.toml), not a program; "
+            "resume it without --target-cmd"
+        )
+    if target_cmd is not None:
+        check_command(target_cmd)
+    cleaned = remove_partial_writes(out)
+    if threads is not None:
+        config = config.replace("run", threads=threads)
+    name = engine_name or meta["engine"]
+    engine = make_engine(name, config.run.threads)  # raises where that engine is unavailable
+    described = meta["target"]
+    if described.get("kind") == "simulated":
+        spec = parse_target(
+            read_toml(out / "truth.toml", "target"),
+            str(out / "truth.toml"),
+            config.estimation.max_lag,
+        )
+        choice = TargetChoice(spec=spec)
+    else:
+        choice = TargetChoice(command=target_cmd or described["command"])
+    problem = checked_problem(config, choice)
+    state = resume_state(out, doc)
+    ledger = Ledger(out, problem.robot.forward)
+    target = LedgeredTarget(choice.make(problem, engine), ledger, used=state.passes_done)
+    state = dataclasses.replace(state, recordings=tuple(target.recordings()))
+    if on_resume is not None:
+        on_resume(ResumeInfo(state.passes_done, ledger.count(), cleaned, engine.name, config))
+    writer = RunWriter(out, state.passes_done, pass_columns(problem.space.names))
+    return _drive(out, problem, engine, target, writer, state, progress, on_pass)

@@ -1,0 +1,320 @@
+"""The run directory: what a run writes, each file replaced atomically.
+
+Layout of ``DIR``:
+
+* ``config.toml``: the fully resolved configuration;
+* ``truth.toml``: a simulated target's hidden values (for later scoring only);
+* ``passes.csv``: one row per finished pass (`PASS_COLUMNS`);
+* ``pass_NNN.npz``: that pass's arrays (`PASS_ARRAYS`), no pickled objects.
+
+Every file is written to a temporary name in the same directory, flushed to disk and then
+renamed over its final name, so a reader never sees half a file; the directory is then
+flushed too, so that the rename itself survives a power cut.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import signal
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from eea.cycle.algorithm import PassRecord
+from eea.errors import RunDirError
+from eea.robot.simparams import LAG_NAMES, MASS_NAMES, EstimationSpace, SimParams
+
+
+def pass_columns(names: tuple[str, ...]) -> tuple[str, ...]:
+    """Columns of passes.csv for estimated parameters with these names (gene order)."""
+    return (*_HEAD, *names, "spread_evaluations", *(f"{n}_sd" for n in names))
+
+
+_HEAD: tuple[str, ...] = (
+    "pass",
+    "target_trials",
+    "sim_evaluations",
+    "exploration_evaluations",
+    "estimation_evaluations",
+    "estimation_rollouts",
+    "sim_distance",
+    "target_distance",
+    "predicted_distance",
+    "predicted_sd",
+    "trial_rank",
+    "estimation_fitness",
+    "unstable_exploration",
+    "unstable_estimation",
+)
+PASS_COLUMNS: tuple[str, ...] = pass_columns((*MASS_NAMES, *LAG_NAMES))
+"""Columns of passes.csv (the paper's unknowns; other robots or declared unknowns have
+their parameters' columns, `pass_columns`). ``sim_evaluations`` counts the genomes
+evaluated in simulation during the pass (both phases); the estimate columns hold the
+decoded best estimate after the pass. ``predicted_distance`` and ``predicted_sd`` are the
+exploration ensemble's mean and SD of C_i's distance (``sim_distance`` and 0 without an
+ensemble); ``NAME_sd`` the spread of each estimated parameter (`eea.cycle.uncertainty`),
+``spread_evaluations`` the candidates its profile cost."""
+
+PASS_ARRAYS: dict[str, str] = {
+    "controller": "(weights,) genome of C_i, the pass's controller (68 for the quadruped)",
+    "estimate": "(p,) genome of the best estimate after the pass (17 for the paper)",
+    "parameters": "(p,) its decoded parameters, in passes.csv's column order",
+    "mass_increases": "(b,) its decoded mass increases (kg), the body-mass parameters alone",
+    "lags": "(l,) its decoded lags (steps), the lag parameters alone",
+    "simulator_values": "(q,) field values of the simulator C_i was evolved in",
+    "simulator_masses": "(b,) the body masses among them (kg)",
+    "simulator_lags": "(s,) lags of that simulator, one per wired sensor",
+    "target_sensors": "(steps, inputs) delivered sensors of the target trial",
+    "target_com": "(steps + 1, 3) centre of mass on the target (absent if not measured)",
+    "sim_sensors": "(steps, inputs) delivered sensors of C_i in its simulator",
+    "sim_com": "(steps + 1, 3) centre of mass of C_i in its simulator",
+    "top_estimates": "(m, p) the estimation's best distinct genomes, best first",
+    "estimation_population": "(pop, p) the estimation's final population, best first",
+}
+"""Arrays of pass_NNN.npz."""
+
+RUN_MARKERS = ("config.toml", "passes.csv", "checkpoint.json", "run.json")
+
+
+FAULT_ENV = "EEA_FAULT"
+"""Fault injection for the crash tests: when this environment variable equals a point's
+name, the process kills itself with SIGKILL there (see `fault`)."""
+FAULT_ONCE_ENV = "EEA_FAULT_ONCE"
+
+
+def fault(point: str) -> None:
+    """SIGKILL this process if ``$EEA_FAULT`` names ``point`` (a no-op otherwise).
+
+    Points: ``exploration:P:G`` and ``estimation:P:G`` (after generation G of pass P),
+    ``written:P`` (after pass P is checkpointed) and ``write:NAME`` (in the middle of
+    writing file NAME: the temporary file is complete, the rename has not happened).
+    With ``$EEA_FAULT_ONCE`` naming a file, the fault fires only while that file does not
+    exist, and creates it first: the first process to get there dies, a retry goes on.
+    """
+    if os.environ.get(FAULT_ENV) != point:
+        return
+    once = os.environ.get(FAULT_ONCE_ENV)
+    if once:
+        try:
+            Path(once).touch(exist_ok=False)
+        except FileExistsError:
+            return
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+def atomic_write(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` so that the file is either old or new, never partial."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        fault(f"write:{path.name}")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    fsync_dir(path.parent)
+
+
+def fsync_dir(path: Path) -> None:
+    """Flush a directory's entries to disk, so that a rename in it survives a power cut."""
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:  # pragma: no cover - platforms without directory handles
+        return
+    try:
+        os.fsync(fd)
+    except OSError:  # pragma: no cover - file systems that cannot sync a directory
+        pass
+    finally:
+        os.close(fd)
+
+
+def prepare_run_dir(path: str | Path) -> Path:
+    """Create (with its parents) or accept an existing run directory that holds no run.
+
+    Raises:
+        RunDirError: if it cannot be created, is not a writable directory, or already
+            holds a run.
+    """
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise RunDirError(f"--out {str(out)!r} exists and is not a directory")
+    if not out.exists():
+        try:
+            out.mkdir(parents=True)
+        except OSError as err:
+            raise RunDirError(f"--out {str(out)!r} cannot be created: {err.strerror}") from None
+    if any((out / m).exists() for m in RUN_MARKERS):
+        raise RunDirError(
+            f"--out {str(out)!r} already holds a run; choose a new directory "
+            "(or continue it with eea resume)"
+        )
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise RunDirError(f"--out {str(out)!r} is not writable")
+    return out
+
+
+def pass_row(record: PassRecord) -> dict[str, object]:
+    """One passes.csv row for a pass."""
+    exp, est = record.exploration, record.estimation
+    row: dict[str, object] = {
+        "pass": record.index,
+        "target_trials": record.target_trials,
+        "sim_evaluations": exp.evaluations + est.evaluations,
+        "exploration_evaluations": exp.evaluations,
+        "estimation_evaluations": est.evaluations,
+        "estimation_rollouts": est.rollouts,
+        "sim_distance": record.sim_distance,
+        "target_distance": record.target_distance,
+        "predicted_distance": record.predicted_distance,
+        "predicted_sd": record.predicted_sd,
+        "trial_rank": record.trial_rank,
+        "estimation_fitness": est.fitness,
+        "unstable_exploration": exp.unstable,
+        "unstable_estimation": est.unstable,
+    }
+    for name, value, integer in zip(record.names, record.parameters, record.integer):
+        row[name] = int(value) if integer else float(value)
+    row["spread_evaluations"] = record.spread_evaluations
+    n = len(record.names)
+    spreads = record.spreads if record.spreads is not None else np.full(n, np.nan)
+    row.update({f"{name}_sd": float(v) for name, v in zip(record.names, spreads)})
+    return row
+
+
+def pass_arrays(record: PassRecord) -> dict[str, np.ndarray]:
+    """The arrays of pass_NNN.npz for a pass."""
+    arrays = {
+        "controller": record.controller,
+        "estimate": record.estimation.genome,
+        "parameters": record.parameters,
+        "mass_increases": record.increases,
+        "lags": record.lags,
+        "simulator_values": record.simulator.values[0],
+        "simulator_masses": record.simulator.values[0, record.simulator.mass_columns()],
+        "simulator_lags": record.simulator.lags[0],
+        "target_sensors": record.recording.sensors,
+        "sim_sensors": record.sim.sensors[0],
+        "sim_com": record.sim.com[0],
+        "top_estimates": record.top_estimates,
+        "estimation_population": record.estimation.population,
+    }
+    if record.recording.com is not None:
+        arrays["target_com"] = record.recording.com
+    return {k: np.asarray(v) for k, v in arrays.items()}
+
+
+def _format(value: object) -> str:
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+def write_passes_csv(
+    out: Path, lines: list[list[str]], columns: tuple[str, ...] = PASS_COLUMNS
+) -> None:
+    """Replace passes.csv with these formatted rows under these columns."""
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(columns)
+    writer.writerows(lines)
+    atomic_write(out / "passes.csv", buf.getvalue().encode())
+
+
+def write_pass_npz(out: Path, index: int, arrays: dict[str, np.ndarray]) -> None:
+    """Write pass_NNN.npz."""
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    atomic_write(out / f"pass_{index:03d}.npz", buf.getvalue())
+
+
+def read_passes(out: str | Path) -> list[dict[str, float]]:
+    """The rows of a run's passes.csv, numbers parsed."""
+    with open(Path(out) / "passes.csv", newline="") as fh:
+        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+
+
+def finished_pass(out: str | Path, index: int | None) -> int:
+    """A finished pass of a run: ``index`` checked, or the last one for None.
+
+    Raises:
+        RunDirError: if the run has not finished that pass.
+    """
+    done = len(read_passes(out))
+    p = done if index is None else index
+    if not 1 <= p <= done:
+        raise RunDirError(f"--pass must be in [1, {done}] (the run's finished passes), got {p}")
+    return p
+
+
+def load_pass(out: str | Path, index: int) -> dict[str, np.ndarray]:
+    """The arrays of one pass (never unpickles)."""
+    with np.load(Path(out) / f"pass_{index:03d}.npz", allow_pickle=False) as data:
+        return {k: data[k] for k in data.files}
+
+
+def pass_simulator(arrays: dict[str, np.ndarray], space: EstimationSpace) -> SimParams:
+    """The simulator a pass's controller was evolved in (batch 1), from the pass's arrays.
+
+    Its field table is the estimation's (a run written before eea 0.3 stored the masses
+    alone, with the robot's mass table).
+    """
+    if "simulator_values" in arrays:
+        values, fields = arrays["simulator_values"], space.fields
+    else:
+        values, fields = arrays["simulator_masses"], None
+    return SimParams(values[None], arrays["simulator_lags"][None], fields)
+
+
+def remove_partial_writes(out: Path) -> list[str]:
+    """Delete temporary files that a killed write left behind; return their names."""
+    names = []
+    for tmp in out.rglob(".*.tmp"):
+        names.append(tmp.name)
+        tmp.unlink()
+    return names
+
+
+class RunWriter:
+    """Writes a run's files as its passes finish.
+
+    Args:
+        out: a directory from `prepare_run_dir`.
+        passes_done: passes already in its passes.csv (a resumed run keeps those rows
+            exactly as written, and the columns it was started with: a run begun by an
+            earlier eea, before some column existed, goes on without that column).
+    """
+
+    def __init__(
+        self, out: Path, passes_done: int = 0, columns: tuple[str, ...] = PASS_COLUMNS
+    ) -> None:
+        self.out = out
+        self.lines: list[list[str]] = []
+        self.columns: tuple[str, ...] = columns
+        if passes_done:
+            with open(out / "passes.csv", newline="") as fh:
+                rows = list(csv.reader(fh))
+            known = bool(rows) and set(rows[0]) <= set(columns)
+            if not known or len(rows) < passes_done + 1:
+                raise RunDirError(f"{str(out / 'passes.csv')!r} does not match this eea")
+            self.columns = tuple(rows[0])
+            self.lines = rows[1 : passes_done + 1]
+
+    def write_text(self, name: str, text: str) -> None:
+        """Write one text file of the run (config.toml, truth.toml)."""
+        atomic_write(self.out / name, text.encode())
+
+    def begin(self) -> None:
+        """Write an empty passes.csv (header only)."""
+        write_passes_csv(self.out, [], self.columns)
+
+    def add_pass(self, record: PassRecord) -> None:
+        """Store one finished pass: its arrays first, then its passes.csv row."""
+        write_pass_npz(self.out, record.index, pass_arrays(record))
+        row = pass_row(record)
+        self.lines = self.lines[: record.index - 1] + [[_format(row[c]) for c in self.columns]]
+        write_passes_csv(self.out, self.lines, self.columns)

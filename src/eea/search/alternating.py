@@ -1,0 +1,227 @@
+"""Alternating search for the estimation (``[estimation] optimizer = "alternating"``).
+
+Why (docs/spec.md §7, measured in docs/results/measurements §5): the lags change the
+closed loop, so a search that moves lags and masses together (the GA, CMA-ES with its
+integer margin) keeps jumping between basins and never refines the masses, while the
+masses alone, with the lags right, form a landscape CMA-ES climbs to the truth in about
+two thousand evaluations. So each pass alternates two moves on one estimate ``x``:
+
+* **sweep**: for every whole-numbered gene (a lag), in gene order, every value of its grid
+  with the other genes at ``x``, in one batch; ``x`` takes the best if it beats ``x``
+  (the paper's 8 lags of 0..20 steps: 168 evaluations a sweep). A sweep may spend at most
+  a quarter of the budget; where the full grids cost more, each gene tries the values
+  within a window around its current value that fits;
+* **CMA-ES** (the `cmaes` library's CMA) over the continuous genes only, the whole-numbered
+  ones held at ``x``'s values: mean ``x``, step size 0.3 gene units (0.5 in pass 1, from
+  the middle of every range), population 20; ``x`` takes every better genome it finds.
+
+A pass: evaluate ``x`` on the pass's recordings (1), sweep, CMA-ES on half of what is
+left, sweep, CMA-ES on the rest (the same one going on, or a fresh one from ``x`` where the
+sweep moved it; its last, partial generation drawn but not told): exactly the budget, the
+GA's evaluations per pass (1550). Only the estimate is carried to the next pass, so a
+resumed run needs nothing more than the checkpoint already holds. The pass's "final
+population" (for the next estimates, the spreads and the ensembles) is the best ``keep``
+genomes evaluated, best first.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from cmaes import CMA
+
+from eea.robot.simparams import EstimationSpace
+from eea.search.base import Evaluate
+from eea.search.cmaes_search import to_minimise
+from eea.search.ga import rank
+
+STEP_SIZE = 0.3
+"""CMA-ES's initial step size around an estimate (gene units; each range is 2 wide)."""
+FIRST_STEP_SIZE = 0.5
+"""Its step size in pass 1, from the middle of every range."""
+LAMBDA = 20
+"""CMA-ES's genomes per generation."""
+SWEEP_SHARE = 4
+"""A sweep spends at most 1 / SWEEP_SHARE of the pass's budget."""
+
+
+def snap(space: EstimationSpace, genomes: np.ndarray) -> np.ndarray:
+    """Whole-numbered genes moved onto their grid (the genes their decoded value has).
+
+    Args:
+        space: the parameters.
+        genomes: (k, n) or (n,) genes in [-1, 1].
+
+    Returns:
+        Genes of the same shape, continuous genes unchanged.
+    """
+    g = np.array(genomes, dtype=np.float64)
+    whole = space.is_lag & (space.high > space.low)
+    on_grid = space.encode(space.decode(g))  # decode rounds the lags: the one rounding rule
+    g[..., whole] = on_grid.reshape(g.shape)[..., whole]
+    return g
+
+
+def sweep_grids(space: EstimationSpace, x: np.ndarray, budget: int) -> list[tuple[int, np.ndarray]]:
+    """The values each whole-numbered gene tries in a sweep around ``x``.
+
+    Args:
+        space: the parameters.
+        x: (n,) the current estimate (whole-numbered genes on their grid).
+        budget: the most evaluations the sweep may spend.
+
+    Returns:
+        (gene index, (v,) genes to try) per whole-numbered gene with a range, in gene order;
+        empty where even one neighbour each does not fit.
+    """
+    span = (space.high - space.low).astype(np.int64)
+    genes = [j for j in np.flatnonzero(space.is_lag) if span[j] > 0]
+    if not genes:
+        return []
+    if sum(int(span[j]) + 1 for j in genes) <= budget:
+        width = int(span.max())
+    else:
+        width = (budget // len(genes) - 1) // 2
+        if width < 1:
+            return []
+    grids = []
+    for j in genes:
+        now = int(np.rint((x[j] + 1.0) / 2.0 * span[j]))
+        values = np.arange(max(0, now - width), min(int(span[j]), now + width) + 1)
+        grids.append((int(j), values / span[j] * 2.0 - 1.0))
+    return grids
+
+
+class _Pass:
+    """One pass's bookkeeping: the estimate, the budget, everything evaluated."""
+
+    def __init__(self, evaluate: Evaluate, x: np.ndarray, budget: int) -> None:
+        self.evaluate = evaluate
+        self.budget = budget
+        self.spent = 0
+        self.unstable = 0
+        self.genomes: list[np.ndarray] = []
+        self.fitness: list[np.ndarray] = []
+        self.x = x.copy()
+        self.fx = -np.inf
+        self.optimizer: CMA | None = None
+        self.held = x.copy()
+        self.score(x[None])
+
+    def score(self, genomes: np.ndarray) -> np.ndarray:
+        """Evaluate (k, n) genomes; unstable ones get -inf; ``x`` takes the best if better."""
+        f, bad = self.evaluate(genomes)
+        f = np.where(bad | ~np.isfinite(f), -np.inf, np.asarray(f, dtype=np.float64))
+        self.spent += len(genomes)
+        self.unstable += int(np.asarray(bad).sum())
+        self.genomes.append(genomes)
+        self.fitness.append(f)
+        i = int(np.argmax(f))
+        if f[i] > self.fx:
+            self.x, self.fx = genomes[i].copy(), float(f[i])
+        return f
+
+    @property
+    def left(self) -> int:
+        """Evaluations the pass may still spend."""
+        return self.budget - self.spent
+
+    def sweep(self, space: EstimationSpace, cap: int) -> bool:
+        """One sweep of every whole-numbered gene; whether ``x`` moved."""
+        before = self.x.copy()
+        for j, values in sweep_grids(space, self.x, min(cap, self.left)):
+            trial = np.tile(self.x, (len(values), 1))
+            trial[:, j] = values
+            self.score(trial)
+        return not np.array_equal(before, self.x)
+
+    def cma(
+        self,
+        cont: np.ndarray,
+        step: float,
+        evaluations: int,
+        seed: int,
+        fresh: bool = True,
+        use_rest: bool = False,
+    ) -> None:
+        """CMA-ES over the genes ``cont``, the others held at ``x``, for ``evaluations``.
+
+        A fresh CMA-ES starts from ``x`` with ``step``; otherwise the last one goes on
+        (its held genes have not moved). Whole generations; with ``use_rest`` the
+        remainder is drawn from the final search distribution and evaluated too (not
+        told), so that the pass spends its budget.
+        """
+        new = fresh or self.optimizer is None
+        lam = min(LAMBDA, evaluations)
+        if len(cont) == 0 or (new and lam < 4):
+            return
+        if new:
+            self.held = self.x.copy()
+            self.optimizer = CMA(
+                mean=self.held[cont],
+                sigma=step,
+                bounds=np.tile([-1.0, 1.0], (len(cont), 1)),
+                seed=seed,
+                population_size=lam,
+            )
+        lam = self.optimizer.population_size
+        generations, rest = divmod(evaluations, lam)
+        for g in range(generations + (1 if use_rest and rest else 0)):
+            size = lam if g < generations else rest
+            z = np.array([self.optimizer.ask() for _ in range(size)])
+            trial = np.tile(self.held, (size, 1))
+            trial[:, cont] = np.clip(z, -1.0, 1.0)
+            f = self.score(trial)
+            if size == lam:
+                self.optimizer.tell(list(zip(z, to_minimise(f))))
+
+
+def alternating_search(
+    evaluate: Evaluate,
+    space: EstimationSpace,
+    budget: int,
+    keep: int,
+    rng: np.random.Generator,
+    start: np.ndarray | None = None,
+    report: Callable[[int, float], None] = lambda g, f: None,
+) -> tuple[np.ndarray, np.ndarray, int, int]:
+    """Maximise ``evaluate`` by sweeps of the whole-numbered genes and CMA-ES on the rest.
+
+    Args:
+        evaluate: (k, n) genomes -> ((k,) fitness, (k,) unstable flags); higher is better.
+        space: the parameters; whole-numbered ones (lags) are swept on their grid.
+        budget: evaluations this pass may spend (at least 1).
+        keep: how many of the best evaluated genomes to return.
+        rng: the pass's generator (seeds CMA-ES).
+        start: (n,) the previous estimate, or None (pass 1: the middle of every range).
+        report: called with (stage, best fitness) after each of the five stages.
+
+    Returns:
+        ``(genomes, fitness, evaluations, unstable)``: the best ``keep`` genomes evaluated,
+        (keep', n) best first, their fitness, evaluations spent (<= budget) and how many of
+        them were unstable.
+    """
+    n = space.n_genes
+    x = np.zeros(n) if start is None else np.clip(np.asarray(start, dtype=np.float64), -1, 1)
+    step = FIRST_STEP_SIZE if start is None else STEP_SIZE
+    cont = np.flatnonzero(~space.is_lag)
+    seeds = rng.integers(0, 2**31 - 1, size=2)
+    run = _Pass(evaluate, snap(space, x), budget)
+    report(1, run.fx)
+    cap = budget // SWEEP_SHARE
+    run.sweep(space, cap)
+    report(2, run.fx)
+    sweep_reserve = sum(len(v) for _, v in sweep_grids(space, run.x, cap))
+    run.cma(cont, step, (run.left - sweep_reserve) // 2, int(seeds[0]))
+    report(3, run.fx)
+    moved = run.sweep(space, cap)
+    report(4, run.fx)
+    run.cma(cont, step, run.left, int(seeds[1]), fresh=moved, use_rest=True)
+    if len(cont) == 0:
+        while run.left > 0 and run.sweep(space, run.left):
+            pass
+    report(5, run.fx)
+    all_g, all_f = np.concatenate(run.genomes), np.concatenate(run.fitness)
+    order = rank(all_f)[:keep]
+    return all_g[order], all_f[order], run.spent, run.unstable

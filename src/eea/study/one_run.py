@@ -1,0 +1,105 @@
+"""One run of a replication and its baselines, as a worker process or a Ray task runs it.
+
+Run N of a replication seeded with S lives in ``DIR/run_NNN/`` with seed `run_seed(S, N)`;
+besides an ordinary run directory it holds ``baselines.json`` and ``timing.json`` (wall
+seconds of the run and of its baselines, on one worker, summed over every sitting).
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import time
+import tomllib
+from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
+
+import numpy as np
+
+from eea.config import from_dict
+from eea.cycle.problem import Problem
+from eea.errors import EeaError
+from eea.rollout import make_engine
+from eea.runs.runner import TargetChoice, resume_run, start_run
+from eea.runs.store import atomic_write, read_passes
+from eea.runs.targets import SimulatedTarget, parse_target
+from eea.study.baselines import run_baselines
+
+BASELINES = "baselines.json"
+TIMING = "timing.json"
+
+
+def run_seed(seed: int, index: int) -> int:
+    """The seed of run ``index`` of a replication seeded with ``seed``."""
+    state = np.random.SeedSequence(seed, spawn_key=(index,)).generate_state(1, np.uint64)
+    return int(state[0] >> np.uint64(1))
+
+
+def run_dir(out: Path, index: int) -> Path:
+    """The directory of run ``index`` of a replication."""
+    return out / f"run_{index:03d}"
+
+
+def run_failed(out: Path, index: int, err: BaseException) -> EeaError:
+    """One line for a run that failed in a worker (never a worker's traceback)."""
+    if isinstance(err, EeaError):
+        why = str(err)
+    elif isinstance(err, BrokenProcessPool):
+        why = "its worker process died (killed, or out of memory)"
+    else:
+        why = f"{type(err).__name__}: {err}"
+    return EeaError(
+        f"run {index} ({run_dir(out, index)}) failed: {why}; finished runs are kept, and the "
+        "same command resumes the others"
+    )
+
+
+def one_run(
+    out: str,
+    config_text: str,
+    target_toml: str,
+    target_name: str,
+    index: int,
+    baselines: bool = True,
+) -> int:
+    """Worker: run (or resume) run ``index`` and its baselines; one physics thread."""
+    base = from_dict(tomllib.loads(config_text))
+    config = base.replace("run", seed=run_seed(base.run.seed, index), threads=1)
+    spec = parse_target(tomllib.loads(target_toml), target_name, config.estimation.max_lag)
+    run = run_dir(Path(out), index)
+    if run.exists() and not (run / "checkpoint.json").exists():
+        shutil.rmtree(run)  # stopped before its first checkpoint: nothing was made
+    engine = make_engine(config.run.engine, 1)
+    started = time.monotonic()
+    if (run / "checkpoint.json").exists():
+        resume_run(run, make_engine, threads=1)
+    else:
+        start_run(str(run), config, TargetChoice(spec=spec), engine)
+    _add_time(run, "eea_s", time.monotonic() - started)
+    started = time.monotonic()
+    if baselines and not (run / BASELINES).exists():
+        problem = Problem.build(config)
+        goal = read_passes(run)[-1]["target_distance"]
+        results = run_baselines(
+            problem, engine, lambda: SimulatedTarget(problem.robot, spec, engine), goal
+        )
+        results["seed"] = config.run.seed
+        atomic_write(run / BASELINES, json.dumps(results, indent=1).encode())
+        _add_time(run, "baselines_s", time.monotonic() - started)
+    return index
+
+
+def _add_time(run: Path, key: str, seconds: float) -> None:
+    """Add wall time to ``run/timing.json`` (summed over every sitting; one worker each)."""
+    doc = read_timing(run)
+    doc[key] = doc.get(key, 0.0) + seconds
+    atomic_write(run / TIMING, json.dumps(doc, indent=1).encode())
+
+
+def read_timing(run: Path) -> dict[str, float]:
+    """A run's wall times (``eea_s``, ``baselines_s``), empty where none was recorded."""
+    try:
+        doc = json.loads((run / TIMING).read_text())
+    except (OSError, ValueError):
+        return {}
+    return {k: float(v) for k, v in doc.items() if isinstance(v, (int, float))}

@@ -1,1 +1,0 @@
-"""Built-in target files (``--target NAME``)."""
