@@ -76,6 +76,27 @@ def test_compiled_engine_is_bit_identical_across_threads_and_batches(robot):
 
 
 @needs_c
+def test_each_rollout_of_a_shared_simulator_starts_afresh(robot):
+    # Rollouts that share a simulator reuse one model and one mjData, restored to the start
+    # state between them (not reset in full): each must equal the same rollout run alone,
+    # and an unstable one (feather-light legs under random commands) must not leave its
+    # warnings to the next (silent commands: stable).
+    rng = np.random.default_rng(9)
+    light = robot.default_masses * rng.uniform(0.003, 0.01, (3, 9))
+    params = SimParams(np.repeat(light, 6, axis=0), np.repeat(rng.integers(0, 6, (3, 8)), 6, 0))
+    controllers = rng.uniform(-1, 1, (18, PAPER.weights))
+    controllers[::2] = 0.0
+    for threads in (1, 2):
+        batch = CEngine(threads).rollout(robot, params, controllers, 150)
+        np.testing.assert_array_equal(batch.unstable, np.arange(18) % 2 == 1)
+        for i in range(18):
+            alone = CEngine(1).rollout(robot, params.take(i), controllers[i : i + 1], 150)
+            np.testing.assert_array_equal(batch.sensors[i], alone.sensors[0])
+            np.testing.assert_array_equal(batch.com[i], alone.com[0])
+            np.testing.assert_array_equal(batch.unstable[i], alone.unstable[0])
+
+
+@needs_c
 def test_empty_and_single_batches(robot):
     params, controllers = random_batch(robot, 4, 1)
     out = CEngine(4).rollout(robot, params, controllers, 10)

@@ -71,8 +71,9 @@ typedef struct {
 typedef struct {
   const mjModel* base;
   const eea_job* job;
-  int chunk;  /* simulations per task: consecutive ones often share their fields */
-  atomic_int next;
+  const int* task;  /* (ntask + 1,) task k runs simulations task[k] .. task[k + 1] - 1 */
+  int ntask;
+  atomic_int next;  /* the next task to hand out */
   atomic_int failed;
 } shared_t;
 
@@ -138,12 +139,29 @@ static void set_fields(mjModel* m, mjData* d, const mjModel* base, const eea_job
   mj_setConst(m, d);
 }
 
-/* What the initial state gives every simulation of one field set: the step-0 sensor
- * values and centre of mass, from mj_forward with zero commands. mj_forward only derives
- * quantities from the state, and mj_step recomputes them all, so computing them once per
- * field set instead of once per simulation changes no result. */
-static void initial_state(const mjModel* m, mjData* d, const eea_job* job, double* init) {
-  mj_resetDataKeyframe(m, d, job->key);
+/* Put d back at the start of a simulation. mj_resetDataKeyframe clears all of mjData (its
+ * whole buffer: about as much work as two physics steps of the quadruped, 10% of a 20-step
+ * header rollout); mj_step and mj_forward read only the integration state, so restoring
+ * that (state0: mj_getState's mjSTATE_INTEGRATION right after a reset to the start
+ * keyframe, the same for every field set, since no field writes the keyframe) and clearing
+ * the warning counters (read after the rollout) starts the same simulation bit for bit. A model that lets bodies sleep keeps sleep state outside
+ * the integration state: it is reset in full. */
+static void restart(const mjModel* m, mjData* d, const eea_job* job, const double* state0) {
+  if (m->opt.enableflags & mjENBL_SLEEP) {
+    mj_resetDataKeyframe(m, d, job->key);
+    return;
+  }
+  mj_setState(m, d, state0, mjSTATE_INTEGRATION);
+  memset(d->warning, 0, sizeof(d->warning));
+}
+
+/* What the initial state gives every simulation of one field set: the step-0 sensor values
+ * and centre of mass, from mj_forward with zero commands at the start state. mj_forward
+ * only derives quantities from the state, and mj_step recomputes them all, so computing
+ * them once per field set instead of once per simulation changes no result. */
+static void initial_state(const mjModel* m, mjData* d, const eea_job* job, double* init,
+                          const double* state0) {
+  restart(m, d, job, state0);
   mj_forward(m, d);
   for (int j = 0; j < job->n_in; j++)
     init[j] = job->in_kind[j] == IN_JOINTPOS ? 0.0 : d->sensordata[job->in_adr[j]];
@@ -154,7 +172,8 @@ static double clip1(double a) { return a < -1.0 ? -1.0 : (a > 1.0 ? 1.0 : a); }
 
 /* scratch: raw (steps * n_in), x (n_in), h, hn (n_hidden), out (n_out) */
 static void run_one(mjModel* m, mjData* d, const eea_job* job, int i, const double* init,
-                    double* raw, double* x, double* h, double* hn, double* out) {
+                    const double* state0, double* raw, double* x, double* h, double* hn,
+                    double* out) {
   const int T = job->steps, NI = job->n_in, NO = job->n_out;
   const int64_t* lags = job->lags + (size_t)i * job->n_sensors;
   const double* w = job->weights + (size_t)i * job->n_weights;
@@ -164,7 +183,7 @@ static void run_one(mjModel* m, mjData* d, const eea_job* job, int i, const doub
   const int root = job->root;
   memset(h, 0, sizeof(double) * (size_t)job->n_hidden);
 
-  mj_resetDataKeyframe(m, d, job->key);
+  restart(m, d, job, state0);
   memcpy(com, init + NI, 3 * sizeof(double));
   for (int t = 0; t < T; t++) {
     double* r = raw + (size_t)t * NI;
@@ -209,8 +228,9 @@ static void* worker(void* arg) {
   mjModel* m = mj_copyModel(NULL, sh->base);
   mjData* d = m ? mj_makeData(m) : NULL;
   size_t steps = (size_t)(job->steps > 0 ? job->steps : 1);
+  size_t nstate = m ? (size_t)mj_stateSize(m, mjSTATE_INTEGRATION) : 0;
   size_t scratch = steps * (size_t)job->n_in + 2 * (size_t)job->n_in + 3 + 2 * (size_t)job->n_hidden +
-                   (size_t)job->n_out;
+                   (size_t)job->n_out + nstate;
   double* buf = malloc(sizeof(double) * scratch);
   if (!m || !d || !buf) {
     atomic_store(&sh->failed, 1);
@@ -221,20 +241,22 @@ static void* worker(void* arg) {
     double* h = x + job->n_in;
     double* hn = h + job->n_hidden;
     double* out = hn + job->n_hidden;
+    double* state0 = out + job->n_out;
+    mj_resetDataKeyframe(m, d, job->key);
+    mj_getState(m, d, state0, mjSTATE_INTEGRATION);
     const double* current = NULL;
     const size_t row = sizeof(double) * (size_t)job->n_fields;
     for (;;) {
-      int start = atomic_fetch_add(&sh->next, sh->chunk);
-      if (start >= job->n) break;
-      int stop = start + sh->chunk < job->n ? start + sh->chunk : job->n;
-      for (int i = start; i < stop; i++) {
+      int k = atomic_fetch_add(&sh->next, 1);
+      if (k >= sh->ntask) break;
+      for (int i = sh->task[k]; i < sh->task[k + 1]; i++) {
         const double* values = job->values + (size_t)i * job->n_fields;
         if (!current || memcmp(current, values, row) != 0) {
           set_fields(m, d, sh->base, job, values);
-          initial_state(m, d, job, init);
+          initial_state(m, d, job, init, state0);
           current = values;
         }
-        run_one(m, d, job, i, init, raw, x, h, hn, out);
+        run_one(m, d, job, i, init, state0, raw, x, h, hn, out);
       }
     }
   }
@@ -298,6 +320,36 @@ static int job_fits_model(const mjModel* m, const eea_job* job) {
   return 1;
 }
 
+/* Cut the simulations into tasks of about chunk consecutive ones (one task at a time per
+ * thread, from an atomic counter) without cutting a run of simulations that share their
+ * field values, unless the run alone is longer than chunk: each thread then sets a field
+ * set's model (mj_setConst, the initial state) once per run, not once per piece of it.
+ * Which thread runs what changes no result. Writes the task bounds (ntask + 1 of them) into
+ * task and returns ntask. */
+static int make_tasks(const eea_job* job, int chunk, int* task) {
+  const size_t row = sizeof(double) * (size_t)job->n_fields;
+  int ntask = 0, start = 0;
+  task[0] = 0;
+  while (start < job->n) {
+    int stop = start;
+    while (stop < job->n) {
+      int end = stop + 1; /* the end of the run of equal field rows that starts at stop */
+      const double* first = job->values + (size_t)stop * job->n_fields;
+      while (end < job->n && memcmp(job->values + (size_t)end * job->n_fields, first, row) == 0)
+        end++;
+      if (end - start <= chunk) {
+        stop = end; /* the whole run fits */
+      } else {
+        if (stop == start) stop = start + chunk; /* a run longer than a task: cut it */
+        break;
+      }
+    }
+    task[++ntask] = stop;
+    start = stop;
+  }
+  return ntask;
+}
+
 /* Run every rollout of job on nthread threads. Returns 0 on success, EEA_NOMEM when
  * memory could not be had, EEA_BADJOB when the job does not fit the model (nothing run). */
 #define EEA_NOMEM 1
@@ -311,10 +363,17 @@ int eea_rollout(const mjModel* base, const eea_job* job, int nthread) {
   atomic_init(&sh.failed, 0);
   if (nthread < 1) nthread = 1;
   if (nthread > job->n) nthread = job->n > 0 ? job->n : 1;
-  sh.chunk = job->n / (16 * nthread);
-  if (sh.chunk < 1) sh.chunk = 1;
+  int chunk = job->n / (16 * nthread);
+  if (chunk < 1) chunk = 1;
+  int* task = malloc(sizeof(int) * ((size_t)job->n + 1));
+  if (!task) return EEA_NOMEM;
+  sh.task = task;
+  sh.ntask = make_tasks(job, chunk, task);
   pthread_t* threads = calloc((size_t)nthread, sizeof(pthread_t));
-  if (!threads) return EEA_NOMEM;
+  if (!threads) {
+    free(task);
+    return EEA_NOMEM;
+  }
   int started = 0;
   for (int k = 1; k < nthread; k++) {
     if (pthread_create(&threads[k], NULL, worker, &sh) != 0) break;
@@ -323,6 +382,7 @@ int eea_rollout(const mjModel* base, const eea_job* job, int nthread) {
   worker(&sh);
   for (int k = 1; k <= started; k++) pthread_join(threads[k], NULL);
   free(threads);
+  free(task);
   return atomic_load(&sh.failed) ? EEA_NOMEM : 0;
 }
 

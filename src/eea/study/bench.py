@@ -160,6 +160,7 @@ def run_bench(
     header: int = 20,
     steps: int = 1000,
     repeats: int = 3,
+    long_header: int = 100,
 ) -> list[BenchRow]:
     """Measure every (thread count, workload) pair.
 
@@ -167,9 +168,11 @@ def run_bench(
         robot: the robot.
         make: the engines to measure for a thread count.
         threads: thread counts to try.
-        header: estimation rollout length.
+        header: estimation rollout length (the paper's header).
         steps: exploration rollout length.
         repeats: timings per side.
+        long_header: a longer estimation rollout (the longer headers a noisy target may
+            need), measured as a second estimation case.
 
     Returns:
         One row per engine and measurement.
@@ -180,6 +183,7 @@ def run_bench(
         rows += measure(robot, engines, "exploration", 100, steps, n, repeats)
         rows += measure(robot, engines, "ensemble", 100 * ENSEMBLE_K, steps, n, repeats)
         rows += measure(robot, engines, "estimation", 1000, header, n, repeats)
+        rows += measure(robot, engines, "estimation", 1000, long_header, n, repeats)
     return rows
 
 
