@@ -309,7 +309,7 @@ def test_bad_robot_descriptions_get_one_line(tmp_path, capsys, robot_lines, unkn
         (('kp="4" ctrlrange="-1 1"', 'kp="4"'), "has no ctrlrange"),
         (('range="-45 45" damping', 'limited="false" damping'), None),  # the jointvel is fine
         (('range="-60 60" damping', 'limited="false" damping'), "without a range"),
-        (('<freejoint name="root"/>', ""), "no body with a free joint"),
+        (('<freejoint name="root"/>', ""), None),  # the root: the world's first child with joints
     ],
 )
 def test_bad_mjcf_files_get_one_line(tmp_path, capsys, edit, message):
@@ -372,3 +372,60 @@ def test_an_mjcf_run_killed_after_a_pass_resumes_to_the_same_files(tmp_path):
     assert (tmp_path / "a" / "passes.csv").read_text() == (
         tmp_path / "b" / "passes.csv"
     ).read_text()
+
+
+PLANAR = """<mujoco model="planar">
+  <option timestep="0.01"/>
+  <worldbody>
+    <geom name="floor" type="plane" size="10 10 0.1"/>
+    <body name="marker" pos="0 2 0.5"><geom type="sphere" size="0.05" contype="0"/></body>
+    <body name="torso" pos="0 0 0.3">
+      <joint name="rootx" type="slide" axis="1 0 0"/>
+      <joint name="rootz" type="slide" axis="0 0 1"/>
+      <joint name="rooty" type="hinge" axis="0 1 0"/>
+      <geom name="torso" type="capsule" fromto="-0.2 0 0 0.2 0 0" size="0.05" mass="2"/>
+      <body name="leg" pos="0.2 0 0">
+        <joint name="hip" type="hinge" axis="0 1 0" range="-1 1"/>
+        <geom name="leg" type="capsule" fromto="0 0 0 0 0 -0.25" size="0.04" mass="0.5"/>
+      </body>
+    </body>
+  </worldbody>
+  <actuator><position name="hip" joint="hip" kp="20" ctrlrange="-1 1"/></actuator>
+  <sensor><jointpos name="hip" joint="hip"/></sensor>
+</mujoco>
+"""
+
+
+def test_a_planar_walker_is_measured_at_its_sliding_root(tmp_path, capsys):
+    # No free joint: the robot is the worldbody's first child whose subtree has joints (the
+    # torso, which slides and hinges), not the fixed marker before it, and `eea model`
+    # says which body the fitness measures.
+    (tmp_path / "planar.xml").write_text(PLANAR)
+    (tmp_path / "c.toml").write_text('[robot]\nmjcf = "planar.xml"\n')
+    config = from_dict({"robot": {"mjcf": str(tmp_path / "planar.xml")}})
+    robot = robot_for(config)
+    assert robot.model.body(robot.wiring.root).name == "torso"
+    assert main(["model", "--config", str(tmp_path / "c.toml")]) == 0
+    captured = capsys.readouterr()
+    assert "<mujoco" in captured.out and "eea: fitness:" not in captured.out
+    assert "+x displacement of the centre of mass of body 'torso'" in captured.err
+
+
+def test_a_model_without_joints_is_refused_in_one_line(tmp_path, capsys):
+    still = """<mujoco model="still">
+  <worldbody>
+    <geom name="floor" type="plane" size="10 10 0.1"/>
+    <body name="block" pos="0 0 0.3">
+      <site name="s"/><geom name="block" type="box" size="0.1 0.1 0.1" mass="1"/>
+    </body>
+  </worldbody>
+  <actuator><motor name="m" site="s" gear="1 0 0 0 0 0" ctrlrange="-1 1"/></actuator>
+  <sensor><touch name="t" site="s"/></sensor>
+</mujoco>
+"""
+    (tmp_path / "still.xml").write_text(still)
+    (tmp_path / "c.toml").write_text('[robot]\nmjcf = "still.xml"\n')
+    assert main(["model", "--config", str(tmp_path / "c.toml")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("eea: error: config [robot] root: the model has no joints")
+    assert len(err.splitlines()) == 1

@@ -70,6 +70,7 @@ def reference(tmp_path_factory, config_file) -> dict:
         "exploration:1:2",  # during the first exploration, before any target trial
         "estimation:2:2",  # during an estimation, after trial 2 is in the ledger
         "written:2",  # right after pass 2 is written and checkpointed
+        "checkpoint:2",  # after pass 2's arrays and passes.csv row, before its checkpoint
         "write:pass_002.npz",  # in the middle of writing a pass's arrays
         "write:trial_003.npz",  # in the middle of writing a target trial to the ledger
         "write:passes.csv",  # in the middle of the very first write of passes.csv

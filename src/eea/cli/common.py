@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import warnings
 from pathlib import Path
 
 from eea.config import Config, load_config
-from eea.errors import EeaError
+from eea.errors import EeaError, Stopped, WriteError
 from eea.rollout import Engine, make_engine
 from eea.runs.target_program import TrialError
 
@@ -43,6 +44,36 @@ def engine_for(name: str, threads: int, source: str = "") -> Engine:
     for w in caught:
         print(f"eea: warning: {w.message}", file=sys.stderr)
     return engine
+
+
+def passes_kept(out: Path) -> str:
+    """What a stopped run has kept, from its checkpoint (for the line that says so)."""
+    try:
+        done = int(json.loads((out / "checkpoint.json").read_text())["passes_done"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return "nothing was checkpointed yet"
+    return f"passes 1-{done} are checkpointed" if done else "no pass was finished yet"
+
+
+def stopped(err: BaseException, out: Path) -> int:
+    """Say in one line how a run stopped by a signal goes on; its exit status (130, 143)."""
+    name, status = ("SIGTERM", 143) if isinstance(err, Stopped) else ("Ctrl-C (SIGINT)", 130)
+    if not (out / "checkpoint.json").exists():
+        print(f"eea: stopped by {name} before the run began", file=sys.stderr)
+        return status
+    print(
+        f"eea: stopped by {name}; {passes_kept(out)}: continue with eea resume {out}",
+        file=sys.stderr,
+    )
+    return status
+
+
+def write_failed(err: WriteError, out: Path) -> WriteError:
+    """A failed write during a run, with what was kept and how to go on."""
+    return WriteError(
+        f"{err}; {passes_kept(out)} and nothing written is damaged: fix the cause (free "
+        f"space, permissions) and continue with eea resume {out}"
+    )
 
 
 def trial_failed(err: TrialError, out: Path) -> EeaError:

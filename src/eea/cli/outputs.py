@@ -6,6 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+import mujoco
+
 from eea.config import config_toml, load_config
 from eea.errors import EeaError
 from eea.robot.build import robot_for
@@ -51,6 +53,15 @@ def cmd_config(args: argparse.Namespace) -> int:
 
 
 def cmd_model(args: argparse.Namespace) -> int:
-    """``eea model``: print the robot's MJCF."""
-    sys.stdout.write(robot_for(load_config(args.config)).mjcf)
+    """``eea model``: print the robot's MJCF (stdout) and the body its fitness measures."""
+    robot = robot_for(load_config(args.config))
+    sys.stdout.write(robot.mjcf)
+    w = robot.wiring
+    body = mujoco.mj_id2name(robot.model, mujoco.mjtObj.mjOBJ_BODY, w.root) or f"body {w.root}"
+    direction = ("-" if w.sign < 0 else "+") + "xyz"[w.axis]
+    print(
+        f"eea: fitness: the {direction} displacement of the centre of mass of body {body!r} "
+        "and everything attached to it",
+        file=sys.stderr,
+    )
     return 0

@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 
 from eea.cli.common import engine_for
-from eea.errors import EeaError
+from eea.errors import EeaError, Stopped
 from eea.runs.targets import load_target
 
 
@@ -45,18 +45,27 @@ def cmd_replicate(args: argparse.Namespace) -> int:
             flush=True,
         )
 
-    out = replicate(
-        args.out,
-        runs,
-        args.seed,
-        workers,
-        config,
-        spec,
-        args.preset,
-        status,
-        baselines=not args.no_baselines,
-        ray_address=args.ray,
-    )
+    try:
+        out = replicate(
+            args.out,
+            runs,
+            args.seed,
+            workers,
+            config,
+            spec,
+            args.preset,
+            status,
+            baselines=not args.no_baselines,
+            ray_address=args.ray,
+        )
+    except (KeyboardInterrupt, Stopped) as err:
+        name, code = ("SIGTERM", 143) if isinstance(err, Stopped) else ("Ctrl-C (SIGINT)", 130)
+        print(
+            ("\n" if live else "") + f"eea: replication stopped by {name}; finished runs and "
+            "every run's checkpointed passes are kept: the same command continues the rest",
+            file=sys.stderr,
+        )
+        return code
     report = write_report(out, engine=engine_for(config.run.engine, workers))
     if not args.quiet:
         print(("\n" if live else "") + f"report written to {report}", file=sys.stderr)

@@ -7,10 +7,10 @@ import json
 import sys
 from pathlib import Path
 
-from eea.cli.common import engine_for, resolve_config, trial_failed
+from eea.cli.common import engine_for, resolve_config, stopped, trial_failed, write_failed
 from eea.cli.display import Display
 from eea.config import load_config
-from eea.errors import EeaError
+from eea.errors import EeaError, Stopped, WriteError
 from eea.robot.build import robot_for
 from eea.rollout import Engine
 from eea.runs.runner import ResumeInfo, TargetChoice, resume_run, start_run
@@ -35,6 +35,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         out = start_run(args.out, config, choice, engine, display.progress, display.finished)
     except TrialError as err:
         raise trial_failed(err, Path(args.out)) from None
+    except WriteError as err:
+        raise write_failed(err, Path(args.out)) from None
+    except (KeyboardInterrupt, Stopped) as err:
+        return stopped(err, Path(args.out))
     if not args.quiet:
         print(f"run written to {out}", file=sys.stderr)
     return 0
@@ -75,6 +79,10 @@ def cmd_resume(args: argparse.Namespace) -> int:
         )
     except TrialError as err:
         raise trial_failed(err, out) from None
+    except WriteError as err:
+        raise write_failed(err, out) from None
+    except (KeyboardInterrupt, Stopped) as err:
+        return stopped(err, out)
     if not args.quiet:
         print(f"run complete: {state.passes_done} passes in {out}", file=sys.stderr)
     return 0

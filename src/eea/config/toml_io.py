@@ -1,4 +1,11 @@
-"""TOML in and out: one-line errors on reading, a small writer of plain values."""
+"""TOML in and out: one-line errors on reading, a small writer of plain values.
+
+Reading is the standard library's `tomllib`. Writing stays this small writer rather than
+``tomli-w``: the files eea writes carry a comment per section (``eea config`` prints
+them, and the run's config.toml keeps them), which ``tomli-w`` cannot write, and they hold
+only numbers, strings, lists and arrays of tables, which are a few lines here; every file
+is read back by `tomllib` in the tests.
+"""
 
 from __future__ import annotations
 

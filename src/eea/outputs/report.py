@@ -18,6 +18,7 @@ from eea.outputs.markdown import pm as _pm
 from eea.outputs.markdown import ratio as _ratio
 from eea.outputs.markdown import table as _table
 from eea.rollout import Engine
+from eea.runs.lock import locked
 from eea.runs.store import load_pass
 from eea.study.replication import BASELINE_NAMES, Replication, load_replication
 from eea.study.sensitivity import perturbation_names, run_sensitivity
@@ -112,7 +113,16 @@ def write_report(
             run's sensitivity.json); None leaves the sensitivity out.
         video: render (unless already there) and link videos of the first run's first and
             last pass in ``path/videos/``.
+
+    Raises:
+        LockedError: while another process writes into ``path`` (a run, a replication).
     """
+    what = "replication directory" if (path / "replication.json").exists() else "run directory"
+    with locked(path, what):
+        return _write_report(path, title, engine, video)
+
+
+def _write_report(path: Path, title: str, engine: Engine | None, video: bool) -> Path:
     rep = load_replication(path)
     meta = path / "replication.json"
     if title == "eea report" and meta.exists():

@@ -43,7 +43,8 @@ class RobotSpec:
         start: ``settle`` (the state the robot rests in with zero commands after
             `SETTLE_STEPS` physics steps) or the name of a keyframe of the file.
         forward: the direction of the fitness: ``x``, ``y``, ``z``, ``-x``, ``-y``, ``-z``.
-        root: the body whose subtree is the robot ("": the first body with a free joint).
+        root: the body whose subtree is the robot ("": the first body with a free joint,
+            else the worldbody's first child with joints in its subtree).
         jointvel_scale: factor on ``jointvel`` sensors (rad/s or m/s to network units).
         framepos_scale: factor on ``framepos`` sensors (m).
         accelerometer_scale: factor on ``accelerometer`` sensors (m/s^2).

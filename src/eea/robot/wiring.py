@@ -141,6 +141,31 @@ def _select(
     return ids, [every[i] or f"{what}{i}" for i in ids]
 
 
+def default_root(model: mujoco.MjModel) -> int:
+    """The body whose subtree is the robot when ``[robot] root`` names none.
+
+    The first body with a free joint; else, for a robot whose root slides and hinges (a
+    planar walker), the worldbody's first child whose subtree has joints.
+
+    Raises:
+        WiringError: for a model with no joints at all.
+    """
+    for j in range(model.njnt):
+        if int(model.jnt_type[j]) == int(mujoco.mjtJoint.mjJNT_FREE):
+            return int(model.jnt_bodyid[j])
+    jointed = {int(model.jnt_bodyid[j]) for j in range(model.njnt)}
+    for b in range(1, model.nbody):
+        if int(model.body_parentid[b]) != 0:
+            continue
+        subtree = {c for c in range(b, model.nbody) if int(model.body_rootid[c]) == b}
+        if subtree & jointed:
+            return b
+    raise WiringError(
+        "config [robot] root: the model has no joints, so no body that moves; name the "
+        "body whose subtree is the robot"
+    )
+
+
 def wire(
     model: mujoco.MjModel,
     sensors: tuple[str, ...] = (),
@@ -218,17 +243,7 @@ def wire(
         if rid < 1:
             raise WiringError(f"config [robot] root: no body named {root!r} in the model")
     else:
-        free = [
-            int(model.jnt_bodyid[j])
-            for j in range(model.njnt)
-            if int(model.jnt_type[j]) == int(mujoco.mjtJoint.mjJNT_FREE)
-        ]
-        if not free:
-            raise WiringError(
-                "config [robot] root: the model has no body with a free joint; name the "
-                "body whose subtree is the robot"
-            )
-        rid = free[0]
+        rid = default_root(model)
     if forward not in FORWARDS:
         raise WiringError(f"config [robot] forward must be one of {', '.join(FORWARDS)}")
     i32 = lambda v: np.array(v, dtype=np.int32)  # noqa: E731

@@ -21,7 +21,7 @@ import numpy as np
 
 from eea.cycle.algorithm import CycleState
 from eea.errors import EeaError
-from eea.runs.store import atomic_write, load_pass
+from eea.runs.store import atomic_write, fault, load_pass
 from eea.version import __version__
 
 FORMAT = 1
@@ -60,7 +60,19 @@ def write_checkpoint(out: Path, state: CycleState, engine: str) -> None:
         },
     }
     doc["checksum"] = _checksum(doc)
+    fault(f"checkpoint:{state.passes_done}")
     atomic_write(out / NAME, json.dumps(doc, indent=1, allow_nan=False).encode())
+
+
+def _rows_digest(file: Path, doc: dict[str, Any]) -> str:
+    """The digest of passes.csv's header and the checkpointed passes' rows alone.
+
+    A run stopped between writing a pass's row and its checkpoint has one row more than
+    the checkpoint recorded; that row's pass is recomputed, bit for bit, on resume.
+    """
+    lines = file.read_bytes().split(b"\n")
+    keep = int(doc.get("passes_done", 0)) + 1
+    return _digest(b"\n".join(lines[:keep]) + b"\n")
 
 
 def read_checkpoint(out: Path) -> dict[str, Any]:
@@ -99,6 +111,8 @@ def read_checkpoint(out: Path) -> dict[str, Any]:
         raise CheckpointError(f"{where} is damaged (checksum mismatch); it cannot be resumed")
     for name, digest in doc["files"].items():
         file = out / name
+        if file.exists() and name == "passes.csv" and _rows_digest(file, doc) == digest:
+            continue  # a pass finished after the checkpoint: resume recomputes it
         if not file.exists() or _digest(file.read_bytes()) != digest:
             raise CheckpointError(
                 f"{str(file)!r} differs from what {where} recorded; the run is damaged"

@@ -27,6 +27,7 @@ from eea.errors import EeaError, RunDirError
 from eea.rollout import Engine
 from eea.runs.checkpoint import read_checkpoint, resume_state, write_checkpoint
 from eea.runs.ledger import Ledger, LedgeredTarget
+from eea.runs.lock import locked
 from eea.runs.store import (
     RunWriter,
     atomic_write,
@@ -129,10 +130,27 @@ def start_run(
 
     Raises:
         RunDirError: if the directory cannot be used.
+        LockedError: if another process writes into it.
+        WriteError: if the machine fails a write (everything so far is kept).
         EeaError: if a target trial fails (everything so far is kept; resume later).
     """
     problem = checked_problem(config, choice)
     out = prepare_run_dir(out_arg)
+    with locked(out, "run directory"):
+        prepare_run_dir(out_arg)  # another writer may have started it meanwhile
+        _start(out, problem, config, choice, engine, progress, on_pass)
+    return out
+
+
+def _start(
+    out: Path,
+    problem: Problem,
+    config: Config,
+    choice: TargetChoice,
+    engine: Engine,
+    progress: Callable[[Progress], None] | None,
+    on_pass: PassFn | None,
+) -> None:
     writer = RunWriter(out, columns=pass_columns(problem.space.names))
     writer.write_text("config.toml", config_toml(config))
     if choice.spec is not None:
@@ -143,7 +161,6 @@ def start_run(
     write_checkpoint(out, CycleState(), engine.name)
     target = LedgeredTarget(choice.make(problem, engine), Ledger(out, problem.robot.forward))
     _drive(out, problem, engine, target, writer, CycleState(), progress, on_pass)
-    return out
 
 
 @dataclass(frozen=True)
@@ -207,8 +224,28 @@ def resume_run(
 
     Raises:
         RunDirError, CheckpointError, LedgerError: for a directory that cannot be resumed.
+        LockedError: if another process writes into it.
+        WriteError: if the machine fails a write (everything so far is kept).
         EeaError: if a target trial fails.
     """
+    if not out.is_dir():
+        raise RunDirError(f"run directory {str(out)!r} does not exist")
+    with locked(out, "run directory"):
+        return _resume(
+            out, make_engine, threads, engine_name, target_cmd, progress, on_pass, on_resume
+        )
+
+
+def _resume(
+    out: Path,
+    make_engine: Callable[[str, int], Engine],
+    threads: int | None,
+    engine_name: str | None,
+    target_cmd: str | None,
+    progress: Callable[[Progress], None] | None,
+    on_pass: PassFn | None,
+    on_resume: Callable[[ResumeInfo], None] | None,
+) -> CycleState:
     config, meta, doc = read_run(out)
     if target_cmd is not None and meta["target"].get("kind") != "command":
         raise EeaError(

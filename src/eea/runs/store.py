@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from eea.cycle.algorithm import PassRecord
-from eea.errors import RunDirError
+from eea.errors import RunDirError, WriteError
 from eea.robot.simparams import LAG_NAMES, MASS_NAMES, EstimationSpace, SimParams
 
 
@@ -89,8 +89,9 @@ def fault(point: str) -> None:
     """SIGKILL this process if ``$EEA_FAULT`` names ``point`` (a no-op otherwise).
 
     Points: ``exploration:P:G`` and ``estimation:P:G`` (after generation G of pass P),
-    ``written:P`` (after pass P is checkpointed) and ``write:NAME`` (in the middle of
-    writing file NAME: the temporary file is complete, the rename has not happened).
+    ``checkpoint:P`` (pass P's files written, its checkpoint not yet), ``written:P``
+    (after pass P is checkpointed) and ``write:NAME`` (in the middle of writing file NAME:
+    the temporary file is complete, the rename has not happened).
     With ``$EEA_FAULT_ONCE`` naming a file, the fault fires only while that file does not
     exist, and creates it first: the first process to get there dies, a retry goes on.
     """
@@ -106,8 +107,17 @@ def fault(point: str) -> None:
 
 
 def atomic_write(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` so that the file is either old or new, never partial."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    """Write ``data`` to ``path`` so that the file is either old or new, never partial.
+
+    Raises:
+        WriteError: one line naming the file, where the machine fails the write (disk
+            full, read-only file system, permission denied, an I/O error); the old file,
+            if any, is left as it was.
+    """
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as err:
+        raise _write_error(path, err) from None
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
@@ -115,10 +125,18 @@ def atomic_write(path: Path, data: bytes) -> None:
             os.fsync(fh.fileno())
         fault(f"write:{path.name}")
         os.replace(tmp, path)
+    except OSError as err:
+        Path(tmp).unlink(missing_ok=True)
+        raise _write_error(path, err) from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     fsync_dir(path.parent)
+
+
+def _write_error(path: Path, err: OSError) -> WriteError:
+    why = err.strerror or str(err)
+    return WriteError(f"cannot write {str(path)!r}: {why} (errno {err.errno})")
 
 
 def fsync_dir(path: Path) -> None:

@@ -16,13 +16,14 @@ from pathlib import Path
 
 import numpy as np
 
-from eea.config import from_dict
+from eea.config import Config, from_dict
 from eea.cycle.problem import Problem
 from eea.errors import EeaError
 from eea.rollout import make_engine
+from eea.runs.lock import LOCK_NAME, locked
 from eea.runs.runner import TargetChoice, resume_run, start_run
 from eea.runs.store import atomic_write, read_passes
-from eea.runs.targets import SimulatedTarget, parse_target
+from eea.runs.targets import SimulatedTarget, TargetSpec, parse_target
 from eea.study.baselines import run_baselines
 
 BASELINES = "baselines.json"
@@ -67,8 +68,17 @@ def one_run(
     config = base.replace("run", seed=run_seed(base.run.seed, index), threads=1)
     spec = parse_target(tomllib.loads(target_toml), target_name, config.estimation.max_lag)
     run = run_dir(Path(out), index)
-    if run.exists() and not (run / "checkpoint.json").exists():
-        shutil.rmtree(run)  # stopped before its first checkpoint: nothing was made
+    run.mkdir(parents=True, exist_ok=True)
+    with locked(run, "run directory"):  # one writer: a user's eea resume of it is refused
+        if not (run / "checkpoint.json").exists():  # stopped before its first checkpoint
+            for p in run.iterdir():
+                if p.name != LOCK_NAME:
+                    shutil.rmtree(p) if p.is_dir() else p.unlink()
+        _run_and_baselines(run, config, spec, baselines)
+    return index
+
+
+def _run_and_baselines(run: Path, config: Config, spec: TargetSpec, baselines: bool) -> None:
     engine = make_engine(config.run.engine, 1)
     started = time.monotonic()
     if (run / "checkpoint.json").exists():
@@ -86,7 +96,6 @@ def one_run(
         results["seed"] = config.run.seed
         atomic_write(run / BASELINES, json.dumps(results, indent=1).encode())
         _add_time(run, "baselines_s", time.monotonic() - started)
-    return index
 
 
 def _add_time(run: Path, key: str, seconds: float) -> None:

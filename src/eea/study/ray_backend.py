@@ -20,6 +20,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from eea.errors import EeaError
+from eea.runs.lock import LOCK_NAME, acquire, release
 from eea.runs.store import atomic_write
 from eea.study.one_run import one_run, run_dir, run_failed
 
@@ -34,7 +35,7 @@ def _files(root: Path) -> dict[str, bytes]:
     return {
         str(p.relative_to(root)): p.read_bytes()
         for p in sorted(root.rglob("*"))
-        if p.is_file() and not p.name.endswith(".tmp")
+        if p.is_file() and not p.name.endswith(".tmp") and p.name != LOCK_NAME
     }
 
 
@@ -89,12 +90,16 @@ def run_on_ray(
         except Exception as err:  # noqa: BLE001 - any failure to connect is one line
             why = (str(err).strip().splitlines() or [type(err).__name__])[0][:200]
             raise EeaError(f"--ray {address}: cannot start or join Ray ({why})") from None
+    held: list[Path] = []
     try:
         task = ray.remote(max_retries=MAX_RETRIES, num_cpus=1)(run_task)
         text, target_text, name, baselines = job
         index = {}
-        for i in todo:
+        for i in todo:  # the driver holds each run's directory until its files are back
             run = run_dir(out, i)
+            run.mkdir(parents=True, exist_ok=True)
+            acquire(run, "run directory")
+            held.append(run)
             files = _files(run) if (run / "checkpoint.json").exists() else {}
             ref = task.remote(i, text, target_text, name, baselines, files)
             index[ref] = i
@@ -111,10 +116,16 @@ def run_on_ray(
                     cause = getattr(err, "cause", None) or err
                     raise run_failed(out, index[ref], cause) from None
                 run = run_dir(out, index[ref])
-                if run.exists() and not (run / "checkpoint.json").exists():
-                    shutil.rmtree(run)
+                if not (run / "checkpoint.json").exists():  # stopped before a checkpoint
+                    for p in run.iterdir():
+                        if p.name != LOCK_NAME:
+                            shutil.rmtree(p) if p.is_dir() else p.unlink()
                 _write_run(run, files)
+                release(run)
+                held.remove(run)
             report(len(pending), parallel)
     finally:
+        for run in held:
+            release(run)
         if started_here:
             ray.shutdown()

@@ -25,7 +25,8 @@ from pathlib import Path
 from typing import Any
 
 from eea.config import Config, config_toml, from_dict, overlay_file, to_dict
-from eea.errors import ConfigError, RunDirError
+from eea.errors import ConfigError, RunDirError, Stopped
+from eea.runs.lock import LOCK_NAME, locked
 from eea.runs.runner import TargetChoice, checked_problem
 from eea.runs.store import atomic_write
 from eea.runs.targets import TargetSpec
@@ -119,14 +120,22 @@ def _run_on_pool(
             pool.submit(one_run, str(out), text, target_text, name, i, baselines): i for i in todo
         }
         pending: set[Future[int]] = set(index)
-        while pending:
-            finished, pending = wait(pending, timeout=2.0, return_when=FIRST_COMPLETED)
-            for future in finished:
-                err = future.exception()
-                if err is not None:  # fail fast: drop what has not started, keep the rest
-                    pool.shutdown(wait=True, cancel_futures=True)
-                    raise run_failed(out, index[future], err)
-            report(len(pending), workers)
+        try:
+            while pending:
+                finished, pending = wait(pending, timeout=2.0, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    err = future.exception()
+                    if err is not None:  # fail fast: drop what has not started, keep the rest
+                        pool.shutdown(wait=True, cancel_futures=True)
+                        raise run_failed(out, index[future], err)
+                report(len(pending), workers)
+        except (KeyboardInterrupt, Stopped):
+            # Ctrl-C or SIGTERM: end the workers now instead of waiting for their runs (what
+            # they have checkpointed is kept; the same command resumes the rest)
+            for process in list(getattr(pool, "_processes", {}).values()):
+                process.terminate()
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
 
 
 def _same_config(found: Any, config: Config) -> bool:
@@ -217,6 +226,28 @@ def replicate(
         "target": spec.name,
         "config": to_dict(config),
     }
+    if out.exists() and not out.is_dir():
+        raise RunDirError(f"--out {str(out)!r} exists and is not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise RunDirError(f"--out {str(out)!r} cannot be created: {err.strerror}") from None
+    with locked(out, "replication directory"):
+        _replicate(out, runs, workers, config, spec, asked, status, baselines, ray_address)
+    return out
+
+
+def _replicate(
+    out: Path,
+    runs: int,
+    workers: int,
+    config: Config,
+    spec: TargetSpec,
+    asked: dict[str, Any],
+    status: Callable[[Status], None] | None,
+    baselines: bool,
+    ray_address: str | None,
+) -> None:
     if (out / META).exists():
         try:
             found = json.loads((out / META).read_text())
@@ -234,12 +265,8 @@ def replicate(
             found["runs"] = runs
             atomic_write(out / META, json.dumps(found, indent=1).encode())
     else:
-        if out.exists() and any(out.iterdir()):
+        if any(p.name != LOCK_NAME for p in out.iterdir()):
             raise RunDirError(f"--out {str(out)!r} is not empty and holds no replication")
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-        except OSError as err:
-            raise RunDirError(f"--out {str(out)!r} cannot be created: {err.strerror}") from None
         atomic_write(out / META, json.dumps({**asked, "eea": __version__}, indent=1).encode())
         atomic_write(out / "config.toml", config_toml(config).encode())
         atomic_write(out / "truth.toml", spec.to_toml().encode())
@@ -268,4 +295,3 @@ def replicate(
         run_on_ray(out, todo, job, ray_address, report)
     else:
         _run_on_pool(out, todo, job, workers, report)
-    return out
