@@ -23,6 +23,13 @@ def cmd_export(args: argparse.Namespace) -> int:
         raise EeaError(f"--out {args.out!r}: directory {str(target.parent)!r} does not exist")
     if target.is_dir():
         raise EeaError(f"--out {args.out!r} is a directory; give a file name")
+    if args.controller:
+        from eea.outputs.controller_file import controller_json
+
+        document, p = controller_json(Path(args.dir), args.pass_index)
+        atomic_write(target, document.encode())
+        print(f"pass {p}'s controller written to {target}", file=sys.stderr)
+        return 0
     document, p = export_pass(Path(args.dir), args.pass_index)
     atomic_write(target, document.encode())
     print(f"pass {p}'s estimated simulator written to {target}", file=sys.stderr)

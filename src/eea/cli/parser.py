@@ -110,10 +110,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--threads", type=int, default=0, help="physics threads (0: every core)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
-    p = sub.add_parser("export", help="a pass's estimated simulator as a standalone MJCF file")
+    p = sub.add_parser(
+        "export", help="a pass's estimated simulator (MJCF) or controller (--controller, JSON)"
+    )
     p.add_argument("dir", metavar="DIR", help="a run directory")
-    p.add_argument("--pass", dest="pass_index", type=int, help="the pass (default: the last)")
-    p.add_argument("--out", required=True, metavar="FILE.xml", help="where to write the MJCF")
+    p.add_argument(
+        "--pass",
+        dest="pass_index",
+        type=int,
+        help="the pass (default: the last; with --controller, the champion's)",
+    )
+    p.add_argument("--out", required=True, metavar="FILE", help="where to write it")
+    p.add_argument(
+        "--controller",
+        action="store_true",
+        help="the controller as JSON a robot program can load (default pass: the champion, "
+        "the one that walked farthest on the target)",
+    )
 
     p = sub.add_parser("video", help="an MP4 of a pass's controller (and the target beside it)")
     p.add_argument("dir", metavar="DIR", help="a run directory")

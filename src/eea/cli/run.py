@@ -41,7 +41,15 @@ def cmd_run(args: argparse.Namespace) -> int:
         return stopped(err, Path(args.out))
     if not args.quiet:
         print(f"run written to {out}", file=sys.stderr)
+        _summary(out)
     return 0
+
+
+def _summary(out: Path) -> None:
+    from eea.outputs.summary import run_summary
+
+    for line in run_summary(out):
+        print(f"  {line}", file=sys.stderr)
 
 
 def cmd_resume(args: argparse.Namespace) -> int:
@@ -85,6 +93,7 @@ def cmd_resume(args: argparse.Namespace) -> int:
         return stopped(err, out)
     if not args.quiet:
         print(f"run complete: {state.passes_done} passes in {out}", file=sys.stderr)
+        _summary(out)
     return 0
 
 

@@ -8,6 +8,7 @@ in `eea.search.base`.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
@@ -106,6 +107,9 @@ class PassRecord:
         spreads: (p,) each parameter's spread around the estimate (kg, steps), from a
             profile of the estimation fitness (`eea.cycle.uncertainty`).
         spread_evaluations: candidates that profile evaluated.
+        best_target_distance: the champion: the farthest any controller tried so far
+            walked on the target, this pass's included (m; NaN while no trial measured it).
+        best_pass: the pass whose controller that was (0 while there is none).
     """
 
     index: int
@@ -125,6 +129,8 @@ class PassRecord:
     trial_rank: int = 0
     spreads: np.ndarray | None = None
     spread_evaluations: int = 0
+    best_target_distance: float = float("nan")
+    best_pass: int = 0
 
     @property
     def increases(self) -> np.ndarray:
@@ -170,6 +176,8 @@ class CycleState:
         best_fitness: the best estimation fitness so far (for the stall criterion).
         stalled: passes since the estimation fitness last improved.
         finished: whether an early-stop criterion ended the cycle.
+        best_target_distance: the champion's target distance so far (m; NaN: none yet).
+        best_pass: the champion's pass (0: none yet).
     """
 
     passes_done: int = 0
@@ -180,6 +188,25 @@ class CycleState:
     best_fitness: float = -np.inf
     stalled: int = 0
     finished: bool = False
+    best_target_distance: float = float("nan")
+    best_pass: int = 0
+
+
+def champion(best: float, best_pass: int, distance: float, index: int) -> tuple[float, int]:
+    """The champion after a pass: its trial if it walked farther than every earlier one.
+
+    Args:
+        best: the champion's target distance before the pass (NaN: none).
+        best_pass: its pass (0: none).
+        distance: this pass's target distance (NaN where the target cannot measure it).
+        index: this pass.
+
+    Returns:
+        ``(best_target_distance, best_pass)``; ties keep the earlier pass.
+    """
+    if math.isfinite(distance) and (best_pass == 0 or distance > best):
+        return float(distance), index
+    return best, best_pass
 
 
 def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleState:
@@ -198,6 +225,8 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
         best_fitness=max(state.best_fitness, fitness),
         stalled=stalled,
         finished=transferred or (stall > 0 and stalled >= stall),
+        best_target_distance=record.best_target_distance,
+        best_pass=record.best_pass,
     )
 
 
@@ -270,6 +299,9 @@ def run_cycle(
             state.estimation_population,
         )
         decoded = space.decode(estimated.genome)[0]
+        best, best_pass = champion(
+            state.best_target_distance, state.best_pass, recording.distance, p
+        )
         spreads, spread_evaluations = estimate_spreads(
             problem, engine, [*state.recordings, recording], estimated.genome
         )
@@ -291,6 +323,8 @@ def run_cycle(
             trial_rank=rank,
             spreads=spreads,
             spread_evaluations=spread_evaluations,
+            best_target_distance=best,
+            best_pass=best_pass,
         )
         state = _next_state(config, state, record)
         yield record, state

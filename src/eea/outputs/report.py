@@ -205,6 +205,7 @@ def _write_report(path: Path, title: str, engine: Engine | None, video: bool) ->
             per_pass,
         ),
         "",
+        *_champion_section(rep),
         "## Estimated parameters after the last pass",
         "",
         _table(
@@ -249,6 +250,31 @@ def _write_report(path: Path, title: str, engine: Engine | None, video: bool) ->
     out = path / "report.md"
     out.write_text("\n".join(parts))
     return out
+
+
+def _champion_section(rep: Replication) -> list[str]:
+    """The champions: per run, the controller that walked farthest on the target."""
+    target = np.where(np.isfinite(rep.target), rep.target, -np.inf)
+    if not np.isfinite(target).any():
+        return []
+    so_far = np.maximum.accumulate(target, axis=1)  # (runs, passes): best after each pass
+    best_pass = np.argmax(target, axis=1)
+    rows = [
+        [str(i), str(int(k) + 1), f"{target[i, k]:.2f}", f"{rep.sim[i, k]:.2f}"]
+        for i, k in enumerate(best_pass)
+    ]
+    curve = ", ".join(f"{m:.2f}" for m in so_far.mean(axis=0))
+    return [
+        "## Champions",
+        "",
+        "The champion of a run is the controller that walked farthest on the target among "
+        "those tried so far (passes.csv `best_target_distance`, `best_pass`; `eea export DIR "
+        "--controller` writes it for a robot program). Mean over runs of the champion's "
+        f"target distance after each pass: {curve} m.",
+        "",
+        _table(["run", "champion's pass", "target distance", "sim distance"], rows),
+        "",
+    ]
 
 
 def _baselines_section(rep: Replication, path: Path) -> list[str]:

@@ -19,9 +19,9 @@ from typing import Any
 
 import numpy as np
 
-from eea.cycle.algorithm import CycleState
+from eea.cycle.algorithm import CycleState, champion
 from eea.errors import EeaError
-from eea.runs.store import atomic_write, fault, load_pass
+from eea.runs.store import atomic_write, fault, load_pass, read_passes
 from eea.version import __version__
 
 FORMAT = 1
@@ -130,6 +130,10 @@ def resume_state(out: Path, doc: dict[str, Any]) -> CycleState:
         top = np.asarray(arrays.get("top_estimates", best[None]))
         population = arrays.get("estimation_population")
     fitness = doc["best_fitness"]
+    far, far_pass = math.nan, 0
+    if done > 0:  # the champion, from the rows (a run begun before eea 0.5 has no column)
+        for row in read_passes(out)[:done]:
+            far, far_pass = champion(far, far_pass, row["target_distance"], int(row["pass"]))
     return CycleState(
         passes_done=done,
         best_estimate=best,
@@ -138,4 +142,6 @@ def resume_state(out: Path, doc: dict[str, Any]) -> CycleState:
         best_fitness=-math.inf if fitness is None else float(fitness),
         stalled=int(doc["stalled"]),
         finished=bool(doc["finished"]),
+        best_target_distance=far,
+        best_pass=far_pass,
     )
