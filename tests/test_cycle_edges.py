@@ -13,6 +13,7 @@ from eea.robot.simparams import SimParams
 from eea.robot.spec import RobotSpec
 from eea.rollout import CEngine, NumpyEngine, load_error
 from eea.runs.ledger import Ledger
+from eea.runs.store import TEXT_COLUMNS
 from tests.helpers import eea, killed_run
 
 TINY = (
@@ -41,8 +42,17 @@ def _stops_at(ok: list[bool]) -> int:
     return next((i + 1 for i, x in enumerate(ok) if x), len(ok))
 
 
+def _rows(lines: list[str]) -> list[dict]:
+    """passes.csv lines parsed as read_passes parses them (estimate_status stays a word)."""
+    head = lines[0].split(",")
+    return [
+        {k: v if k in TEXT_COLUMNS else float(v) for k, v in zip(head, r.split(","))}
+        for r in lines[1:]
+    ]
+
+
 def test_transfer_tolerance_stops_once_target_matches_sim(tmp_path, reference):
-    ref = [dict(zip(reference[0].split(","), map(float, r.split(",")))) for r in reference[1:]]
+    ref = _rows(reference)
     gaps = [abs(r["target_distance"] - r["sim_distance"]) / abs(r["sim_distance"]) for r in ref]
     tolerance = float(np.median(gaps))  # some pass transfers within it, some do not
     out = tmp_path / "run"
@@ -56,7 +66,7 @@ def test_transfer_tolerance_stops_once_target_matches_sim(tmp_path, reference):
 
 
 def test_stall_passes_stops_when_estimation_stops_improving(tmp_path, reference):
-    ref = [dict(zip(reference[0].split(","), map(float, r.split(",")))) for r in reference[1:]]
+    ref = _rows(reference)
     fitness = [r["estimation_fitness"] for r in ref]
     stalled = [False] + [fitness[i] <= max(fitness[:i]) for i in range(1, len(fitness))]
     out = tmp_path / "run"

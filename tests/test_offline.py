@@ -46,17 +46,19 @@ def test_estimate_reproduces_the_runs_own_estimate_bit_for_bit(run, capsys, p):
     )
 
 
-@pytest.mark.parametrize("optimizer", ["ga_carry", "cmaes", "alternating"])
+@pytest.mark.parametrize("optimizer", ["ga_carry", "cmaes", "alternating", "multistart"])
 def test_other_optimizers_are_deterministic_and_spend_the_budget(run, capsys, optimizer):
     # alternating keeps the previous estimate unless a candidate beats it, which 29
     # evaluations near a pass-2 estimate need not do: pass 1 starts from the middle
-    where = ["--pass", "1"] if optimizer == "alternating" else []
+    where = ["--pass", "1"] if optimizer in ("alternating", "multistart") else []
     a = offline(capsys, str(run), "--optimizer", optimizer, "--seed", "9", *where)
     b = offline(capsys, str(run), "--optimizer", optimizer, "--seed", "9", *where)
     c = offline(capsys, str(run), "--optimizer", optimizer, "--seed", "10", *where)
     assert a["genome"] == b["genome"] and a["fitness"] == b["fitness"]
     assert a["genome"] != c["genome"]
     budget = evaluations_per_pass(12, 4, Config().ga)  # the GA's: 12 + 3 x 6 = 30
+    if optimizer == "multistart":
+        budget = int(budget * 1.5)  # 45: multistart spends 1.5 times the GA's
     assert a["evaluations"] == budget
     assert a["optimizer"] == optimizer
     assert all(isinstance(a["parameters"][f"lag_{j}"], int) for j in range(1, 9))
@@ -113,7 +115,7 @@ def test_bad_optimizer_in_a_config_is_one_line():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("optimizer", ["ga_carry", "cmaes", "alternating"])
+@pytest.mark.parametrize("optimizer", ["ga_carry", "cmaes", "alternating", "multistart"])
 def test_a_resumed_run_carries_the_population_as_an_uninterrupted_one(tmp_path, optimizer):
 
     from tests.helpers import eea, killed_run

@@ -36,7 +36,8 @@ class Display:
         line = (
             f"pass {r.index:>3}/{self.passes}  sim {r.sim_distance:7.3f} m  target "
             f"{r.target_distance:7.3f} m  best {r.best_target_distance:7.3f} m (pass "
-            f"{r.best_pass})  estimation {r.estimation.fitness:.5f}  lags {lags}  "
+            f"{r.best_pass})  estimation {r.estimation.fitness:.5f} {r.estimate_status}  "
+            f"lags {lags}  "
             f"[{time.monotonic() - self.start:.0f} s]"
         )
         self.stream.write(("\r\033[K" if self.live else "") + line + "\n")

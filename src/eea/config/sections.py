@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 from eea.robot.parameters import Parameter
 
-OPTIMIZERS = ("ga", "ga_carry", "cmaes", "alternating")
+OPTIMIZERS = ("ga", "ga_carry", "cmaes", "alternating", "multistart")
 """``[estimation] optimizer``: the searches of `eea.cycle.estimation`."""
 SOURCES = ("noise", "estimation", "both")
 """``[exploration] ensemble_source``: where ensemble members come from (`eea.cycle.ensemble`)."""

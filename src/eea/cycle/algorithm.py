@@ -21,6 +21,7 @@ from eea.cycle.estimation import (
     distinct_best,
     estimate,
     estimate_spreads,
+    estimate_status,
     estimation_fitness,
     top_estimates,
 )
@@ -107,6 +108,8 @@ class PassRecord:
         spreads: (p,) each parameter's spread around the estimate (kg, steps), from a
             profile of the estimation fitness (`eea.cycle.uncertainty`).
         spread_evaluations: candidates that profile evaluated.
+        estimate_status: whether the estimate can be trusted (`estimate_status`): ``ok``,
+            ``ambiguous`` or ``misfit``.
         best_target_distance: the champion: the farthest any controller tried so far
             walked on the target, this pass's included (m; NaN while no trial measured it).
         best_pass: the pass whose controller that was (0 while there is none).
@@ -131,6 +134,7 @@ class PassRecord:
     spread_evaluations: int = 0
     best_target_distance: float = float("nan")
     best_pass: int = 0
+    estimate_status: str = "ok"
 
     @property
     def increases(self) -> np.ndarray:
@@ -302,6 +306,7 @@ def run_cycle(
         best, best_pass = champion(
             state.best_target_distance, state.best_pass, recording.distance, p
         )
+        status = estimate_status(space, estimated, state.best_fitness)
         spreads, spread_evaluations = estimate_spreads(
             problem, engine, [*state.recordings, recording], estimated.genome
         )
@@ -325,6 +330,7 @@ def run_cycle(
             spread_evaluations=spread_evaluations,
             best_target_distance=best,
             best_pass=best_pass,
+            estimate_status=status,
         )
         state = _next_state(config, state, record)
         yield record, state

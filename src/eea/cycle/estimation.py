@@ -15,11 +15,13 @@ from eea.cycle.metrics import rolling_mean_fitness
 from eea.cycle.problem import Problem
 from eea.cycle.trial import Recording
 from eea.cycle.uncertainty import parameter_spreads
+from eea.robot.simparams import EstimationSpace
 from eea.rollout import Engine
 from eea.search.alternating import alternating_search
 from eea.search.base import Evaluate, SearchResult, run_search
 from eea.search.cmaes_search import cmaes_budget, cmaes_search
 from eea.search.ga import GeneticAlgorithm, evaluations_per_pass
+from eea.search.multistart import BASIN, BUDGET_FACTOR, multistart_search
 
 TOP_ESTIMATES = 10
 """Best distinct estimation genomes kept after each pass (at least K of an ensemble)."""
@@ -63,6 +65,52 @@ def top_estimates(problem: Problem, result: SearchResult) -> np.ndarray:
     return result.population[distinct_best(keys, m)]
 
 
+STATUS_TOLERANCE = 1e-3
+"""Fitness margin of `estimate_status` (the rolling-mean fitness is 1 for a perfect fit)."""
+
+
+def estimate_status(
+    space: EstimationSpace,
+    result: SearchResult,
+    best_before: float,
+    tolerance: float = STATUS_TOLERANCE,
+) -> str:
+    """Whether a pass's estimate can be trusted (passes.csv ``estimate_status``).
+
+    * ``misfit``: its fitness on every recording so far is more than ``tolerance`` below
+      the best fitness an earlier pass's estimate had on its own (fewer) recordings. On a
+      simulated target the truth reproduces every trial exactly, whatever the trials, so
+      a drop says the estimate cannot reproduce a new trial: it is wrong (a trapped
+      search, or a difference the unknowns do not model).
+    * ``ambiguous``: another genome of the estimation's final population lies in another
+      basin (a lag differs, or a continuous gene by more than `BASIN`, 5% of its range) and
+      scores within ``tolerance`` of the best: the recordings cannot tell the two apart.
+    * ``ok``: neither.
+
+    Args:
+        space: the estimation's space.
+        result: the pass's estimation (its population best first, with fitness).
+        best_before: the best estimation fitness of the earlier passes (-inf in pass 1).
+        tolerance: the fitness margin.
+
+    Returns:
+        ``"misfit"``, ``"ambiguous"`` or ``"ok"`` (misfit first where both hold).
+    """
+    if np.isfinite(best_before) and result.fitness < best_before - tolerance:
+        return "misfit"
+    g, f = np.atleast_2d(result.population), np.asarray(result.population_fitness, float)
+    close = np.isfinite(f) & (f >= result.fitness - tolerance)
+    if close.any():
+        lag = space.is_lag
+        values = space.decode(g[close])
+        best = space.decode(result.genome)[0]
+        other_lags = (values[:, lag] != best[lag]).any(axis=1)
+        far = (np.abs(g[close][:, ~lag] - np.clip(result.genome[~lag], -1, 1)) > BASIN).any(axis=1)
+        if (other_lags | far).any():
+            return "ambiguous"
+    return "ok"
+
+
 def estimation_fitness(problem: Problem, engine: Engine, recordings: list[Recording]) -> Evaluate:
     """The estimation's fitness: (k, p) genomes -> ((k,) fitness, (k,) unstable).
 
@@ -96,6 +144,10 @@ def estimate_spreads(
         problem.space,
         problem.config.estimation.uncertainty_tolerance,
     )
+
+
+def _as_rows(genome: np.ndarray | None) -> np.ndarray | None:
+    return None if genome is None else np.atleast_2d(genome)
 
 
 def estimate(
@@ -144,11 +196,16 @@ def estimate(
         found = cmaes_search(
             evaluate, space, lam, generations, est.population, rng, seed_genome, report
         )
-    else:
+    elif est.optimizer == "alternating":
         budget = evaluations_per_pass(est.population, est.generations, config.ga)
         found = alternating_search(
             evaluate, space, budget, est.population, rng, seed_genome, report
         )
+    else:  # multistart: the hypotheses come from the last pass's final population
+        paper = evaluations_per_pass(est.population, est.generations, config.ga)
+        budget = int(paper * BUDGET_FACTOR)
+        start = carried if carried is not None else _as_rows(seed_genome)
+        found = multistart_search(evaluate, space, budget, est.population, rng, start, report)
     genomes, fitness, evaluations, unstable = found
     return SearchResult(
         genomes[0].copy(),

@@ -169,6 +169,7 @@ def _write_report(path: Path, title: str, engine: Engine | None, video: bool) ->
             "n/a" if math.isnan(recovered[i]) else f"{recovered[i]:.0%}",
             f"{errors[i].mean():.2f}" if errors.shape[1] else "n/a",
             " ".join(f"{e:.2f}" for e in errors[i]) or "n/a",
+            _statuses(rep, i),
         ]
         for i in range(passes)
     ]
@@ -201,6 +202,7 @@ def _write_report(path: Path, title: str, engine: Engine | None, video: bool) ->
                 "lags within 1 step",
                 "mean mass error (kg)",
                 f"mass error per body ({', '.join(_labels(rep.mass_names))}) (kg)",
+                "estimates ok / ambiguous / misfit",
             ],
             per_pass,
         ),
@@ -250,6 +252,14 @@ def _write_report(path: Path, title: str, engine: Engine | None, video: bool) ->
     out = path / "report.md"
     out.write_text("\n".join(parts))
     return out
+
+
+def _statuses(rep: Replication, i: int) -> str:
+    """How many runs' estimates after pass i were ok, ambiguous, misfit (docs/spec.md §8)."""
+    if rep.status is None:
+        return "n/a"
+    column = list(rep.status[:, i])
+    return " / ".join(str(column.count(s)) for s in ("ok", "ambiguous", "misfit"))
 
 
 def _champion_section(rep: Replication) -> list[str]:

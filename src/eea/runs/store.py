@@ -20,6 +20,7 @@ import os
 import signal
 import tempfile
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -48,6 +49,7 @@ _HEAD: tuple[str, ...] = (
     "predicted_sd",
     "trial_rank",
     "estimation_fitness",
+    "estimate_status",
     "unstable_exploration",
     "unstable_estimation",
 )
@@ -77,6 +79,9 @@ PASS_ARRAYS: dict[str, str] = {
     "estimation_population": "(pop, p) the estimation's final population, best first",
 }
 """Arrays of pass_NNN.npz."""
+
+TEXT_COLUMNS = frozenset({"estimate_status"})
+"""passes.csv columns that hold words, not numbers."""
 
 RUN_MARKERS = ("config.toml", "passes.csv", "checkpoint.json", "run.json")
 
@@ -198,6 +203,7 @@ def pass_row(record: PassRecord) -> dict[str, object]:
         "predicted_sd": record.predicted_sd,
         "trial_rank": record.trial_rank,
         "estimation_fitness": est.fitness,
+        "estimate_status": record.estimate_status,
         "unstable_exploration": exp.unstable,
         "unstable_estimation": est.unstable,
     }
@@ -254,10 +260,13 @@ def write_pass_npz(out: Path, index: int, arrays: dict[str, np.ndarray]) -> None
     atomic_write(out / f"pass_{index:03d}.npz", buf.getvalue())
 
 
-def read_passes(out: str | Path) -> list[dict[str, float]]:
-    """The rows of a run's passes.csv, numbers parsed."""
+def read_passes(out: str | Path) -> list[dict[str, Any]]:
+    """The rows of a run's passes.csv, numbers parsed (``estimate_status`` stays a word)."""
     with open(Path(out) / "passes.csv", newline="") as fh:
-        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+        return [
+            {k: v if k in TEXT_COLUMNS else float(v) for k, v in row.items()}
+            for row in csv.DictReader(fh)
+        ]
 
 
 def finished_pass(out: str | Path, index: int | None) -> int:

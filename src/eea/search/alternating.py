@@ -93,7 +93,7 @@ def sweep_grids(space: EstimationSpace, x: np.ndarray, budget: int) -> list[tupl
     return grids
 
 
-class _Pass:
+class PassSearch:
     """One pass's bookkeeping: the estimate, the budget, everything evaluated."""
 
     def __init__(self, evaluate: Evaluate, x: np.ndarray, budget: int) -> None:
@@ -144,6 +144,7 @@ class _Pass:
         seed: int,
         fresh: bool = True,
         use_rest: bool = False,
+        population: int = LAMBDA,
     ) -> None:
         """CMA-ES over the genes ``cont``, the others held at ``x``, for ``evaluations``.
 
@@ -153,7 +154,7 @@ class _Pass:
         told), so that the pass spends its budget.
         """
         new = fresh or self.optimizer is None
-        lam = min(LAMBDA, evaluations)
+        lam = min(population, evaluations)
         if len(cont) == 0 or (new and lam < 4):
             return
         if new:
@@ -205,23 +206,44 @@ def alternating_search(
     n = space.n_genes
     x = np.zeros(n) if start is None else np.clip(np.asarray(start, dtype=np.float64), -1, 1)
     step = FIRST_STEP_SIZE if start is None else STEP_SIZE
-    cont = np.flatnonzero(~space.is_lag)
     seeds = rng.integers(0, 2**31 - 1, size=2)
-    run = _Pass(evaluate, snap(space, x), budget)
+    run = PassSearch(evaluate, snap(space, x), budget)
     report(1, run.fx)
-    cap = budget // SWEEP_SHARE
+    alternate(run, space, step, (int(seeds[0]), int(seeds[1])), report)
+    all_g, all_f = np.concatenate(run.genomes), np.concatenate(run.fitness)
+    order = rank(all_f)[:keep]
+    return all_g[order], all_f[order], run.spent, run.unstable
+
+
+def alternate(
+    run: PassSearch,
+    space: EstimationSpace,
+    step: float,
+    seeds: tuple[int, int],
+    report: Callable[[int, float], None] = lambda g, f: None,
+    population: int = LAMBDA,
+) -> None:
+    """Sweep, CMA-ES on half of what is left, sweep, CMA-ES on the rest of ``run``'s budget.
+
+    Args:
+        run: the search so far (its estimate already evaluated).
+        space: the parameters.
+        step: CMA-ES's initial step size (gene units).
+        seeds: the two CMA-ES runs' seeds.
+        report: called with (stage, best fitness) after stages 2-5.
+        population: CMA-ES's genomes per generation.
+    """
+    cont = np.flatnonzero(~space.is_lag)
+    cap = run.budget // SWEEP_SHARE
     run.sweep(space, cap)
     report(2, run.fx)
     sweep_reserve = sum(len(v) for _, v in sweep_grids(space, run.x, cap))
-    run.cma(cont, step, (run.left - sweep_reserve) // 2, int(seeds[0]))
+    run.cma(cont, step, (run.left - sweep_reserve) // 2, seeds[0], population=population)
     report(3, run.fx)
     moved = run.sweep(space, cap)
     report(4, run.fx)
-    run.cma(cont, step, run.left, int(seeds[1]), fresh=moved, use_rest=True)
+    run.cma(cont, step, run.left, seeds[1], fresh=moved, use_rest=True, population=population)
     if len(cont) == 0:
         while run.left > 0 and run.sweep(space, run.left):
             pass
     report(5, run.fx)
-    all_g, all_f = np.concatenate(run.genomes), np.concatenate(run.fitness)
-    order = rank(all_f)[:keep]
-    return all_g[order], all_f[order], run.spent, run.unstable

@@ -45,6 +45,8 @@ class Replication:
         true_values: (p,) their truth, or None.
         ranges: (p, 2) each parameter's [low, high].
         all_spreads: (runs, passes, p) every parameter's spread, or None.
+        status: (runs, passes) each estimate's ``estimate_status`` (``ok``, ``ambiguous``,
+            ``misfit``), or None for runs made before eea 0.5.
         baselines: per run, its baselines.json (or None).
         config: the first run's configuration (every run of a replication shares it, but
             for the seed).
@@ -71,6 +73,7 @@ class Replication:
     true_values: np.ndarray | None = None
     ranges: np.ndarray | None = None
     all_spreads: np.ndarray | None = None
+    status: np.ndarray | None = None
 
 
 def load_replication(path: Path) -> Replication:
@@ -161,4 +164,5 @@ def load_replication(path: Path) -> Replication:
             if all(f"{m}_sd" in r[0] for r in rows for m in names)
             else None
         ),
+        status=col("estimate_status") if all("estimate_status" in r[0] for r in rows) else None,
     )

@@ -1,0 +1,211 @@
+"""Hidden targets nobody tuned for: drawn at random from the estimation prior, and scored.
+
+An estimator is judged on targets it has never seen. `draw_targets` draws N hidden
+robots uniformly from the estimation's prior (every gene uniform in [-1, 1], decoded: the
+paper's masses +0..3 kg and lags 0..20 steps, or any robot's declared unknowns), seeded.
+Each is run against by the cycle (an ordinary run directory, resumable), and the run's
+recorded trials are then re-estimated chained by each optimizer (`chain_scores`: passes
+1..N in turn, each from its own previous result, as a run with that optimizer would have
+estimated from the same trials). `summary` turns the scores into the benchmark's table:
+the distribution of the mass error after given numbers of trials, lags exact, continuous
+unknowns within a share of their range, the share of passes trapped (estimation fitness
+more than `TRAP_TOLERANCE` below the truth's on the same recordings) and seconds per pass.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from eea.cycle.estimation import estimate, estimation_fitness
+from eea.cycle.problem import Problem
+from eea.cycle.trial import Recording
+from eea.rollout import Engine
+from eea.runs.ledger import Ledger
+from eea.runs.runner import TargetChoice, read_run, resume_run, start_run
+from eea.runs.targets import TargetSpec, read_truth
+from eea.search.base import ESTIMATION, pass_rng
+from eea.study.offline import offline_config
+
+TRAP_TOLERANCE = 1e-3
+"""A pass is trapped where its estimate scores this far or more below the truth."""
+
+
+def target_from_values(problem: Problem, values: np.ndarray, name: str) -> TargetSpec:
+    """A hidden target whose unknowns have the given decoded values.
+
+    Args:
+        problem: the configuration resolved on its robot (its space names the unknowns).
+        values: (p,) one value per unknown, in the estimation's units (kg added, steps,
+            absolute frictions, gain factors, ...).
+        name: the target's name (recorded in run.json).
+
+    Returns:
+        The target, its values as ``[[target.parameters]]``.
+    """
+    space = problem.space
+    parameters = tuple(
+        (p.kind, p.name, float(int(v)) if p.integer else float(v))
+        for p, v in zip(space.parameters, np.asarray(values, dtype=np.float64))
+    )
+    return TargetSpec(name, None, None, parameters)
+
+
+def draw_targets(problem: Problem, n: int, seed: int) -> list[TargetSpec]:
+    """``n`` hidden targets drawn uniformly from the estimation prior.
+
+    Target k's genes come from ``SeedSequence(seed, spawn_key=(k,))``, so target k is the
+    same whatever ``n``.
+
+    Returns:
+        Targets named ``random_{seed}_{k:03d}``.
+    """
+    space = problem.space
+    out = []
+    for k in range(n):
+        rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(k,)))
+        values = space.decode(rng.uniform(-1.0, 1.0, space.n_genes))[0]
+        out.append(target_from_values(problem, values, f"random_{seed}_{k:03d}"))
+    return out
+
+
+def record_run(out: Path, problem: Problem, spec: TargetSpec, engine: Engine) -> Path:
+    """The cycle against ``spec`` in run directory ``out``: run, resumed, or left as done.
+
+    Returns:
+        ``out``, holding ``problem.config.run.passes`` finished passes.
+    """
+    if (out / "checkpoint.json").exists():
+        resume_run(out, lambda name, threads: engine)
+    else:
+        if out.exists():  # stopped before its first checkpoint: nothing was made
+            for p in sorted(out.rglob("*"), reverse=True):
+                p.unlink() if p.is_file() else p.rmdir()
+            out.rmdir()
+        start_run(str(out), problem.config, TargetChoice(spec=spec), engine)
+    return out
+
+
+def chain_scores(
+    run: Path,
+    engine: Engine,
+    optimizer: str,
+    passes: int | None = None,
+    config_path: str | None = None,
+) -> dict[str, Any]:
+    """Re-estimate a run's trials chained with ``optimizer`` and score every pass.
+
+    Pass q sees trials 1..q, starts from this search's own estimate of pass q - 1 and draws
+    from the run's pass-q estimation generator (as a run with that optimizer would).
+
+    Args:
+        run: a finished run directory with a truth (a simulated target).
+        engine: the engine.
+        optimizer: the estimation's ``[estimation] optimizer``.
+        passes: passes to re-estimate (default: all the run has).
+        config_path: a TOML file laid over the run's configuration.
+
+    Returns:
+        Plain values: ``passes`` (per pass: ``fitness``, ``truth_fitness``, ``errors``
+        per parameter, ``mean_mass_error``, ``lags_exact``, ``max_relative_error`` of the
+        continuous unknowns as a share of their range), ``seconds`` (the searches only)
+        and ``evaluations`` (of the last pass).
+    """
+    run_config, _, doc = read_run(run)
+    config = offline_config(run_config, config_path, optimizer)
+    problem = Problem.build(config)
+    space = problem.space
+    truth_spec = read_truth(run)
+    if truth_spec is None:
+        raise ValueError(f"{run} has no truth.toml: only simulated targets can be scored")
+    truth = truth_spec.truth(problem.robot, space)
+    true_genome = space.encode(truth)
+    n = int(doc["passes_done"]) if passes is None else passes
+    ledger = Ledger(run)
+    recordings: list[Recording] = [ledger.read(i)[0] for i in range(1, n + 1)]
+    span = np.where(space.high > space.low, space.high - space.low, 1.0)
+    seed = config.run.seed
+    start, carried = None, None
+    seconds, rows, evaluations = 0.0, [], 0
+    for q in range(1, n + 1):
+        t0 = time.perf_counter()
+        found = estimate(
+            problem, engine, recordings[:q], pass_rng(seed, q, ESTIMATION), start, carried=carried
+        )
+        seconds += time.perf_counter() - t0
+        start, carried, evaluations = found.genome, found.population, found.evaluations
+        truth_fitness = float(
+            estimation_fitness(problem, engine, recordings[:q])(true_genome)[0][0]
+        )
+        err = np.abs(space.decode(found.genome)[0] - truth)
+        row: dict[str, Any] = {
+            "pass": q,
+            "fitness": found.fitness,
+            "truth_fitness": truth_fitness,
+            "errors": {name: float(e) for name, e in zip(space.names, err)},
+            "lags_exact": bool((err[space.is_lag] == 0).all()),
+        }
+        if space.is_mass.any():
+            row["mean_mass_error"] = float(err[space.is_mass].mean())
+        cont = ~space.is_lag
+        if cont.any():
+            row["max_relative_error"] = float((err[cont] / span[cont]).max())
+        rows.append(row)
+    return {"passes": rows, "seconds": seconds, "evaluations": evaluations, "optimizer": optimizer}
+
+
+def trapped(row: dict[str, Any]) -> bool:
+    """Whether a pass's estimate scores more than `TRAP_TOLERANCE` below the truth's."""
+    return row["fitness"] < row["truth_fitness"] - TRAP_TOLERANCE
+
+
+def summary(
+    scores: list[dict[str, Any]],
+    trials: tuple[int, ...] = (3, 5, 10),
+    trap_from: int = 5,
+    relative_share: float = 0.05,
+) -> dict[str, Any]:
+    """The benchmark's figures over runs scored by one optimizer.
+
+    Args:
+        scores: `chain_scores` results (one per run).
+        trials: the numbers of trials after which the errors are reported.
+        trap_from: trapped passes are counted from this pass on.
+        relative_share: a continuous unknown is "close" within this share of its range.
+
+    Returns:
+        ``runs``; per trial count ``t`` (as a string): the mean mass error's ``median``,
+        ``p90`` and ``worst`` (kg) over runs, ``lags_exact`` (share of runs),
+        ``close`` (share of runs with every continuous unknown within ``relative_share`` of
+        its range); ``trapped_runs`` (share of runs with a trapped pass from ``trap_from``
+        on), ``trapped_passes`` (share of those passes) and ``seconds_per_pass``.
+    """
+    out: dict[str, Any] = {"runs": len(scores)}
+    for t in trials:
+        rows = [s["passes"][t - 1] for s in scores if len(s["passes"]) >= t]
+        if not rows:
+            continue
+        cell: dict[str, float] = {
+            "lags_exact": float(np.mean([r["lags_exact"] for r in rows])),
+        }
+        if "mean_mass_error" in rows[0]:
+            mass = np.array([r["mean_mass_error"] for r in rows])
+            cell |= {
+                "median": float(np.median(mass)),
+                "p90": float(np.quantile(mass, 0.9)),
+                "worst": float(mass.max()),
+            }
+        if "max_relative_error" in rows[0]:
+            rel = np.array([r["max_relative_error"] for r in rows])
+            cell["close"] = float(np.mean(rel <= relative_share))
+        out[str(t)] = cell
+    late = [[trapped(r) for r in s["passes"][trap_from - 1 :]] for s in scores]
+    late = [x for x in late if x]
+    out["trapped_runs"] = float(np.mean([any(x) for x in late])) if late else 0.0
+    out["trapped_passes"] = float(np.mean([v for x in late for v in x])) if late else 0.0
+    npass = sum(len(s["passes"]) for s in scores)
+    out["seconds_per_pass"] = sum(s["seconds"] for s in scores) / max(npass, 1)
+    return out

@@ -1,0 +1,179 @@
+"""The multistart estimation: carried hypotheses and a fresh restart every pass."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from eea.robot.parameters import Parameter
+from eea.robot.simparams import EstimationSpace
+from eea.search.alternating import alternating_search, snap
+from eea.search.multistart import HYPOTHESES, hypotheses, multistart_search, same_basin
+
+
+def _space(masses: int = 3, lags: int = 1) -> EstimationSpace:
+    params = tuple(Parameter("body_mass", f"b{i}", 0.0, 3.0, str(i)) for i in range(masses))
+    params += tuple(Parameter("sensor_lag", f"s{i}", 0.0, 10.0, str(i)) for i in range(lags))
+    fields = tuple(p.field for p in params[:masses])
+    return EstimationSpace(params, tuple(f"s{i}" for i in range(lags)), np.zeros(masses), fields)
+
+
+SPACE = _space()
+WRONG, RIGHT = np.full(3, 0.6), np.full(3, -0.6)
+LAG = float(SPACE.encode(np.array([0.0, 0.0, 0.0, 7.0]))[0, 3])
+
+
+def two_basins(g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A wide wrong basin (best 0.97) and, 2 gene units away, a narrower right one (1.0)."""
+    x, lag = g[:, :3], SPACE.decode(g)[:, 3]
+    wrong = 0.97 * np.exp(-((x - WRONG) ** 2).sum(axis=1) / (2 * 0.35**2))
+    right = np.exp(-((x - RIGHT) ** 2).sum(axis=1) / (2 * 0.25**2))
+    return np.maximum(wrong, right) - 0.01 * np.abs(lag - 7), np.zeros(len(g), bool)
+
+
+def _chain(name: str, seed: int, passes: int) -> list[float]:
+    """The best fitness after each pass, every pass from the last (as a run chains them)."""
+    start = np.r_[WRONG, LAG]  # the trap: where an earlier pass left the estimate
+    x, carried, best = start, start[None], []
+    for p in range(1, passes + 1):
+        rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(p, 1)))
+        if name == "alternating":
+            g, f, spent, _ = alternating_search(two_basins, SPACE, 1550, 100, rng, x)
+        else:
+            g, f, spent, _ = multistart_search(two_basins, SPACE, 1550, 100, rng, carried)
+        assert spent == 1550
+        x, carried = g[0], g
+        best.append(float(f[0]))
+    return best
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_a_trap_the_alternating_search_keeps_is_left_within_six_passes(seed):
+    assert max(_chain("alternating", seed, 6)) < 0.971  # it refines the wrong basin
+    best = _chain("multistart", seed, 6)
+    assert best[-1] > 0.999  # a restart found the right basin, and it was kept
+    assert all(b >= a for a, b in zip(best, best[1:]))  # a carried estimate is never lost
+
+
+def test_deterministic_from_its_generator_and_exactly_at_budget():
+    carried = np.array([np.r_[WRONG, LAG], np.r_[RIGHT + 0.5, LAG]])
+    a = multistart_search(two_basins, SPACE, 1550, 10, np.random.default_rng(3), carried)
+    b = multistart_search(two_basins, SPACE, 1550, 10, np.random.default_rng(3), carried)
+    c = multistart_search(two_basins, SPACE, 1550, 10, np.random.default_rng(4), carried)
+    for x, y in zip(a, b):
+        assert np.array_equal(x, y)
+    assert not np.array_equal(a[0], c[0])
+    assert a[2] == 1550 and a[0].shape[1] == 4 and len(a[0]) >= 10
+    assert a[1][0] == max(a[1])  # the estimate is the best genome evaluated
+
+
+@pytest.mark.parametrize("budget", [4, 7, 25, 90, 400])
+def test_any_budget_is_kept_and_lags_stay_on_their_grid(budget):
+    g, f, spent, _ = multistart_search(two_basins, SPACE, budget, 5, np.random.default_rng(1))
+    assert spent <= budget
+    assert np.array_equal(snap(SPACE, g), g)
+    assert np.isfinite(f[0])
+
+
+def test_the_population_begins_with_distinct_hypotheses_best_first():
+    g, f, _, _ = multistart_search(
+        two_basins, SPACE, 1550, 20, np.random.default_rng(2), np.array([np.r_[WRONG, LAG]])
+    )
+    heads = hypotheses(SPACE, g)
+    assert 1 <= len(heads) <= HYPOTHESES
+    assert np.array_equal(heads, g[: len(heads)])  # the first rows are the hypotheses
+    for i in range(len(heads)):
+        for j in range(i):
+            assert not same_basin(SPACE, heads[i], heads[j])
+    assert np.all(np.diff(f[: len(heads)]) <= 0)
+
+
+def test_an_unstable_candidate_never_becomes_a_hypothesis():
+    def unstable_near_the_right_basin(g):
+        f, _ = two_basins(g)
+        bad = np.abs(g[:, :3] - RIGHT).max(axis=1) < 0.3
+        return np.where(bad, 5.0, f), bad  # a blow-up that would score "best"
+
+    g, f, _, unstable = multistart_search(
+        unstable_near_the_right_basin,
+        SPACE,
+        1550,
+        10,
+        np.random.default_rng(0),
+        np.array([np.r_[RIGHT, LAG]]),
+    )
+    assert unstable > 0
+    assert np.isfinite(f[0]) and f[0] <= 1.0
+    assert np.abs(g[0, :3] - RIGHT).max() >= 0.3
+
+
+def test_hidden_masses_and_lags_of_the_quadruped_are_recovered():
+    """Known answer on the physics: torso +1.3 kg, a lower leg +0.4 kg, two lags, 3 trials."""
+    from eea.config import from_dict
+    from eea.cycle.estimation import estimate
+    from eea.cycle.problem import Problem
+    from eea.robot.build import robot_for
+    from eea.rollout import make_engine
+    from eea.runs.targets import SimulatedTarget, parse_target
+
+    unknowns = [
+        {"kind": "body_mass", "body": "torso", "range": [0.0, 3.0]},
+        {"kind": "body_mass", "body": "lower_left", "range": [0.0, 3.0]},
+        {"kind": "sensor_lag", "sensor": "T2", "range": [0, 20]},
+        {"kind": "sensor_lag", "sensor": "A1", "range": [0, 20]},
+    ]
+    config = from_dict(
+        {
+            "run": {"threads": 1},
+            "estimation": {
+                "population": 20,
+                "generations": 60,
+                "optimizer": "multistart",
+                "parameters": unknowns,
+            },
+        }
+    )
+    robot = robot_for(config)
+    hidden = [
+        {"kind": "body_mass", "body": "torso", "value": 1.3},
+        {"kind": "body_mass", "body": "lower_left", "value": 0.4},
+        {"kind": "sensor_lag", "sensor": "T2", "value": 17},
+        {"kind": "sensor_lag", "sensor": "A1", "value": 0},
+    ]
+    engine = make_engine("auto", 1)
+    target = SimulatedTarget(robot, parse_target({"target": {"parameters": hidden}}, "h"), engine)
+    rng = np.random.default_rng(2)
+    recordings = [target.trial(rng.uniform(-1, 1, robot.shape.weights), 20) for _ in range(3)]
+    problem = Problem.build(config, robot)
+    found = estimate(problem, engine, recordings, np.random.default_rng(0))
+    torso, leg, t2, a1 = problem.space.decode(found.genome)[0]
+    assert found.evaluations == 915  # 1.5 times the GA's budget of 20 + 59 x 10
+    assert (t2, a1) == (17, 0)
+    assert abs(torso - 1.3) < 0.02 and abs(leg - 0.4) < 0.02
+
+
+def _result(genomes, fitness):
+    from eea.search.base import SearchResult
+
+    g, f = np.array(genomes, dtype=float), np.array(fitness, dtype=float)
+    return SearchResult(g[0], float(f[0]), len(g), len(g), 0, g, f)
+
+
+def test_estimate_status_says_when_an_estimate_cannot_be_trusted():
+    from eea.cycle.estimation import estimate_status
+
+    best = np.r_[RIGHT, LAG]
+    near = best + np.r_[0.05, 0.0, 0.0, 0.0]  # the same basin: within 0.1 gene units
+    other_basin = np.r_[WRONG, LAG]
+    other_lag = SPACE.encode(SPACE.decode(best) + np.array([0, 0, 0, 3.0]))[0]
+    # the recordings fit worse than an earlier pass's estimate fitted its own: misfit
+    assert estimate_status(SPACE, _result([best], [0.985]), best_before=0.999) == "misfit"
+    assert estimate_status(SPACE, _result([best], [0.9985]), best_before=0.999) == "ok"
+    assert estimate_status(SPACE, _result([best], [0.5]), best_before=-np.inf) == "ok"
+    # another basin (masses elsewhere, or another lag) scoring as well: ambiguous
+    for rival in (other_basin, other_lag):
+        assert estimate_status(SPACE, _result([best, rival], [0.9999, 0.9995]), 0.99) == (
+            "ambiguous"
+        )
+        assert estimate_status(SPACE, _result([best, rival], [0.9999, 0.99]), 0.99) == "ok"
+    assert estimate_status(SPACE, _result([best, near], [0.9999, 0.9999]), 0.99) == "ok"
