@@ -117,8 +117,15 @@ def test_an_unstable_candidate_never_becomes_the_estimate():
     assert np.isneginf(f[-unstable:]).all()
 
 
-@pytest.mark.parametrize("hidden_lags", [(3, 14), (17, 0)])
-def test_hidden_masses_and_lags_of_the_quadruped_are_recovered(hidden_lags):
+@pytest.mark.parametrize(
+    ("optimizer", "hidden_lags", "budget"),
+    [
+        ("alternating", (3, 14), 610),  # the GA's budget: 20 + 59 x 10
+        ("alternating", (17, 0), 610),
+        ("multistart", (17, 0), 915),  # 1.5 times it
+    ],
+)
+def test_hidden_masses_and_lags_of_the_quadruped_are_recovered(optimizer, hidden_lags, budget):
     """Known answer on the physics: torso +1.3 kg, a lower leg +0.4 kg, two lags, 3 trials."""
     unknowns = [
         {"kind": "body_mass", "body": "torso", "range": [0.0, 3.0]},
@@ -132,7 +139,7 @@ def test_hidden_masses_and_lags_of_the_quadruped_are_recovered(hidden_lags):
             "estimation": {
                 "population": 20,
                 "generations": 60,
-                "optimizer": "alternating",
+                "optimizer": optimizer,
                 "parameters": unknowns,
             },
         }
@@ -150,6 +157,6 @@ def test_hidden_masses_and_lags_of_the_quadruped_are_recovered(hidden_lags):
     recordings = [target.trial(rng.uniform(-1, 1, robot.shape.weights), 20) for _ in range(3)]
     found = estimate(Problem.build(config, robot), engine, recordings, np.random.default_rng(0))
     torso, leg, t2, a1 = estimation_space(config, robot).decode(found.genome)[0]
-    assert found.evaluations == 610  # the GA's budget: 20 + 59 x 10
+    assert found.evaluations == budget
     assert (t2, a1) == hidden_lags
     assert abs(torso - 1.3) < 0.02 and abs(leg - 0.4) < 0.02

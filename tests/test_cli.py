@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import tomllib
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -66,7 +67,10 @@ def test_run_writes_every_file(tmp_path, tiny_file):
     assert len(rows) == 2 and tuple(rows[0]) == PASS_COLUMNS
     assert [r["target_trials"] for r in rows] == [1, 2]
     assert rows[0]["exploration_evaluations"] == 8 + 4
-    assert rows[1]["estimation_rollouts"] == (8 + 4) * 2  # every candidate runs both trials
+    # the default multistart search: at most 1.5 times the GA's 8 + 4 evaluations (so
+    # small a budget leaves some moves out), each running every trial so far
+    assert 12 <= rows[1]["estimation_evaluations"] <= 18
+    assert rows[1]["estimation_rollouts"] == rows[1]["estimation_evaluations"] * 2
     arrays = load_pass(out, 2)
     assert set(arrays) == set(PASS_ARRAYS)
     assert arrays["controller"].shape == (68,) and arrays["estimate"].shape == (17,)
@@ -230,3 +234,21 @@ def test_the_api_example_runs():
     assert done.returncode == 0, done.stderr
     lines = done.stdout.strip().splitlines()
     assert len(lines) == 3 and lines[0].startswith("pass 1: sim ")
+
+
+@pytest.mark.slow
+def test_the_readmes_first_run_shows_the_gap_closing(tmp_path):
+    # The quick start's command (examples/quick.toml, its own seed): the last pass has every
+    # lag exact, the masses within 0.3 kg and the target walking >= 0.7 of the simulation,
+    # and the run ends with the summary that says so.
+    out = tmp_path / "demo"
+    quick = str(Path(__file__).resolve().parents[1] / "examples" / "quick.toml")
+    done = eea("run", "--config", quick, "--target", "paper", "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    last = read_passes(out)[-1]
+    truth = [1.5, 1.4, 1.0, 2.0, 1.7, 0.9, 1.8, 1.7, 1.4], [15, 7, 19, 4, 10, 5, 18, 16]
+    assert [int(last[f"lag_{j}"]) for j in range(1, 9)] == truth[1]
+    error = sum(abs(last[f"mass_increase_{b}"] - t) for b, t in enumerate(truth[0], 1)) / 9
+    assert error <= 0.3
+    assert last["target_distance"] >= 0.7 * last["sim_distance"] > 0
+    assert "lags 8 of 8 exact" in done.stderr and "champion: pass" in done.stderr

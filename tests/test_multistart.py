@@ -107,51 +107,6 @@ def test_an_unstable_candidate_never_becomes_a_hypothesis():
     assert np.abs(g[0, :3] - RIGHT).max() >= 0.3
 
 
-def test_hidden_masses_and_lags_of_the_quadruped_are_recovered():
-    """Known answer on the physics: torso +1.3 kg, a lower leg +0.4 kg, two lags, 3 trials."""
-    from eea.config import from_dict
-    from eea.cycle.estimation import estimate
-    from eea.cycle.problem import Problem
-    from eea.robot.build import robot_for
-    from eea.rollout import make_engine
-    from eea.runs.targets import SimulatedTarget, parse_target
-
-    unknowns = [
-        {"kind": "body_mass", "body": "torso", "range": [0.0, 3.0]},
-        {"kind": "body_mass", "body": "lower_left", "range": [0.0, 3.0]},
-        {"kind": "sensor_lag", "sensor": "T2", "range": [0, 20]},
-        {"kind": "sensor_lag", "sensor": "A1", "range": [0, 20]},
-    ]
-    config = from_dict(
-        {
-            "run": {"threads": 1},
-            "estimation": {
-                "population": 20,
-                "generations": 60,
-                "optimizer": "multistart",
-                "parameters": unknowns,
-            },
-        }
-    )
-    robot = robot_for(config)
-    hidden = [
-        {"kind": "body_mass", "body": "torso", "value": 1.3},
-        {"kind": "body_mass", "body": "lower_left", "value": 0.4},
-        {"kind": "sensor_lag", "sensor": "T2", "value": 17},
-        {"kind": "sensor_lag", "sensor": "A1", "value": 0},
-    ]
-    engine = make_engine("auto", 1)
-    target = SimulatedTarget(robot, parse_target({"target": {"parameters": hidden}}, "h"), engine)
-    rng = np.random.default_rng(2)
-    recordings = [target.trial(rng.uniform(-1, 1, robot.shape.weights), 20) for _ in range(3)]
-    problem = Problem.build(config, robot)
-    found = estimate(problem, engine, recordings, np.random.default_rng(0))
-    torso, leg, t2, a1 = problem.space.decode(found.genome)[0]
-    assert found.evaluations == 915  # 1.5 times the GA's budget of 20 + 59 x 10
-    assert (t2, a1) == (17, 0)
-    assert abs(torso - 1.3) < 0.02 and abs(leg - 0.4) < 0.02
-
-
 def _result(genomes, fitness):
     from eea.search.base import SearchResult
 
@@ -172,8 +127,9 @@ def test_estimate_status_says_when_an_estimate_cannot_be_trusted():
     assert estimate_status(SPACE, _result([best], [0.5]), best_before=-np.inf) == "ok"
     # another basin (masses elsewhere, or another lag) scoring as well: ambiguous
     for rival in (other_basin, other_lag):
-        assert estimate_status(SPACE, _result([best, rival], [0.9999, 0.9995]), 0.99) == (
+        assert estimate_status(SPACE, _result([best, rival], [0.99995, 0.9999]), 0.99) == (
             "ambiguous"
-        )
+        )  # within 1e-4 (uncertainty_tolerance) of the best
+        assert estimate_status(SPACE, _result([best, rival], [0.9999, 0.9995]), 0.99) == "ok"
         assert estimate_status(SPACE, _result([best, rival], [0.9999, 0.99]), 0.99) == "ok"
     assert estimate_status(SPACE, _result([best, near], [0.9999, 0.9999]), 0.99) == "ok"

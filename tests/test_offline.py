@@ -17,6 +17,7 @@ from tests.helpers import tiny_run
 TINY = (
     "[run]\npasses = 3\nseed = 3\nthreads = 1\n[exploration]\npopulation = 12\n"
     "generations = 3\nsteps = 80\n[estimation]\npopulation = 12\ngenerations = 4\n"
+    'optimizer = "ga"\n'  # a run of the paper's GA, re-estimated by the others
 )
 
 
@@ -121,7 +122,7 @@ def test_a_resumed_run_carries_the_population_as_an_uninterrupted_one(tmp_path, 
     from tests.helpers import eea, killed_run
 
     cfg = tmp_path / "c.toml"
-    cfg.write_text(TINY.replace("generations = 4", f'generations = 4\noptimizer = "{optimizer}"'))
+    cfg.write_text(TINY.replace('optimizer = "ga"', f'optimizer = "{optimizer}"'))
     whole, cut = tmp_path / "whole", tmp_path / "cut"
     assert main(["run", "--out", str(whole), "--config", str(cfg), "--quiet"]) == 0
     killed_run("written:2", "--out", str(cut), "--config", str(cfg))

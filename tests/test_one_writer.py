@@ -214,6 +214,8 @@ def test_a_signal_stops_the_run_in_one_line_and_it_resumes(
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        # A shell's background job inherits SIGINT ignored, and Python then leaves it so.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     _wait_for(lambda: (out / "pass_001.npz").exists())
     run.send_signal(sig)

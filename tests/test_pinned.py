@@ -1,9 +1,10 @@
-"""Pinned values of a short run: the built-in quadruped with its defaults must keep them.
+"""Pinned values of a short run: the paper's algorithm on the built-in quadruped keeps them.
 
 Recorded at eea 0.2 (commit 3f88aae, servo defaults kp 80 / 30 N m) with the compiled
-engine. A change that alters them alters every published number: it belongs in its own
-commit with a republication (docs/results), and updates this table; a refactor must leave
-them bit for bit as they are.
+engine; since eea 0.6 (whose default estimator is the multistart search) they are the
+values of ``--preset paper``, the paper's algorithm as published. A change that alters
+them alters every published number: it belongs in its own commit with a republication
+(docs/results), and updates this table; a refactor must leave them bit for bit as they are.
 """
 
 from __future__ import annotations
@@ -72,7 +73,8 @@ PINNED = [
 def test_a_short_default_run_keeps_its_pinned_values(tmp_path):
     (tmp_path / "c.toml").write_text(CONFIG)
     out = tmp_path / "run"
-    assert main(["run", "--out", str(out), "--config", str(tmp_path / "c.toml"), "--quiet"]) == 0
+    args = ["--config", str(tmp_path / "c.toml"), "--preset", "paper", "--quiet"]
+    assert main(["run", "--out", str(out), *args]) == 0
     with open(out / "passes.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert [{k: row[k] for k in PINNED[0]} for row in rows] == PINNED

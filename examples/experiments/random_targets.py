@@ -62,6 +62,8 @@ def main() -> None:
     parser.add_argument("--trials", type=int, nargs="+", default=[3, 5, 10])
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--table-only", action="store_true")
+    parser.add_argument("--plot", help="PNG: mass error over trials per optimizer (random targets)")
+    parser.add_argument("--summary", help="JSON: the summary figures per optimizer and group")
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -87,10 +89,79 @@ def main() -> None:
                 print(f"{run}: scored {', '.join(found) or 'nothing new'}", flush=True)
     random_names = {Path(s.name).stem for s in randoms}
     print(table(scores, args.optimizers, random_names, args.trials))
-    for spec in named:
-        stem = Path(spec.name).stem
+    groups = {"random": random_names} | {Path(s.name).stem: {Path(s.name).stem} for s in named}
+    for stem in list(groups)[1:]:
         print(f"\n{stem}:")
-        print(table(scores, args.optimizers, {stem}, args.trials))
+        print(table(scores, args.optimizers, groups[stem], args.trials))
+    if args.summary:
+        doc = {
+            group: {
+                name: summary(_rows(scores, members, name), tuple(args.trials))
+                for name in args.optimizers
+                if _rows(scores, members, name)
+            }
+            for group, members in groups.items()
+        }
+        Path(args.summary).write_text(json.dumps(doc, indent=1) + "\n")
+    if args.plot:
+        plot(scores, args.optimizers, random_names, args.plot)
+
+
+def _rows(scores: dict, targets: set[str], name: str) -> list[dict]:
+    return [v for k, v in scores.items() if k.split("/")[0] in targets and k.endswith(f"/{name}")]
+
+
+def plot(scores: dict, optimizers: list[str], targets: set[str], path: str) -> None:
+    """Mean mass error (or the largest relative error) over trials: median and 10-90% band."""
+    import numpy as np
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(10, 4), layout="constrained")
+    err_ax, trap_ax = fig.subplots(1, 2)
+    for name in optimizers:
+        rows = _rows(scores, targets, name)
+        if not rows:
+            continue
+        n = min(len(r["passes"]) for r in rows)
+        key = (
+            "mean_mass_error" if "mean_mass_error" in rows[0]["passes"][0] else "max_relative_error"
+        )
+        err = np.array([[r["passes"][p][key] for p in range(n)] for r in rows])
+        trials = np.arange(1, n + 1)
+        (line,) = err_ax.plot(trials, np.median(err, axis=0), label=f"{name} ({len(rows)} runs)")
+        err_ax.fill_between(
+            trials,
+            np.quantile(err, 0.1, axis=0),
+            np.quantile(err, 0.9, axis=0),
+            alpha=0.15,
+            color=line.get_color(),
+        )
+        trap = np.array(
+            [
+                [
+                    r["passes"][p]["fitness"] < r["passes"][p]["truth_fitness"] - 1e-3
+                    for p in range(n)
+                ]
+                for r in rows
+            ]
+        )
+        trap_ax.plot(trials, trap.mean(axis=0), color=line.get_color(), label=name)
+    label = "mean mass error (kg)" if key == "mean_mass_error" else "largest error / range"
+    err_ax.set(
+        yscale="log",
+        xlabel="target trials",
+        ylabel=label,
+        title="random targets: median, band 10-90% of runs",
+    )
+    err_ax.axhline(0.05, color="grey", lw=0.8, ls="--")
+    trap_ax.set(
+        xlabel="target trials",
+        ylabel="share of runs",
+        title="trapped: fitness more than 1e-3 below the truth's",
+        ylim=(0, 1),
+    )
+    err_ax.legend(fontsize=8)
+    fig.savefig(path, dpi=120)
 
 
 def table(scores: dict, optimizers: list[str], targets: set[str], trials: list[int]) -> str:

@@ -8,7 +8,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from eea.config import Config, load_config
+from eea.config import Config, preset_config
 from eea.errors import EeaError, Stopped, WriteError
 from eea.rollout import Engine, make_engine
 from eea.runs.target_program import TrialError
@@ -16,7 +16,7 @@ from eea.runs.target_program import TrialError
 
 def resolve_config(args: argparse.Namespace) -> Config:
     """The configuration with the command line's ``[run]`` overrides laid over it."""
-    config = load_config(args.config)
+    config = preset_config(getattr(args, "preset", None), args.config)
     overrides = {
         k: getattr(args, k)
         for k in ("seed", "passes", "threads", "engine")

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import mujoco
 
-from eea.config import config_toml, load_config
+from eea.config import config_toml, load_config, preset_config
 from eea.errors import EeaError
 from eea.robot.build import robot_for
 
@@ -55,7 +55,7 @@ def cmd_video(args: argparse.Namespace) -> int:
 
 def cmd_config(args: argparse.Namespace) -> int:
     """``eea config``: print the (default or given) configuration, resolved."""
-    sys.stdout.write(config_toml(load_config(args.config)))
+    sys.stdout.write(config_toml(preset_config(args.preset, args.config)))
     return 0
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from eea.config import OPTIMIZERS
+from eea.config import PRESETS as CONFIG_PRESETS
 from eea.rollout import ENGINES
 from eea.version import __version__
 
@@ -21,7 +22,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("run", help="run the estimation-exploration cycle into a directory")
     p.add_argument("--out", required=True, metavar="DIR", help="new run directory")
-    p.add_argument("--config", metavar="FILE", help="TOML configuration (default: SPEC)")
+    p.add_argument(
+        "--config", metavar="FILE", help="TOML configuration, over the preset (default: eea's)"
+    )
+    p.add_argument(
+        "--preset",
+        choices=sorted(CONFIG_PRESETS),
+        help="paper: the paper's algorithm exactly as published (docs/spec.md)",
+    )
     p.add_argument(
         "--target",
         metavar="paper|FILE",
@@ -163,6 +171,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("config", help="print the complete default configuration as TOML")
     p.add_argument("--config", metavar="FILE", help="print this file's resolved configuration")
+    p.add_argument(
+        "--preset",
+        choices=sorted(CONFIG_PRESETS),
+        help="paper: the paper's algorithm exactly as published (a --config file over it)",
+    )
 
     p = sub.add_parser("model", help="print the robot's MJCF (open it in MuJoCo's viewer)")
     p.add_argument("--config", metavar="FILE", help="configuration whose [robot] to use")

@@ -11,6 +11,14 @@ simulation.
 from __future__ import annotations
 
 from eea.config.files import config_toml, load_config, overlay_file, resolve_paths
+from eea.config.presets import (
+    PAPER,
+    PRESETS,
+    legacy_defaults,
+    load_recorded,
+    preset_config,
+    with_legacy,
+)
 from eea.config.schema import Config, from_dict, to_dict
 from eea.config.sections import (
     AGGREGATES,
@@ -27,6 +35,12 @@ from eea.config.sections import (
 
 __all__ = [
     "AGGREGATES",
+    "PAPER",
+    "PRESETS",
+    "legacy_defaults",
+    "load_recorded",
+    "preset_config",
+    "with_legacy",
     "OPTIMIZERS",
     "SOURCES",
     "TRIAL_RULES",

@@ -94,11 +94,14 @@ class EstimationSettings:
         window: width of the rolling window (odd).
         max_mass_increase: largest mass increase a gene encodes (kg).
         max_lag: largest sensor lag a gene encodes (steps).
-        optimizer: the search: ``ga`` (the paper), ``ga_carry`` (the paper's GA from the
-            previous pass's whole final population), ``cmaes`` (CMA-ES from the previous
-            estimate) or ``alternating`` (sweeps of every lag between CMA-ES runs on the
-            continuous parameters, `eea.search.alternating`); the same evaluation budget each
-            (SPEC §7).
+        optimizer: the search: ``multistart`` (the default: the alternating moves from
+            carried hypotheses and a fresh restart every pass, 1.5 times the GA's
+            evaluations, `eea.search.multistart`), ``ga`` (the paper; ``--preset paper``),
+            ``ga_carry`` (the paper's GA from the previous pass's whole final population),
+            ``cmaes`` (CMA-ES from the previous estimate) or ``alternating`` (sweeps of
+            every lag between CMA-ES runs on the continuous parameters,
+            `eea.search.alternating`), these with the GA's evaluation budget (docs/spec.md
+            §7).
         uncertainty_tolerance: how far below the best fitness a parameter value still
             counts as consistent with the recordings, for each parameter's spread
             (`eea.cycle.uncertainty`).
@@ -113,7 +116,7 @@ class EstimationSettings:
     window: int = 5
     max_mass_increase: float = 3.0
     max_lag: int = 20
-    optimizer: str = "ga"
+    optimizer: str = "multistart"
     uncertainty_tolerance: float = 1e-4
     parameters: tuple[Parameter, ...] = ()
 

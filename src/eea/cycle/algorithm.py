@@ -306,7 +306,12 @@ def run_cycle(
         best, best_pass = champion(
             state.best_target_distance, state.best_pass, recording.distance, p
         )
-        status = estimate_status(space, estimated, state.best_fitness)
+        status = estimate_status(
+            space,
+            estimated,
+            state.best_fitness,
+            consistent=config.estimation.uncertainty_tolerance,
+        )
         spreads, spread_evaluations = estimate_spreads(
             problem, engine, [*state.recordings, recording], estimated.genome
         )

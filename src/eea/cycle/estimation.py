@@ -66,7 +66,7 @@ def top_estimates(problem: Problem, result: SearchResult) -> np.ndarray:
 
 
 STATUS_TOLERANCE = 1e-3
-"""Fitness margin of `estimate_status` (the rolling-mean fitness is 1 for a perfect fit)."""
+"""Fitness drop that makes an estimate a misfit (`estimate_status`; 1 is a perfect fit)."""
 
 
 def estimate_status(
@@ -74,6 +74,7 @@ def estimate_status(
     result: SearchResult,
     best_before: float,
     tolerance: float = STATUS_TOLERANCE,
+    consistent: float = 1e-4,
 ) -> str:
     """Whether a pass's estimate can be trusted (passes.csv ``estimate_status``).
 
@@ -84,14 +85,16 @@ def estimate_status(
       search, or a difference the unknowns do not model).
     * ``ambiguous``: another genome of the estimation's final population lies in another
       basin (a lag differs, or a continuous gene by more than `BASIN`, 5% of its range) and
-      scores within ``tolerance`` of the best: the recordings cannot tell the two apart.
+      scores within ``consistent`` of the best (``[estimation] uncertainty_tolerance``,
+      the margin of the spreads): the recordings cannot tell the two apart.
     * ``ok``: neither.
 
     Args:
         space: the estimation's space.
         result: the pass's estimation (its population best first, with fitness).
         best_before: the best estimation fitness of the earlier passes (-inf in pass 1).
-        tolerance: the fitness margin.
+        tolerance: the fitness drop of a misfit.
+        consistent: the fitness margin within which two estimates fit alike.
 
     Returns:
         ``"misfit"``, ``"ambiguous"`` or ``"ok"`` (misfit first where both hold).
@@ -99,7 +102,7 @@ def estimate_status(
     if np.isfinite(best_before) and result.fitness < best_before - tolerance:
         return "misfit"
     g, f = np.atleast_2d(result.population), np.asarray(result.population_fitness, float)
-    close = np.isfinite(f) & (f >= result.fitness - tolerance)
+    close = np.isfinite(f) & (f >= result.fitness - consistent)
     if close.any():
         lag = space.is_lag
         values = space.decode(g[close])

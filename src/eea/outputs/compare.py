@@ -17,12 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
-from eea.config import load_config
 from eea.errors import RunDirError
 from eea.outputs import plots
 from eea.outputs.markdown import p_value as _p
 from eea.outputs.markdown import pm as _pm
 from eea.outputs.markdown import table as _table
+from eea.runs.runner import run_config
 from eea.study.one_run import read_timing
 from eea.study.replication import Replication, load_replication
 from eea.study.stats import first_pass_not_significant, welch, welch_per_pass
@@ -34,7 +34,7 @@ PASS_GOAL = 5
 
 
 def _seeds(rep: Replication) -> list[int]:
-    return [load_config(d / "config.toml").run.seed for d in rep.dirs]
+    return [run_config(d).run.seed for d in rep.dirs]
 
 
 def _label(path: Path) -> str:

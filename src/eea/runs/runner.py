@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from eea.config import Config, config_toml, load_config
+from eea.config import Config, config_toml, load_recorded
 from eea.config.toml_io import read_toml
 from eea.cycle.algorithm import CycleState, PassRecord, Progress, run_cycle
 from eea.cycle.problem import Problem
@@ -197,7 +197,20 @@ def read_run(out: Path) -> tuple[Config, dict[str, Any], dict[str, Any]]:
             raise ValueError("unknown format")
     except (OSError, ValueError) as err:
         raise RunDirError(f"{str(out / RUN_META)!r} is missing or damaged ({err})") from None
-    return load_config(out / "config.toml"), meta, doc
+    return load_recorded(out / "config.toml", meta.get("eea")), meta, doc
+
+
+def run_config(out: Path) -> Config:
+    """A run's configuration as recorded, with the defaults of the eea that made it.
+
+    For reading a run (a report, a replication, its sensitivity); `read_run` also verifies
+    the checkpoint.
+    """
+    try:
+        version = json.loads((out / RUN_META).read_text()).get("eea")
+    except (OSError, ValueError, AttributeError):
+        version = None
+    return load_recorded(out / "config.toml", version)
 
 
 def resume_run(

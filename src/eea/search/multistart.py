@@ -144,10 +144,8 @@ def multistart_search(
     """
     n = space.n_genes
     first = carried is None or len(carried) == 0
-    if first:
-        starts = np.zeros((1, n))
-    else:
-        starts = hypotheses(space, snap(space, np.clip(np.asarray(carried, float), -1, 1)))
+    pool = np.zeros((0, n)) if first else snap(space, np.clip(np.asarray(carried, float), -1, 1))
+    starts = np.zeros((1, n)) if first else hypotheses(space, pool)
     restart = starts[0].copy()
     cont = ~space.is_lag
     restart[cont] = rng.uniform(-1.0, 1.0, int(cont.sum()))
@@ -157,7 +155,6 @@ def multistart_search(
     best = max(r.fx for r in runs)
     report(1, best)
     shares = _shares(budget, len(starts), len(runs))
-    pool = np.zeros((0, n)) if first else snap(space, np.clip(np.asarray(carried, float), -1, 1))
     steps = [FIRST_STEP_SIZE if first else local_step(space, s, pool) for s in starts]
     for stage, (i, share) in enumerate(zip([*order, len(starts)], shares), start=2):
         run = runs[i]

@@ -24,7 +24,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from eea.config import Config, config_toml, from_dict, overlay_file, to_dict
+from eea.config import (
+    PAPER,
+    Config,
+    config_toml,
+    from_dict,
+    overlay_file,
+    to_dict,
+    with_legacy,
+)
 from eea.errors import ConfigError, RunDirError, Stopped
 from eea.runs.lock import LOCK_NAME, locked
 from eea.runs.runner import TargetChoice, checked_problem
@@ -35,7 +43,7 @@ from eea.version import __version__
 
 PRESETS: dict[str, tuple[int, dict[str, dict[str, Any]]]] = {
     # name: (runs, configuration over the defaults)
-    "paper": (50, {}),
+    "paper": (50, PAPER),
     # The paper's settings with robust exploration (SPEC §12). Chosen by
     # examples/experiments/transfer_test.py against examples/targets/dev.toml (not Table 1):
     # exploring in a simulator whose masses are off by N(0, 0.3 kg), cvar over 4 members with
@@ -44,6 +52,7 @@ PRESETS: dict[str, tuple[int, dict[str, dict[str, Any]]]] = {
     "robust": (
         50,
         {
+            **PAPER,
             "exploration": {
                 "ensemble": 4,
                 "ensemble_source": "noise",
@@ -51,7 +60,7 @@ PRESETS: dict[str, tuple[int, dict[str, dict[str, Any]]]] = {
                 "ensemble_lag_jitter": 1,
                 "aggregate": "cvar",
                 "cvar_fraction": 0.5,
-            }
+            },
         },
     ),
     "quick": (
@@ -138,7 +147,7 @@ def _run_on_pool(
             raise
 
 
-def _same_config(found: Any, config: Config) -> bool:
+def _same_config(found: Any, config: Config, version: str | None = None) -> bool:
     """Whether a recorded configuration is this one, fields added since taking defaults.
 
     A replication made before a new configuration field existed continues under a
@@ -146,8 +155,8 @@ def _same_config(found: Any, config: Config) -> bool:
     behaviour).
     """
     try:
-        return from_dict(found) == config
-    except (ConfigError, TypeError):
+        return from_dict(with_legacy(found, version)) == config
+    except (ConfigError, TypeError, AttributeError):
         return False
 
 
@@ -254,7 +263,7 @@ def _replicate(
         except (OSError, ValueError) as err:
             raise RunDirError(f"{str(out / META)!r} is damaged ({err})") from None
         mismatch = [k for k in ("seed", "target") if found.get(k) != asked[k]]
-        if not _same_config(found.get("config"), config):
+        if not _same_config(found.get("config"), config, found.get("eea")):
             mismatch.append("config")
         if mismatch:
             raise RunDirError(

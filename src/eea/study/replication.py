@@ -8,10 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
-from eea.config import Config, load_config
+from eea.config import Config
 from eea.cycle.problem import Problem
 from eea.errors import RunDirError
 from eea.robot.simparams import LAG_NAMES, MASS_NAMES
+from eea.runs.runner import run_config
 from eea.runs.store import read_passes
 from eea.runs.targets import read_truth
 
@@ -94,7 +95,7 @@ def load_replication(path: Path) -> Replication:
     rows = [r for r in rows if r]
     if not rows:
         raise RunDirError(f"{str(path)!r} holds no finished pass to report")
-    config = load_config(dirs[0] / "config.toml")
+    config = run_config(dirs[0])
     passes = config.run.passes
     complete = [i for i, r in enumerate(rows) if len(r) == passes]
     if complete and len(complete) < len(rows):

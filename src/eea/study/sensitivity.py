@@ -20,13 +20,13 @@ from typing import Any
 
 import numpy as np
 
-from eea.config import load_config
 from eea.cycle.metrics import forward_distance
 from eea.cycle.problem import Problem
 from eea.errors import RunDirError
 from eea.robot.model import Robot
 from eea.robot.simparams import SimParams, concat
 from eea.rollout import Engine
+from eea.runs.runner import run_config
 from eea.runs.store import atomic_write, load_pass, pass_simulator, read_passes
 
 MASS_DELTAS: tuple[float, ...] = (1e-4, 1e-3, 1e-2)
@@ -180,7 +180,7 @@ def run_sensitivity(
         except (OSError, ValueError):
             doc = {}  # a damaged cache is recomputed
     stored: dict[str, dict] = doc.get(key, {})
-    config = load_config(out / "config.toml")
+    config = run_config(out)
     problem = None
     result: dict[int, list[Spread]] = {}
     for p in wanted:

@@ -1,0 +1,81 @@
+"""Named configurations, and the defaults a configuration written by an older eea assumed.
+
+``--preset paper`` (``eea run``, ``eea replicate``, ``eea config``) is the paper's
+algorithm exactly as published (docs/results/paper): every field whose eea default has
+since moved away from the paper is set back. A configuration file is laid over the
+preset, and the command line over both.
+
+A run's recorded config.toml names every field that existed when it was written; a field
+added later takes the default it had before it existed (`LEGACY`): a run or replication
+made by eea 0.2 resumes, and is reported, with the paper's GA it ran with, whatever the
+default is now.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from eea.config.files import overlay_file, resolve_paths
+from eea.config.schema import Config, from_dict
+from eea.config.toml_io import read_toml
+from eea.errors import ConfigError
+
+PAPER: dict[str, dict[str, Any]] = {"estimation": {"optimizer": "ga"}}
+"""The paper's algorithm: the fields whose eea defaults differ from it, set back."""
+
+PRESETS: dict[str, dict[str, dict[str, Any]]] = {"paper": PAPER}
+"""Configuration presets of ``eea run`` and ``eea config`` (``eea replicate`` has more)."""
+
+LEGACY: tuple[tuple[tuple[int, ...], dict[str, dict[str, Any]]], ...] = (
+    ((0, 6, 0), {"estimation": {"optimizer": "ga"}}),
+)
+"""(first version with a new default, the default a file from before it assumed)."""
+
+
+def _version(text: str) -> tuple[int, ...]:
+    try:
+        return tuple(int(p) for p in str(text).split(".")[:3])
+    except ValueError:
+        return (0,)
+
+
+def legacy_defaults(version: str | None) -> dict[str, dict[str, Any]]:
+    """The defaults a configuration written by eea ``version`` assumed where they changed."""
+    out: dict[str, dict[str, Any]] = {}
+    if version is None:
+        return out
+    for since, values in LEGACY:
+        if _version(version) < since:
+            for section, fields in values.items():
+                out.setdefault(section, {}).update(fields)
+    return out
+
+
+def with_legacy(raw: dict[str, Any], version: str | None) -> dict[str, Any]:
+    """Raw sections with every field they lack filled from `legacy_defaults` (a copy)."""
+    merged = {k: dict(v) if isinstance(v, dict) else v for k, v in raw.items()}
+    for section, fields in legacy_defaults(version).items():
+        table = merged.setdefault(section, {})
+        if isinstance(table, dict):
+            for key, value in fields.items():
+                table.setdefault(key, value)
+    return merged
+
+
+def load_recorded(path: str | Path, version: str | None) -> Config:
+    """A run's recorded configuration file, read with the defaults of the eea that wrote it."""
+    raw = resolve_paths(read_toml(path, "config"), Path(path).parent)
+    return from_dict(with_legacy(raw, version))
+
+
+def preset_config(preset: str | None, path: str | Path | None = None) -> Config:
+    """A preset (None: the defaults) with a configuration file laid over it.
+
+    Raises:
+        ConfigError: for an unknown preset, or a file that cannot be used.
+    """
+    if preset is not None and preset not in PRESETS:
+        raise ConfigError(f"--preset must be one of {', '.join(PRESETS)}, got {preset!r}")
+    raw: dict[str, dict[str, Any]] = {k: dict(v) for k, v in PRESETS.get(preset or "", {}).items()}
+    return from_dict(raw if path is None else overlay_file(raw, path))

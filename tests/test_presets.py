@@ -1,0 +1,52 @@
+"""--preset paper, and the defaults a configuration written by an older eea assumed."""
+
+from __future__ import annotations
+
+import json
+import tomllib
+
+import pytest
+
+from eea.cli import main
+from eea.config import Config, from_dict, legacy_defaults, preset_config, with_legacy
+from eea.errors import ConfigError
+from eea.study.replicate import _same_config, resolve
+
+
+def test_the_paper_preset_is_the_papers_ga_with_a_file_over_it(tmp_path):
+    assert preset_config("paper").estimation.optimizer == "ga"
+    (tmp_path / "f.toml").write_text("[estimation]\npopulation = 40\n")
+    both = preset_config("paper", tmp_path / "f.toml")
+    assert both.estimation.optimizer == "ga" and both.estimation.population == 40
+    assert preset_config(None) == Config()
+    with pytest.raises(ConfigError, match="--preset must be one of paper"):
+        preset_config("papr")
+
+
+def test_eea_config_prints_the_preset(capsys):
+    assert main(["config", "--preset", "paper"]) == 0
+    paper = from_dict(tomllib.loads(capsys.readouterr().out))
+    assert paper == preset_config("paper")
+    _, replicate_paper = resolve("paper", None)
+    assert replicate_paper == paper  # eea replicate --preset paper runs the same
+
+
+def test_a_file_from_before_eea_06_keeps_the_papers_ga():
+    assert legacy_defaults("0.2.0") == {"estimation": {"optimizer": "ga"}}
+    assert legacy_defaults("0.5.0") == {"estimation": {"optimizer": "ga"}}
+    assert legacy_defaults("0.6.0") == {} and legacy_defaults(None) == {}
+    old = {"estimation": {"population": 100}}  # written by eea 0.2: no optimizer field
+    assert from_dict(with_legacy(old, "0.2.0")).estimation.optimizer == "ga"
+    named = {"estimation": {"optimizer": "alternating"}}  # a field it names stays
+    assert from_dict(with_legacy(named, "0.4.0")).estimation.optimizer == "alternating"
+    assert _same_config(old, preset_config("paper"), "0.2.0")  # resumes as it was made
+
+
+def test_a_run_recorded_by_an_older_eea_is_read_with_its_defaults(tmp_path):
+    from eea.runs.runner import run_config
+
+    (tmp_path / "config.toml").write_text("[run]\npasses = 3\n")
+    (tmp_path / "run.json").write_text(json.dumps({"format": 1, "eea": "0.2.0"}))
+    assert run_config(tmp_path).estimation.optimizer == "ga"
+    (tmp_path / "run.json").write_text(json.dumps({"format": 1, "eea": "0.6.0"}))
+    assert run_config(tmp_path).estimation.optimizer == Config().estimation.optimizer
