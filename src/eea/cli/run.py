@@ -14,7 +14,13 @@ from eea.errors import EeaError, Stopped, WriteError
 from eea.robot.build import robot_for
 from eea.rollout import Engine
 from eea.runs.runner import ResumeInfo, TargetChoice, resume_run, start_run
-from eea.runs.target_program import TrialError, check_command, parse_request, recording_json
+from eea.runs.target_program import (
+    TrialError,
+    check_command,
+    parse_request,
+    recording_json,
+    request_trial,
+)
 from eea.runs.targets import SimulatedTarget, load_target
 
 
@@ -103,10 +109,12 @@ def cmd_target(args: argparse.Namespace) -> int:
     spec = load_target(args.target, config.estimation.max_lag)
     robot = robot_for(config)
     try:
-        controller, steps = parse_request(json.loads(sys.stdin.read()), robot.shape)
+        request = json.loads(sys.stdin.read())
     except ValueError as err:
         raise EeaError(f"the trial request is not valid JSON: {err}") from None
+    controller, steps = parse_request(request, robot.shape)
     target = SimulatedTarget(robot, spec, engine_for(config.run.engine, 1))
+    target.trials = request_trial(request) - 1  # a noisy target draws this trial's noise
     json.dump(recording_json(target.trial(controller, steps)), sys.stdout)
     sys.stdout.write("\n")
     return 0

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import warnings
 
-from eea.rollout.base import Engine, RolloutResult, apply_lags, default_threads
+from eea.rollout.base import Engine, Perturbation, RolloutResult, apply_lags, default_threads
 from eea.rollout.c_engine import CEngine, load_error, quiet_mujoco_warnings
 from eea.rollout.numpy_engine import NumpyEngine
 
@@ -57,6 +57,7 @@ __all__ = [
     "CEngine",
     "Engine",
     "NumpyEngine",
+    "Perturbation",
     "RolloutResult",
     "apply_lags",
     "default_threads",

@@ -55,6 +55,31 @@ class RolloutResult:
     unstable: np.ndarray
 
 
+@dataclass(frozen=True)
+class Perturbation:
+    """What a noisy target adds to one rollout (`NumpyEngine.rollout`'s ``perturb``).
+
+    Every array is drawn beforehand (`eea.runs.target_noise`), so a rollout stays a pure
+    function of its inputs. None leaves that part of the rollout as it is.
+
+    Attributes:
+        start_dq: (nv,) a displacement of the start pose in velocity space (m, rad),
+            integrated into the keyframe's positions (`mujoco.mj_integratePos`) before the
+            first step.
+        sensor_add: (steps, inputs) added to every delivered input that is not a touch
+            input, the sum clipped to [-1, 1].
+        touch_flip: (steps, inputs) True where a delivered touch input reads the opposite
+            (1 - value); False everywhere else.
+        motor_add: (steps, outputs) added to each motor neuron's value before it becomes a
+            command, the sum clipped to [-1, 1] (the recorded motors stay the network's).
+    """
+
+    start_dq: np.ndarray | None = None
+    sensor_add: np.ndarray | None = None
+    touch_flip: np.ndarray | None = None
+    motor_add: np.ndarray | None = None
+
+
 class Engine(Protocol):
     """Anything that runs batched closed-loop rollouts with the convention above."""
 

@@ -22,7 +22,7 @@ from eea.robot.parameters import (
 )
 from eea.robot.simparams import SimParams
 from eea.robot.wiring import IN_JOINTPOS, IN_SCALED, IN_TOUCH
-from eea.rollout.base import RolloutResult, check_batch, default_threads
+from eea.rollout.base import Perturbation, RolloutResult, check_batch, default_threads
 from eea.rollout.c_engine import quiet_mujoco_warnings
 
 
@@ -40,7 +40,12 @@ class NumpyEngine:
         quiet_mujoco_warnings()
 
     def rollout(
-        self, robot: Robot, params: SimParams, controllers: np.ndarray, steps: int
+        self,
+        robot: Robot,
+        params: SimParams,
+        controllers: np.ndarray,
+        steps: int,
+        perturb: Perturbation | None = None,
     ) -> RolloutResult:
         """Run one rollout per (simulator, controller) pair.
 
@@ -49,6 +54,8 @@ class NumpyEngine:
             params: the batch's simulators (field values and lags), batch B.
             controllers: (B, robot.shape.weights) controller genomes.
             steps: control steps.
+            perturb: a noisy target's additions, the same for every rollout of the batch
+                (None: none; the rollout is then exactly the noise-free one).
 
         Returns:
             The rollouts' delivered sensors, centre-of-mass paths and instability flags.
@@ -67,6 +74,12 @@ class NumpyEngine:
         subtree_com = batch.bind("subtree_com")
         # The start keyframe, then mj_forward with zero commands: step-0 sensors.
         batch.reset(keyframe=robot.stand_key)
+        if perturb is not None and perturb.start_dq is not None:
+            for i in range(n):
+                q = np.array(qpos[i])
+                mujoco.mj_integratePos(robot.model, q, np.asarray(perturb.start_dq, float), 1.0)
+                qpos[i] = q
+            batch.forward()
 
         kind, adr = wiring.in_kind, wiring.in_adr
         touch, pos, scaled = kind == IN_TOUCH, kind == IN_JOINTPOS, kind == IN_SCALED
@@ -90,8 +103,12 @@ class NumpyEngine:
             src = t - lags
             x = raw[rows, np.maximum(src, 0), cols]
             x[src < 0] = 0.0
+            if perturb is not None:
+                x = _perturbed(x, t, touch, perturb)
             delivered[:, t] = x
             h, m = network_step(weights, x, h, out=motors[:, t])
+            if perturb is not None and perturb.motor_add is not None:
+                m = np.clip(m + perturb.motor_add[t], -1.0, 1.0)
             u = m * half
             ctrl[:, act] = np.where(centre == 0.0, u, u + centre)
             # After a call, derived fields describe the state before its last substep:
@@ -104,6 +121,15 @@ class NumpyEngine:
         com[:, steps] = subtree_com[:, root]
         unstable = (batch.warning[:, :, 1].sum(axis=1) > 0) | ~np.isfinite(com).all(axis=(1, 2))
         return RolloutResult(sensors=delivered, com=com, motors=motors, unstable=unstable)
+
+
+def _perturbed(x: np.ndarray, t: int, touch: np.ndarray, perturb: Perturbation) -> np.ndarray:
+    """Step t's delivered inputs (B, inputs) as a noisy target's sensors deliver them."""
+    if perturb.touch_flip is not None:
+        x = np.where(touch & perturb.touch_flip[t], 1.0 - x, x)
+    if perturb.sensor_add is not None:
+        x = np.where(touch, x, np.clip(x + perturb.sensor_add[t], -1.0, 1.0))
+    return x
 
 
 def write_fields(batch: Batch, robot: Robot, writes: Writes, values: np.ndarray) -> None:

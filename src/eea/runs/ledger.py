@@ -121,6 +121,7 @@ class LedgeredTarget:
         else:
             if self.inner is None:
                 raise LedgerError(f"target trial {index} is not in the ledger")
+            self.inner.trials = index - 1  # its trial number (a noisy target's draw)
             recording = self.inner.trial(controller, steps)
             self.ledger.write(index, recording, steps)
         self.trials = index

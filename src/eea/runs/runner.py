@@ -36,6 +36,7 @@ from eea.runs.store import (
     prepare_run_dir,
     remove_partial_writes,
 )
+from eea.runs.target_noise import draw_noise
 from eea.runs.target_program import CommandTarget, check_command
 from eea.runs.targets import SimulatedTarget, TargetSpec, parse_target
 from eea.version import __version__
@@ -81,7 +82,9 @@ def checked_problem(config: Config, choice: TargetChoice | None = None) -> Probl
     """
     problem = Problem.build(config)
     if choice is not None and choice.spec is not None:
-        choice.spec.simulator(problem.robot)  # raises ConfigError naming the field
+        target = choice.spec.simulator(problem.robot)  # raises ConfigError naming the field
+        if choice.spec.noise is not None:
+            draw_noise(choice.spec.noise, problem.robot, target, 1, 1)  # the same for noise
     return problem
 
 

@@ -98,6 +98,18 @@ def parse_request(doc: Any, shape: Shape = PAPER) -> tuple[np.ndarray, int]:
     return arr, steps
 
 
+def request_trial(doc: Any) -> int:
+    """A valid request's trial number (1 where a request leaves it out).
+
+    Raises:
+        TrialError: for a trial that is not a whole number from 1.
+    """
+    trial = doc.get("trial", 1) if isinstance(doc, dict) else 1
+    if isinstance(trial, bool) or not isinstance(trial, int) or trial < 1:
+        raise TrialError(f"request trial must be a whole number from 1, got {trial!r}")
+    return trial
+
+
 def _numbers(value: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
     try:
         arr = np.array(value, dtype=np.float64)

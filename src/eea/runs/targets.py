@@ -27,7 +27,8 @@ from eea.errors import ConfigError
 from eea.robot.model import Robot
 from eea.robot.parameters import ENTITY, MAX_MASS, Field, default_values, parse_head
 from eea.robot.simparams import EstimationSpace, SimParams
-from eea.rollout import Engine
+from eea.rollout import Engine, NumpyEngine
+from eea.runs.target_noise import NoiseSpec, draw_noise, parse_noise
 
 BUILTIN_TARGETS = ("paper",)
 
@@ -45,12 +46,14 @@ class TargetSpec:
             `eea.robot.parameters` (a ``body_mass`` value is kg added to the default), applied
             after ``masses`` and ``lags``; they may change things the estimation does not
             model.
+        noise: trial-to-trial variation (`eea.runs.target_noise`), or None for none.
     """
 
     name: str
     masses: np.ndarray | None
     lags: np.ndarray | None
     parameters: tuple[tuple[str, str, float], ...] = ()
+    noise: NoiseSpec | None = None
 
     def to_toml(self) -> str:
         """The spec as a target file."""
@@ -66,6 +69,8 @@ class TargetSpec:
                 f"[[target.parameters]]\nkind = {toml_value(kind)}\n"
                 f"{ENTITY[kind]} = {toml_value(name)}\nvalue = {toml_value(v)}\n\n"
             )
+        if self.noise is not None:
+            text += self.noise.to_toml(ENTITY)
         return text
 
     def simulator(self, robot: Robot) -> SimParams:
@@ -178,9 +183,9 @@ def parse_target(raw: object, name: str, max_lag: int = 20) -> TargetSpec:
         raise ConfigError(f"{where} must hold exactly one table [target] with masses and lags")
     table = raw["target"]
     for key in table:
-        if key not in ("masses", "lags", "parameters"):
+        if key not in ("masses", "lags", "noise", "parameters"):
             raise ConfigError(
-                f"{where} has an unknown key {key!r}; allowed: lags, masses, parameters"
+                f"{where} has an unknown key {key!r}; allowed: lags, masses, noise, parameters"
             )
     parameters = _parameters(where, table["parameters"], max_lag) if "parameters" in table else ()
     if "parameters" not in table:
@@ -211,7 +216,8 @@ def parse_target(raw: object, name: str, max_lag: int = 20) -> TargetSpec:
                     f"got {lag!r}"
                 )
         lags = np.array(lags, dtype=np.int64)
-    return TargetSpec(name, masses, lags, parameters)
+    noise = parse_noise(where, table["noise"], max_lag) if "noise" in table else None
+    return TargetSpec(name, masses, lags, parameters, noise)
 
 
 def load_target(name_or_path: str, max_lag: int = 20) -> TargetSpec:
@@ -249,7 +255,10 @@ class SimulatedTarget:
     """A hidden simulated robot: the default robot with other masses and lags.
 
     It runs through the same engine and code path as every candidate simulator, so a
-    candidate with the true values reproduces its recordings exactly.
+    candidate with the true values reproduces its recordings exactly. A target with noise
+    (``spec.noise`` active) runs each trial through the NumPy engine with that trial's
+    draw (`eea.runs.target_noise`); ``trials`` is the number of the last trial run, so
+    setting it before a trial (a resumed run, a target program's request) picks its noise.
 
     Args:
         robot: the robot.
@@ -267,6 +276,12 @@ class SimulatedTarget:
     def trial(self, controller: np.ndarray, steps: int) -> Recording:
         """Run one controller (weights,) for ``steps`` steps on the hidden robot."""
         controller = np.asarray(controller, dtype=np.float64).reshape(1, -1)
-        result = self.engine.rollout(self.robot, self._params, controller, steps)
-        self.trials += 1
+        index = self.trials + 1
+        noise = self.spec.noise
+        if noise is not None and noise.active:
+            params, perturb = draw_noise(noise, self.robot, self._params, index, steps)
+            result = NumpyEngine(1).rollout(self.robot, params, controller, steps, perturb)
+        else:
+            result = self.engine.rollout(self.robot, self._params, controller, steps)
+        self.trials = index
         return Recording(controller[0].copy(), result.sensors[0], result.com[0], self.robot.forward)
