@@ -60,7 +60,8 @@ _COMMENTS = {
     "robot": "the quadruped: sizes (m), masses (kg), servo gains, physics timestep (s); "
     "or an MJCF file (mjcf) with its sensors, actuators, start, forward and scales",
     "controller": "the network: recurrent hidden neurons (inputs and outputs: the robot's)",
-    "trial": "a target program (--target-cmd): seconds per trial, retries after a failure",
+    "trial": "target trials: a program's seconds per trial and retries after a failure; "
+    "retests of a controller that may be the champion",
     "baselines": "eea replicate's baselines: no estimation, evolution on the target, noise",
 }
 

@@ -131,7 +131,7 @@ _RANGES: dict[str, dict[str, tuple[float, float, bool]]] = {
         "gyro_scale": (0, 1e6, False),
     },
     "controller": {"hidden": (1, 1000, False)},
-    "trial": {"timeout_s": (0, 1e6, True), "retries": (0, 1000, False)},
+    "trial": {"timeout_s": (0, 1e6, True), "retries": (0, 1000, False), "retests": (0, 100, False)},
     "baselines": {
         "no_estimation_trials": (1, 100_000, False),
         "target_generations": (1, 1_000_000, False),

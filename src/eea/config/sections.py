@@ -136,15 +136,20 @@ class ControllerSettings:
 
 @dataclass(frozen=True)
 class TrialSettings:
-    """The ``[trial]`` section: how a target program (``--target-cmd``) is run.
+    """The ``[trial]`` section: how target trials are made.
 
     Attributes:
         timeout_s: seconds one target trial may take.
         retries: further attempts after a failed trial (0: the run stops at the first).
+        retests: further trials of a pass's controller when its first trial walked
+            farther than the champion so far: the champion is then the controller with the
+            farthest mean over its trials (each retest is a target trial, and a recording
+            the estimation uses; 0: one trial per pass, as in the paper).
     """
 
     timeout_s: float = 600.0
     retries: int = 0
+    retests: int = 0
 
 
 @dataclass(frozen=True)

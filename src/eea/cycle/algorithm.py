@@ -8,13 +8,13 @@ in `eea.search.base`.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
 
 from eea.config import Config
+from eea.cycle.champion import champion, spread, worth_retesting
 from eea.cycle.ensemble import ensemble_spec, member_source
 from eea.cycle.estimation import (
     TOP_ESTIMATES,
@@ -111,8 +111,13 @@ class PassRecord:
         estimate_status: whether the estimate can be trusted (`estimate_status`): ``ok``,
             ``ambiguous`` or ``misfit``.
         best_target_distance: the champion: the farthest any controller tried so far
-            walked on the target, this pass's included (m; NaN while no trial measured it).
+            walked on the target, this pass's included, as the mean over its trials (m;
+            NaN while no trial measured it; `eea.cycle.champion`).
         best_pass: the pass whose controller that was (0 while there is none).
+        retests: the further trials of C_i (``[trial] retests``, where its first trial
+            walked farther than the champion), in order; empty otherwise.
+        best_target_sd: the SD of the champion's distances over its trials (0 for one).
+        best_target_trials: the champion's trials.
     """
 
     index: int
@@ -135,6 +140,9 @@ class PassRecord:
     best_target_distance: float = float("nan")
     best_pass: int = 0
     estimate_status: str = "ok"
+    retests: tuple[Recording, ...] = ()
+    best_target_sd: float = float("nan")
+    best_target_trials: int = 0
 
     @property
     def increases(self) -> np.ndarray:
@@ -182,6 +190,8 @@ class CycleState:
         finished: whether an early-stop criterion ended the cycle.
         best_target_distance: the champion's target distance so far (m; NaN: none yet).
         best_pass: the champion's pass (0: none yet).
+        best_target_sd: the SD of its distances over its trials.
+        best_target_trials: its trials.
     """
 
     passes_done: int = 0
@@ -194,23 +204,8 @@ class CycleState:
     finished: bool = False
     best_target_distance: float = float("nan")
     best_pass: int = 0
-
-
-def champion(best: float, best_pass: int, distance: float, index: int) -> tuple[float, int]:
-    """The champion after a pass: its trial if it walked farther than every earlier one.
-
-    Args:
-        best: the champion's target distance before the pass (NaN: none).
-        best_pass: its pass (0: none).
-        distance: this pass's target distance (NaN where the target cannot measure it).
-        index: this pass.
-
-    Returns:
-        ``(best_target_distance, best_pass)``; ties keep the earlier pass.
-    """
-    if math.isfinite(distance) and (best_pass == 0 or distance > best):
-        return float(distance), index
-    return best, best_pass
+    best_target_sd: float = float("nan")
+    best_target_trials: int = 0
 
 
 def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleState:
@@ -222,7 +217,7 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
     stall = config.run.stall_passes
     return CycleState(
         passes_done=record.index,
-        recordings=(*state.recordings, record.recording),
+        recordings=(*state.recordings, record.recording, *record.retests),
         best_estimate=record.estimation.genome,
         top_estimates=record.top_estimates,
         estimation_population=record.estimation.population,
@@ -231,6 +226,8 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
         finished=transferred or (stall > 0 and stalled >= stall),
         best_target_distance=record.best_target_distance,
         best_pass=record.best_pass,
+        best_target_sd=record.best_target_sd,
+        best_target_trials=record.best_target_trials,
     )
 
 
@@ -293,19 +290,27 @@ def run_cycle(
             draw = member_source(spec, simulator, candidates, pass_rng(seed, p, PREDICTION))
             predicted = predict(problem, engine, controller, draw)
         recording = target.trial(controller, config.exploration.steps)
+        retests: tuple[Recording, ...] = ()
+        far, far_pass = state.best_target_distance, state.best_pass
+        if config.trial.retests > 0 and worth_retesting(far, far_pass, recording.distance):
+            steps = config.exploration.steps
+            retests = tuple(target.trial(controller, steps) for _ in range(config.trial.retests))
+        recordings = [*state.recordings, recording, *retests]
+        mean, sd = spread([r.distance for r in (recording, *retests)])
+        best, best_pass = champion(far, far_pass, mean, p)
+        best_sd, best_trials = state.best_target_sd, state.best_target_trials
+        if best_pass == p:
+            best_sd, best_trials = sd, 1 + len(retests)
         estimated = estimate(
             problem,
             engine,
-            [*state.recordings, recording],
+            recordings,
             pass_rng(seed, p, ESTIMATION),
             state.best_estimate,
             reporter(p, "estimation", config.estimation.generations),
             state.estimation_population,
         )
         decoded = space.decode(estimated.genome)[0]
-        best, best_pass = champion(
-            state.best_target_distance, state.best_pass, recording.distance, p
-        )
         status = estimate_status(
             space,
             estimated,
@@ -313,7 +318,7 @@ def run_cycle(
             consistent=config.estimation.uncertainty_tolerance,
         )
         spreads, spread_evaluations = estimate_spreads(
-            problem, engine, [*state.recordings, recording], estimated.genome
+            problem, engine, recordings, estimated.genome
         )
         record = PassRecord(
             index=p,
@@ -336,6 +341,9 @@ def run_cycle(
             best_target_distance=best,
             best_pass=best_pass,
             estimate_status=status,
+            retests=retests,
+            best_target_sd=best_sd,
+            best_target_trials=best_trials,
         )
         state = _next_state(config, state, record)
         yield record, state

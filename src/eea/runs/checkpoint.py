@@ -19,7 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from eea.cycle.algorithm import CycleState, champion
+from eea.cycle.algorithm import CycleState
+from eea.cycle.champion import champion
 from eea.errors import EeaError
 from eea.runs.store import atomic_write, fault, load_pass, read_passes
 from eea.version import __version__
@@ -130,10 +131,16 @@ def resume_state(out: Path, doc: dict[str, Any]) -> CycleState:
         top = np.asarray(arrays.get("top_estimates", best[None]))
         population = arrays.get("estimation_population")
     fitness = doc["best_fitness"]
-    far, far_pass = math.nan, 0
-    if done > 0:  # the champion, from the rows (a run begun before eea 0.5 has no column)
-        for row in read_passes(out)[:done]:
+    far, far_pass, far_sd, far_trials = math.nan, 0, math.nan, 0
+    rows = read_passes(out)[:done]
+    if rows and "best_target_trials" in rows[-1]:  # the champion, as the last pass left it
+        last = rows[-1]
+        far, far_pass = last["best_target_distance"], int(last["best_pass"])
+        far_sd, far_trials = last["best_target_sd"], int(last["best_target_trials"])
+    else:  # a run begun before eea 0.6: single trials, the champion from every row
+        for row in rows:
             far, far_pass = champion(far, far_pass, row["target_distance"], int(row["pass"]))
+        far_sd, far_trials = (0.0, 1) if far_pass else (math.nan, 0)
     return CycleState(
         passes_done=done,
         best_estimate=best,
@@ -144,4 +151,6 @@ def resume_state(out: Path, doc: dict[str, Any]) -> CycleState:
         finished=bool(doc["finished"]),
         best_target_distance=far,
         best_pass=far_pass,
+        best_target_sd=far_sd,
+        best_target_trials=far_trials,
     )

@@ -35,6 +35,7 @@ from eea.runs.store import (
     pass_columns,
     prepare_run_dir,
     remove_partial_writes,
+    trials_through,
 )
 from eea.runs.target_noise import draw_noise
 from eea.runs.target_program import CommandTarget, check_command
@@ -288,7 +289,8 @@ def _resume(
     problem = checked_problem(config, choice)
     state = resume_state(out, doc)
     ledger = Ledger(out, problem.robot.forward)
-    target = LedgeredTarget(choice.make(problem, engine), ledger, used=state.passes_done)
+    used = trials_through(out, state.passes_done)
+    target = LedgeredTarget(choice.make(problem, engine), ledger, used=used)
     state = dataclasses.replace(state, recordings=tuple(target.recordings()))
     if on_resume is not None:
         on_resume(ResumeInfo(state.passes_done, ledger.count(), cleaned, engine.name, config))

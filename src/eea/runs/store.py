@@ -45,6 +45,8 @@ _HEAD: tuple[str, ...] = (
     "target_distance",
     "best_target_distance",
     "best_pass",
+    "best_target_sd",
+    "best_target_trials",
     "predicted_distance",
     "predicted_sd",
     "trial_rank",
@@ -199,6 +201,8 @@ def pass_row(record: PassRecord) -> dict[str, object]:
         "target_distance": record.target_distance,
         "best_target_distance": record.best_target_distance,
         "best_pass": record.best_pass,
+        "best_target_sd": record.best_target_sd,
+        "best_target_trials": record.best_target_trials,
         "predicted_distance": record.predicted_distance,
         "predicted_sd": record.predicted_sd,
         "trial_rank": record.trial_rank,
@@ -267,6 +271,17 @@ def read_passes(out: str | Path) -> list[dict[str, Any]]:
             {k: v if k in TEXT_COLUMNS else float(v) for k, v in row.items()}
             for row in csv.DictReader(fh)
         ]
+
+
+def trials_through(out: str | Path, index: int) -> int:
+    """The target trials a run had spent when pass ``index`` ended (0 for pass 0).
+
+    One per pass, unless ``[trial] retests`` tried a controller again (passes.csv
+    ``target_trials``).
+    """
+    if index <= 0:
+        return 0
+    return int(read_passes(out)[index - 1]["target_trials"])
 
 
 def finished_pass(out: str | Path, index: int | None) -> int:

@@ -20,8 +20,7 @@ import numpy as np
 
 from eea.cycle.problem import Problem
 from eea.rollout import Engine
-from eea.runs.ledger import Ledger
-from eea.runs.store import read_passes
+from eea.runs.store import load_pass, read_passes
 from eea.runs.target_noise import NoiseSpec
 from eea.runs.targets import SimulatedTarget, TargetSpec, read_truth
 
@@ -102,17 +101,19 @@ def score_run(run: Path, problem: Problem, engine: Engine, checks: int = 5) -> d
             }
         )
     best = int(rows[-1]["best_pass"])
-    recording, steps = Ledger(run, problem.robot.forward).read(best)
+    controller = load_pass(run, best)["controller"]
+    steps = problem.config.exploration.steps
     clean = SimulatedTarget(problem.robot, dataclasses.replace(spec, noise=None), engine)
     out: dict[str, Any] = {
         "passes": passes,
         "champion_pass": best,
-        "champion_clean": clean.trial(recording.controller, steps).distance,
+        "champion_trials": int(rows[-1].get("best_target_trials", 1)),
+        "champion_clean": clean.trial(controller, steps).distance,
         "champion_checks": [],
     }
     if spec.noise is not None and spec.noise.active:
         noisy = SimulatedTarget(problem.robot, spec, engine)
         for k in range(checks):
             noisy.trials = CHECK_TRIALS_FROM + k - 1
-            out["champion_checks"].append(noisy.trial(recording.controller, steps).distance)
+            out["champion_checks"].append(noisy.trial(controller, steps).distance)
     return out

@@ -24,7 +24,7 @@ from eea.errors import ConfigError
 from eea.rollout import Engine
 from eea.runs.ledger import Ledger
 from eea.runs.runner import read_run
-from eea.runs.store import finished_pass, load_pass
+from eea.runs.store import finished_pass, load_pass, trials_through
 from eea.runs.targets import read_truth
 from eea.search.base import ESTIMATION, pass_rng
 
@@ -122,7 +122,8 @@ def estimate_offline(
     config = offline_config(run_config, config_path, optimizer)
     p = finished_pass(out, pass_index)
     ledger = Ledger(out)
-    recordings = [ledger.read(i)[0] for i in range(1, p + 1)]
+    spent = [trials_through(out, q) for q in range(p + 1)]  # trials by the end of pass q
+    recordings = [ledger.read(i)[0] for i in range(1, spent[p] + 1)]
     header = config.estimation.header
     if any(len(r.sensors) < header for r in recordings):
         raise ConfigError(f"config [estimation] header {header} is longer than the recordings")
@@ -142,7 +143,7 @@ def estimate_offline(
         result = estimate(
             problem,
             engine,
-            recordings[:q],
+            recordings[: spent[q]],
             pass_rng(s, q, ESTIMATION),
             start,
             carried=carried,

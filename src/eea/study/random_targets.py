@@ -26,6 +26,7 @@ from eea.cycle.trial import Recording
 from eea.rollout import Engine
 from eea.runs.ledger import Ledger
 from eea.runs.runner import TargetChoice, read_run, resume_run, start_run
+from eea.runs.store import trials_through
 from eea.runs.targets import TargetSpec, read_truth
 from eea.search.base import ESTIMATION, pass_rng
 from eea.study.offline import offline_config
@@ -125,7 +126,8 @@ def chain_scores(
     true_genome = space.encode(truth)
     n = int(doc["passes_done"]) if passes is None else passes
     ledger = Ledger(run)
-    recordings: list[Recording] = [ledger.read(i)[0] for i in range(1, n + 1)]
+    spent = [trials_through(run, q) for q in range(n + 1)]  # trials by the end of pass q
+    recordings: list[Recording] = [ledger.read(i)[0] for i in range(1, spent[n] + 1)]
     span = np.where(space.high > space.low, space.high - space.low, 1.0)
     seed = config.run.seed
     start, carried = None, None
@@ -133,12 +135,17 @@ def chain_scores(
     for q in range(1, n + 1):
         t0 = time.perf_counter()
         found = estimate(
-            problem, engine, recordings[:q], pass_rng(seed, q, ESTIMATION), start, carried=carried
+            problem,
+            engine,
+            recordings[: spent[q]],
+            pass_rng(seed, q, ESTIMATION),
+            start,
+            carried=carried,
         )
         seconds += time.perf_counter() - t0
         start, carried, evaluations = found.genome, found.population, found.evaluations
         truth_fitness = float(
-            estimation_fitness(problem, engine, recordings[:q])(true_genome)[0][0]
+            estimation_fitness(problem, engine, recordings[: spent[q]])(true_genome)[0][0]
         )
         err = np.abs(space.decode(found.genome)[0] - truth)
         row: dict[str, Any] = {
