@@ -36,9 +36,17 @@ class Display:
         line = (
             f"pass {r.index:>3}/{self.passes}  sim {r.sim_distance:7.3f} m  target "
             f"{r.target_distance:7.3f} m  best {r.best_target_distance:7.3f} m (pass "
-            f"{r.best_pass})  estimation {r.estimation.fitness:.5f} {r.estimate_status}  "
+            f"{r.best_pass}{_retested(r)})  "
+            f"estimation {r.estimation.fitness:.5f} {r.estimate_status}  "
             f"lags {lags}  "
             f"[{time.monotonic() - self.start:.0f} s]"
         )
         self.stream.write(("\r\033[K" if self.live else "") + line + "\n")
         self.stream.flush()
+
+
+def _retested(r: PassRecord) -> str:
+    """`` x3 +-0.12`` where the champion is a mean over several trials, else nothing."""
+    if r.best_target_trials > 1:
+        return f" x{r.best_target_trials} +-{r.best_target_sd:.2f}"
+    return ""

@@ -60,9 +60,15 @@ def run_summary(out: Path) -> list[str]:
         )
     p = champion_pass(out)
     best = rows[p - 1]["target_distance"]
+    trials = int(last.get("best_target_trials", 1))
+    if trials > 1:  # retested: its mean and spread
+        best = last["best_target_distance"]
     if math.isfinite(best):
+        over = (
+            f" (mean of {trials} trials, SD {last['best_target_sd']:.2f} m)" if trials > 1 else ""
+        )
         lines.append(
-            f"champion: pass {p}'s controller, {best:.2f} m on the target: "
+            f"champion: pass {p}'s controller, {best:.2f} m on the target{over}: "
             f"eea export {out} --controller --out {out / 'champion.json'}"
         )
     lines.append(
