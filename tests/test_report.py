@@ -115,6 +115,7 @@ generations = 2
 no_estimation_trials = 1
 target_generations = 2
 noise_simulators = 2
+best_of = 2
 """
 
 
@@ -151,9 +152,12 @@ def test_tiny_replication_reports_everything_and_resumes_without_redoing(tmp_pat
         "target evolution",
         "noise injection",
         "random prior",
+        "## At equal target trials",
+        "domain randomisation (p; EEA ahead?)",
+        "oracle (exploration in the truth) (p; EEA ahead?)",
     ):
         assert part in text
-    for fig in ("figure4.png", "figure5.png", "figure6.png", "baselines.png"):
+    for fig in ("figure4.png", "figure5.png", "figure6.png", "baselines.png", "equal_trials.png"):
         assert (out / fig).stat().st_size > 1000
     seeds = [
         json.loads((out / f"run_00{i}" / "baselines.json").read_text())["seed"] for i in (0, 1)

@@ -136,6 +136,7 @@ _RANGES: dict[str, dict[str, tuple[float, float, bool]]] = {
         "no_estimation_trials": (1, 100_000, False),
         "target_generations": (1, 1_000_000, False),
         "noise_simulators": (1, 10_000, False),
+        "best_of": (1, 1000, False),
     },
 }
 

@@ -160,9 +160,13 @@ class BaselineSettings:
         no_estimation_trials: controllers evolved in the default simulator and transferred.
         target_generations: generation budget of evolution on the target (population as in
             exploration; the initial population is the first generation).
-        noise_simulators: K, the prior simulators each noise-injection evaluation averages.
+        noise_simulators: K, the prior simulators each noise-injection evaluation averages
+            (and each domain-randomisation controller's).
+        best_of: N, the controllers of the domain-randomisation and oracle baselines, each
+            tried once on the target (best of N at equal target trials).
     """
 
     no_estimation_trials: int = 5
     target_generations: int = 90
     noise_simulators: int = 4
+    best_of: int = 5

@@ -224,6 +224,8 @@ def baselines_figure(
         "target_evolution": "X",
         "noise_injection": "^",
         "random_prior": "D",
+        "domain_randomisation": "v",
+        "oracle": "*",
     }
     for k, (name, (trials, dist)) in enumerate(points.items()):
         ax.errorbar(

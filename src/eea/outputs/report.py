@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from eea.outputs import plots
+from eea.outputs import equal_trials, plots
 from eea.outputs.claims import claims
 from eea.outputs.markdown import p_value as _p
 from eea.outputs.markdown import pm as _pm
@@ -20,7 +20,8 @@ from eea.outputs.markdown import table as _table
 from eea.rollout import Engine
 from eea.runs.lock import locked
 from eea.runs.store import load_pass
-from eea.study.replication import BASELINE_NAMES, Replication, load_replication
+from eea.study.baselines import BASELINE_NAMES
+from eea.study.replication import Replication, load_replication
 from eea.study.sensitivity import perturbation_names, run_sensitivity
 from eea.study.stats import lag_recovery, mass_error, mean_sd, welch_per_pass
 
@@ -246,6 +247,7 @@ def _write_report(path: Path, title: str, engine: Engine | None, video: bool) ->
             "",
         ]
     if any(rep.baselines):
+        parts += equal_trials.section(rep, path)
         parts += _baselines_section(rep, path)
     if video:
         parts += _videos(rep, path)
@@ -299,11 +301,17 @@ def _baselines_section(rep: Replication, path: Path) -> list[str]:
     ]
     points: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     for name in BASELINE_NAMES:
-        results = [b[name] for b in have]
+        results = [b[name] for b in have if name in b]
+        if len(results) < len(have):
+            continue  # a baseline these runs' eea did not have (or no truth for the oracle)
         trials = np.array([r["trials"] for r in results], dtype=float)
         if name == "no_estimation":
             dist = np.array([np.mean(r["target_distances"]) for r in results])
             note = "mean over its transferred controllers"
+        elif name in ("domain_randomisation", "oracle"):
+            dist = np.array([np.max(r["target_distances"]) for r in results])
+            note = f"best of {trials.mean():.0f}; mean of its controllers "
+            note += f"{np.mean([np.mean(r['target_distances']) for r in results]):.2f}"
         elif name == "target_evolution":
             dist = np.array([r["best_target_distance"] for r in results])
             note = f"reached the EEA's final distance in {sum(r['reached'] for r in results)}"

@@ -11,7 +11,18 @@ distance it reached:
   its budget;
 * ``noise_injection`` (Jakobi 1997): exploration fitness averaged over K simulators drawn
   from the estimation prior (masses +0..max kg, lags 0..max), then transferred;
-* ``random_prior``: exploration in one simulator drawn from that prior, then transferred.
+* ``random_prior``: exploration in one simulator drawn from that prior, then transferred;
+* ``domain_randomisation``: what a practitioner does instead, at equal target trials: N
+  controllers, each evolved for its mean distance over K simulators of its own drawn from
+  the prior (the first is ``noise_injection``'s), each tried once on the target; its best
+  after n trials is the best of the first n;
+* ``oracle`` (simulated targets only): N explorations in the hidden truth itself, each
+  tried on the target: the ceiling of what the exploration could deliver with a perfect
+  simulator.
+
+``no_estimation`` (``no_estimation_trials`` controllers), ``domain_randomisation`` and
+``oracle`` (``[baselines] best_of`` each) are best-of-N baselines: after n trials each has
+the farthest of its first n target distances, the EEA its champion after n passes.
 """
 
 from __future__ import annotations
@@ -32,7 +43,20 @@ from eea.search.ga import GeneticAlgorithm
 
 # Pass indices of the baselines' generators: above the EEA's 1..passes, which the
 # configuration caps at 9,999 ([run] passes), so the streams never collide.
+# Domain randomisation's controller k uses _NOISE + k (k = 0 is noise injection's), the
+# oracle's _ORACLE + k; best_of is capped at 1000, so no two streams collide.
 _NO_ESTIMATION, _TARGET_EVOLUTION, _NOISE, _PRIOR = 10_000, 20_000, 30_000, 40_000
+_ORACLE = 50_000
+
+BASELINE_NAMES = (
+    "no_estimation",
+    "target_evolution",
+    "noise_injection",
+    "random_prior",
+    "domain_randomisation",
+    "oracle",
+)
+"""Every baseline, in the report's order (``oracle`` only against a simulated target)."""
 
 
 def prior_simulators(space: EstimationSpace, rng: np.random.Generator, n: int) -> SimParams:
@@ -95,18 +119,18 @@ def target_evolution(problem: Problem, target: Target, goal: float) -> dict[str,
     }
 
 
-def noise_injection(problem: Problem, engine: Engine, target: Target) -> dict[str, Any]:
-    """Evolve for the mean distance over K prior simulators, transfer the best."""
+def _randomised(problem: Problem, engine: Engine, stream: int) -> tuple[np.ndarray, float]:
+    """A controller evolved for its mean distance over K prior simulators of its own."""
     config, robot = problem.config, problem.robot
     k = config.baselines.noise_simulators
-    sims = prior_simulators(problem.space, pass_rng(config.run.seed, _NOISE, 1), k)
+    sims = prior_simulators(problem.space, pass_rng(config.run.seed, stream, 1), k)
     exp = config.exploration
     ga = GeneticAlgorithm(
         config.ga,
         robot.shape.weights,
         exp.population,
         exp.generations,
-        pass_rng(config.run.seed, _NOISE, 0),
+        pass_rng(config.run.seed, stream, 0),
     )
     while not ga.done:
         genomes = ga.ask()
@@ -115,8 +139,67 @@ def noise_injection(problem: Problem, engine: Engine, target: Target) -> dict[st
         distance = forward_distance(result.com, robot.forward).reshape(n, k)
         bad = result.unstable.reshape(n, k).any(axis=1)
         ga.tell(np.where(bad, -np.inf, distance.mean(axis=1)))
-    real = target.trial(ga.best_genome, exp.steps).distance
-    return {"trials": 1, "sim_distance": ga.best_fitness, "target_distance": real, "simulators": k}
+    return ga.best_genome, float(ga.best_fitness)
+
+
+def noise_injection(problem: Problem, engine: Engine, target: Target) -> dict[str, Any]:
+    """Evolve for the mean distance over K prior simulators, transfer the best."""
+    genome, sim = _randomised(problem, engine, _NOISE)
+    real = target.trial(genome, problem.config.exploration.steps).distance
+    k = problem.config.baselines.noise_simulators
+    return {"trials": 1, "sim_distance": sim, "target_distance": real, "simulators": k}
+
+
+def domain_randomisation(
+    problem: Problem, engine: Engine, target: Target, first: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """Best of N: N controllers each evolved over K prior simulators, each tried once.
+
+    Args:
+        problem: the run's configuration on its robot.
+        engine: the engine.
+        target: a fresh target.
+        first: noise injection's result, which is controller 0 (None: run it here).
+
+    Returns:
+        ``trials`` (N), ``sim_distances`` and ``target_distances`` (N,) in order,
+        ``simulators`` (K).
+    """
+    settings, steps = problem.config.baselines, problem.config.exploration.steps
+    sim, real = [], []
+    for k in range(settings.best_of):
+        if k == 0 and first is not None:
+            sim.append(first["sim_distance"])
+            real.append(first["target_distance"])
+            continue
+        genome, distance = _randomised(problem, engine, _NOISE + k)
+        sim.append(distance)
+        real.append(target.trial(genome, steps).distance)
+    return {
+        "trials": len(real),
+        "sim_distances": sim,
+        "target_distances": real,
+        "simulators": settings.noise_simulators,
+    }
+
+
+def oracle(problem: Problem, engine: Engine, truth: SimParams, target: Target) -> dict[str, Any]:
+    """Best of N explorations in the hidden truth itself, each tried once on the target."""
+    config = problem.config
+    sim, real = [], []
+    for k in range(config.baselines.best_of):
+        found = explore(problem, engine, truth, pass_rng(config.run.seed, _ORACLE + k, 0))
+        sim.append(found.fitness)
+        real.append(target.trial(found.genome, config.exploration.steps).distance)
+    return {"trials": len(real), "sim_distances": sim, "target_distances": real}
+
+
+def best_so_far(distances: list[float], n: int) -> np.ndarray:
+    """(n,) the farthest of the first 1..n distances (NaN past the ones there are)."""
+    d = np.full(n, np.nan)
+    have = np.maximum.accumulate(np.asarray(distances, dtype=np.float64)[:n])
+    d[: len(have)] = have
+    return d
 
 
 def random_prior(problem: Problem, engine: Engine, target: Target) -> dict[str, Any]:
@@ -136,7 +219,12 @@ def random_prior(problem: Problem, engine: Engine, target: Target) -> dict[str, 
 
 
 def run_baselines(
-    problem: Problem, engine: Engine, make_target: Callable[[], Target], goal: float
+    problem: Problem,
+    engine: Engine,
+    make_target: Callable[[], Target],
+    goal: float,
+    truth: SimParams | None = None,
+    done: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Every baseline for one run; ``make_target()`` gives a fresh target (trials from 0).
 
@@ -146,13 +234,27 @@ def run_baselines(
         engine: the engine.
         make_target: a function returning a new target.
         goal: the EEA's final target distance in this run (target evolution stops there).
+        truth: the hidden target as a simulator (batch 1), for the oracle; None (a real
+            robot) leaves the oracle out.
+        done: baselines already computed for this run (a baselines.json written by an
+            earlier eea): kept as they are, only the missing ones are run.
 
     Returns:
         ``{name: result}``, plain JSON-ready values.
     """
-    return {
-        "no_estimation": no_estimation(problem, engine, make_target()),
-        "target_evolution": target_evolution(problem, make_target(), goal),
-        "noise_injection": noise_injection(problem, engine, make_target()),
-        "random_prior": random_prior(problem, engine, make_target()),
-    }
+    out = dict(done or {})
+    if "no_estimation" not in out:
+        out["no_estimation"] = no_estimation(problem, engine, make_target())
+    if "target_evolution" not in out:
+        out["target_evolution"] = target_evolution(problem, make_target(), goal)
+    if "noise_injection" not in out:
+        out["noise_injection"] = noise_injection(problem, engine, make_target())
+    if "random_prior" not in out:
+        out["random_prior"] = random_prior(problem, engine, make_target())
+    if "domain_randomisation" not in out:
+        out["domain_randomisation"] = domain_randomisation(
+            problem, engine, make_target(), out["noise_injection"]
+        )
+    if truth is not None and "oracle" not in out:
+        out["oracle"] = oracle(problem, engine, truth, make_target())
+    return out

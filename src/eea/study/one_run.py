@@ -24,7 +24,7 @@ from eea.runs.lock import LOCK_NAME, locked
 from eea.runs.runner import TargetChoice, resume_run, start_run
 from eea.runs.store import atomic_write, read_passes
 from eea.runs.targets import SimulatedTarget, TargetSpec, parse_target
-from eea.study.baselines import run_baselines
+from eea.study.baselines import BASELINE_NAMES, run_baselines
 
 BASELINES = "baselines.json"
 TIMING = "timing.json"
@@ -87,15 +87,29 @@ def _run_and_baselines(run: Path, config: Config, spec: TargetSpec, baselines: b
         start_run(str(run), config, TargetChoice(spec=spec), engine)
     _add_time(run, "eea_s", time.monotonic() - started)
     started = time.monotonic()
-    if baselines and not (run / BASELINES).exists():
+    done = read_baselines(run)
+    if baselines and (done is None or not set(BASELINE_NAMES) <= set(done)):
         problem = Problem.build(config)
         goal = read_passes(run)[-1]["target_distance"]
         results = run_baselines(
-            problem, engine, lambda: SimulatedTarget(problem.robot, spec, engine), goal
+            problem,
+            engine,
+            lambda: SimulatedTarget(problem.robot, spec, engine),
+            goal,
+            truth=spec.simulator(problem.robot),
+            done=done,  # baselines.json of an earlier eea: only the new baselines are run
         )
         results["seed"] = config.run.seed
         atomic_write(run / BASELINES, json.dumps(results, indent=1).encode())
         _add_time(run, "baselines_s", time.monotonic() - started)
+
+
+def read_baselines(run: Path) -> dict | None:
+    """A run's baselines.json, or None where there is none (or it cannot be read)."""
+    try:
+        return json.loads((run / BASELINES).read_text())
+    except (OSError, ValueError):
+        return None
 
 
 def _add_time(run: Path, key: str, seconds: float) -> None:

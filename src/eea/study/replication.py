@@ -16,8 +16,6 @@ from eea.runs.runner import run_config
 from eea.runs.store import read_passes
 from eea.runs.targets import read_truth
 
-BASELINE_NAMES = ("no_estimation", "target_evolution", "noise_injection", "random_prior")
-
 
 @dataclass(frozen=True)
 class Replication:
@@ -49,6 +47,8 @@ class Replication:
         status: (runs, passes) each estimate's ``estimate_status`` (``ok``, ``ambiguous``,
             ``misfit``), or None for runs made before eea 0.5.
         baselines: per run, its baselines.json (or None).
+        champion: (runs, passes) the champion's target distance after each pass (the
+            farthest so far, for runs from before passes.csv recorded it).
         config: the first run's configuration (every run of a replication shares it, but
             for the seed).
     """
@@ -75,6 +75,7 @@ class Replication:
     ranges: np.ndarray | None = None
     all_spreads: np.ndarray | None = None
     status: np.ndarray | None = None
+    champion: np.ndarray | None = None
 
 
 def load_replication(path: Path) -> Replication:
@@ -135,6 +136,11 @@ def load_replication(path: Path) -> Replication:
         dirs=dirs,
         sim=col("sim_distance"),
         target=col("target_distance"),
+        champion=(
+            col("best_target_distance")
+            if "best_target_distance" in header
+            else np.fmax.accumulate(col("target_distance"), axis=1)
+        ),
         trials=col("target_trials"),
         increases=np.stack([col(m) for m in masses], axis=2)
         if masses
