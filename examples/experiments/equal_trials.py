@@ -1,0 +1,143 @@
+"""The EEA against what a practitioner would do instead, at equal target trials.
+
+For each of N quadruped targets drawn from the estimation prior (the random-targets
+benchmark's draw), each named extra target and each run seed: one run of the cycle and
+its baselines (`eea.study.baselines.run_baselines`, the oracle included), in a run
+directory OUT/runs/NAME_sSEED (resumable: the same command started again does only what
+is missing). Then, after n = 1..passes target trials: the EEA's champion against the best
+of the first n controllers of domain randomisation, no estimation and the oracle, over the
+random (target, seed) pairs: mean distance, the share of pairs where the EEA is ahead, a
+paired t-test, and each method's distance as a share of the oracle's best of n.
+
+    python examples/experiments/equal_trials.py --out OUT [--config FILE] [--targets 5] \
+        [--seeds 1 2] [--extra paper] [--workers 2] [--summary FILE.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+from scipy import stats
+
+from eea.config import load_config
+from eea.cycle.problem import Problem
+from eea.rollout import make_engine
+from eea.runs.store import atomic_write, read_passes
+from eea.runs.targets import SimulatedTarget, load_target
+from eea.study.baselines import best_so_far, run_baselines
+from eea.study.random_targets import draw_targets, record_run
+
+METHODS = ("domain_randomisation", "no_estimation", "oracle")
+
+
+def _job(args: tuple) -> str:
+    out, config_path, spec, seed = args
+    config = load_config(config_path).replace("run", seed=seed, threads=1)
+    engine = make_engine(config.run.engine, 1)
+    problem = Problem.build(config)
+    run = record_run(Path(out) / "runs" / f"{spec.name}_s{seed}", problem, spec, engine)
+    if not (run / "baselines.json").exists():
+        goal = read_passes(run)[-1]["target_distance"]
+        found = run_baselines(
+            problem,
+            engine,
+            lambda: SimulatedTarget(problem.robot, spec, engine),
+            goal,
+            truth=spec.simulator(problem.robot),
+        )
+        atomic_write(run / "baselines.json", json.dumps(found, indent=1).encode())
+    return str(run)
+
+
+def curves(run: Path, n: int) -> dict[str, np.ndarray]:
+    """(n,) the best target distance after 1..n trials of the EEA and each baseline."""
+    rows = read_passes(run)[:n]
+    base = json.loads((run / "baselines.json").read_text())
+    out = {"EEA": np.array([r["best_target_distance"] for r in rows])}
+    for name in METHODS:
+        out[name] = best_so_far(base[name]["target_distances"], n)
+    return out
+
+
+def main() -> None:
+    """Run what is missing, then the table over the random pairs (and each extra)."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", required=True)
+    parser.add_argument("--config")
+    parser.add_argument("--targets", type=int, default=5)
+    parser.add_argument("--target-seed", type=int, default=2026)
+    parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--extra", nargs="*", default=[])
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--summary")
+    args = parser.parse_args()
+    out = Path(args.out)
+    base = load_config(args.config)
+    problem = Problem.build(base)
+    randoms = draw_targets(problem, args.targets, args.target_seed)
+    named = [load_target(t, base.estimation.max_lag) for t in args.extra]
+    named = [s.__class__(Path(s.name).stem, s.masses, s.lags, s.parameters) for s in named]
+    jobs = [(str(out), args.config, s, seed) for s in randoms + named for seed in args.seeds]
+    with ProcessPoolExecutor(max_workers=args.workers) as pool:
+        for run in pool.map(_job, jobs):
+            print(f"{run}: done", flush=True)
+    n = base.run.passes
+    groups = {"random": [s.name for s in randoms]} | {s.name: [s.name] for s in named}
+    doc = {}
+    for group, names in groups.items():
+        runs = [out / "runs" / f"{name}_s{seed}" for name in names for seed in args.seeds]
+        doc[group] = figures([curves(r, n) for r in runs])
+        print(f"\n{group} ({len(runs)} runs)")
+        print(table(doc[group]))
+    if args.summary:
+        Path(args.summary).write_text(json.dumps(doc, indent=1) + "\n")
+
+
+def figures(rows: list[dict[str, np.ndarray]]) -> dict:
+    """Per trial count: each method's mean, its share of the oracle, the EEA's lead."""
+    n = len(rows[0]["EEA"])
+    stack = {m: np.array([r[m] for r in rows]) for m in ("EEA", *METHODS)}
+    oracle = stack["oracle"]
+    out: dict = {"runs": len(rows), "trials": []}
+    for t in range(n):
+        cell: dict = {"n": t + 1}
+        for m, d in stack.items():
+            cell[m] = float(d[:, t].mean())
+            cell[f"{m}_of_oracle"] = float(np.mean(d[:, t] / oracle[:, t]))
+        for m in ("domain_randomisation", "no_estimation"):
+            diff = stack["EEA"][:, t] - stack[m][:, t]
+            cell[f"ahead_of_{m}"] = float(np.mean(diff > 0))
+            p = stats.ttest_rel(stack["EEA"][:, t], stack[m][:, t]).pvalue if len(rows) > 1 else 1
+            cell[f"p_{m}"] = float(p)
+        out["trials"].append(cell)
+    return out
+
+
+def table(f: dict) -> str:
+    """One row per number of target trials."""
+    lines = [
+        "| trials | EEA champion (m, of oracle) | domain randomisation best of n | "
+        "no estimation best of n | oracle best of n (m) | EEA ahead of DR: pairs, paired p | "
+        "EEA ahead of no estimation: pairs, p |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for c in f["trials"]:
+        cells = [
+            f"{c[m]:.2f} ({c[f'{m}_of_oracle']:.0%})"
+            for m in ("EEA", "domain_randomisation", "no_estimation")
+        ]
+        lines.append(
+            f"| {c['n']} | " + " | ".join(cells) + f" | {c['oracle']:.2f} "
+            f"| {c['ahead_of_domain_randomisation']:.0%}, {c['p_domain_randomisation']:.3f} "
+            f"| {c['ahead_of_no_estimation']:.0%}, {c['p_no_estimation']:.3f} |"
+        )
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    main()
