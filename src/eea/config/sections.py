@@ -12,7 +12,7 @@ from eea.robot.parameters import Parameter
 
 OPTIMIZERS = ("ga", "ga_carry", "cmaes", "alternating", "multistart")
 """``[estimation] optimizer``: the searches of `eea.cycle.estimation`."""
-SOURCES = ("noise", "estimation", "both")
+SOURCES = ("noise", "estimation", "both", "uncertainty")
 """``[exploration] ensemble_source``: where ensemble members come from (`eea.cycle.ensemble`)."""
 AGGREGATES = ("mean", "mean_minus_std", "cvar")
 """``[exploration] aggregate``: how K distances become one fitness (`eea.cycle.ensemble`)."""
@@ -55,7 +55,9 @@ class ExplorationSettings:
         steps: control steps of an evaluation (and of a target trial).
         ensemble: K, simulators each controller is scored in (1: the paper; see
             `eea.cycle.ensemble`).
-        ensemble_source: where the members come from: ``noise``, ``estimation``, ``both``.
+        ensemble_source: where the members come from: ``noise``, ``estimation``, ``both``
+            or ``uncertainty`` (the prior before the first estimate, then the estimate's
+            spreads).
         ensemble_mass_sd: SD of the Gaussian noise on every body's mass (kg).
         ensemble_lag_jitter: largest jitter of every lag (steps, uniform in -j..j).
         aggregate: how K distances become one fitness: ``mean``, ``mean_minus_std``,

@@ -192,6 +192,8 @@ class CycleState:
         best_pass: the champion's pass (0: none yet).
         best_target_sd: the SD of its distances over its trials.
         best_target_trials: its trials.
+        spreads: (p,) the last estimate's spreads, or None before pass 1 (the
+            ``uncertainty`` ensemble draws from them).
     """
 
     passes_done: int = 0
@@ -206,6 +208,7 @@ class CycleState:
     best_pass: int = 0
     best_target_sd: float = float("nan")
     best_target_trials: int = 0
+    spreads: np.ndarray | None = None
 
 
 def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleState:
@@ -228,6 +231,7 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
         best_pass=record.best_pass,
         best_target_sd=record.best_target_sd,
         best_target_trials=record.best_target_trials,
+        spreads=record.spreads,
     )
 
 
@@ -272,6 +276,8 @@ def run_cycle(
         candidates = None
         if state.top_estimates is not None:
             candidates = space.simulators(state.top_estimates)
+        values = None if state.best_estimate is None else space.decode(state.best_estimate)[0]
+        knowledge = (space, values, state.spreads)
 
         explored = explore(
             problem,
@@ -279,7 +285,7 @@ def run_cycle(
             simulator,
             pass_rng(seed, p, EXPLORATION),
             reporter(p, "exploration", config.exploration.generations),
-            ensemble_members(spec, simulator, candidates, pass_rng(seed, p, ENSEMBLE)),
+            ensemble_members(spec, simulator, candidates, pass_rng(seed, p, ENSEMBLE), knowledge),
         )
         rank = choose_trial(problem, engine, explored, candidates)
         controller = explored.population[rank]
@@ -287,7 +293,9 @@ def run_cycle(
         if spec.size == 1:
             predicted = float(forward_distance(twin.com[0], robot.forward)), 0.0
         else:
-            draw = member_source(spec, simulator, candidates, pass_rng(seed, p, PREDICTION))
+            draw = member_source(
+                spec, simulator, candidates, pass_rng(seed, p, PREDICTION), knowledge
+            )
             predicted = predict(problem, engine, controller, draw)
         recording = target.trial(controller, config.exploration.steps)
         retests: tuple[Recording, ...] = ()

@@ -15,7 +15,13 @@ Members of the ensemble (member 0 is always the current estimate itself):
 * ``estimation``: the K best distinct genomes of the last estimation's final population
   (fewer distinct genomes than K are cycled); before the first estimation, copies of the
   default simulator;
-* ``both``: those genomes, each with fresh noise as for ``noise``.
+* ``both``: those genomes, each with fresh noise as for ``noise``;
+* ``uncertainty``: what the estimation knows, for every parameter kind. Before the first
+  estimation the members are drawn uniformly from the estimation prior (domain
+  randomisation); afterwards each parameter is drawn N(estimate, its spread), the spread
+  the pass's estimation measured (`eea.cycle.uncertainty`, floored at `SPREAD_FLOOR` of
+  the parameter's range), clipped to its range, lags rounded: wide while few trials leave
+  the parameters loose, tight once they pin them. Drawn afresh for every generation.
 
 Noisy masses are clipped to the estimation's range (default + [0, max increase]) and
 lags to each sensor's [0, max lag] (0 for a sensor whose lag is not estimated): the
@@ -42,6 +48,10 @@ import numpy as np
 
 from eea.config.sections import AGGREGATES, ExplorationSettings
 from eea.robot.simparams import EstimationSpace, SimParams
+
+SPREAD_FLOOR = 0.02
+"""Smallest SD of an ``uncertainty`` member's parameter, as a share of its range (a spread
+of 0 says "locally pinned", not "certain")."""
 
 
 def aggregate(
@@ -175,11 +185,52 @@ def perturb(spec: EnsembleSpec, around: SimParams, rng: np.random.Generator) -> 
     return SimParams(values, lags, around.fields)
 
 
+def uncertainty_members(
+    space: EstimationSpace,
+    size: int,
+    estimate: SimParams,
+    values: np.ndarray | None,
+    spreads: np.ndarray | None,
+    rng: np.random.Generator,
+) -> SimParams:
+    """K members from what the estimation knows; member 0 is ``estimate`` itself.
+
+    Args:
+        space: the estimation's unknowns.
+        size: K.
+        estimate: the current estimate (or the default simulator), batch 1.
+        values: (p,) its decoded parameter values, or None before the first estimation.
+        spreads: (p,) each parameter's spread (NaN or None: unknown).
+        rng: the generator ((K - 1, p) uniforms before the first estimation, normals after).
+
+    Returns:
+        K simulators.
+    """
+    n = size - 1
+    if values is None or spreads is None:
+        others = space.simulators(rng.uniform(-1.0, 1.0, (n, space.n_genes)))
+    else:
+        span = space.high - space.low
+        sd = np.fmax(np.nan_to_num(np.asarray(spreads, float), nan=np.inf), SPREAD_FLOOR * span)
+        sd = np.where(np.isfinite(sd), sd, span)  # unknown: as wide as the range
+        drawn = np.clip(
+            values + sd * rng.standard_normal((n, space.n_genes)), space.low, space.high
+        )
+        drawn[:, space.is_lag] = np.round(drawn[:, space.is_lag])
+        others = space.simulators_of(drawn)
+    return SimParams(
+        np.vstack([estimate.values, others.values]),
+        np.vstack([estimate.lags, others.lags]),
+        estimate.fields,
+    )
+
+
 def member_source(
     spec: EnsembleSpec,
     estimate: SimParams,
     candidates: SimParams | None,
     rng: np.random.Generator,
+    knowledge: tuple[EstimationSpace, np.ndarray | None, np.ndarray | None] | None = None,
 ) -> Callable[[], SimParams]:
     """A function that gives the K members for the next generation.
 
@@ -188,11 +239,18 @@ def member_source(
         estimate: the current estimate, batch 1.
         candidates: see `centres`.
         rng: the noise's generator (used only where the members are noisy).
+        knowledge: for the ``uncertainty`` source: the space, the estimate's decoded
+            values (p,) and spreads (p,) (both None before the first estimation).
 
     Returns:
         A function of no arguments returning K simulators; for a noisy ensemble each
         call draws fresh members, otherwise it returns the same members every time.
     """
+    if spec.source == "uncertainty":
+        if knowledge is None:
+            raise ValueError("the uncertainty ensemble needs the estimation's space and spreads")
+        space, values, spreads = knowledge
+        return lambda: uncertainty_members(space, spec.size, estimate, values, spreads, rng)
     around = centres(spec, estimate, candidates)
     if not spec.noisy:
         return lambda: around

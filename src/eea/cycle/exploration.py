@@ -121,6 +121,13 @@ def ensemble_members(
     simulator: SimParams,
     candidates: SimParams | None,
     rng: np.random.Generator,
+    knowledge: tuple | None = None,
 ) -> Members | None:
-    """The ensemble's member source, or None for the paper's single simulator."""
-    return None if spec.size == 1 else member_source(spec, simulator, candidates, rng)
+    """The ensemble's member source, or None for the paper's single simulator.
+
+    ``knowledge`` (the space, the estimate's values and spreads) feeds the
+    ``uncertainty`` source (`eea.cycle.ensemble.member_source`).
+    """
+    if spec.size == 1:
+        return None
+    return member_source(spec, simulator, candidates, rng, knowledge)

@@ -153,4 +153,14 @@ def resume_state(out: Path, doc: dict[str, Any]) -> CycleState:
         best_pass=far_pass,
         best_target_sd=far_sd,
         best_target_trials=far_trials,
+        spreads=_spreads(rows[-1]) if rows else None,
     )
+
+
+def _spreads(row: dict[str, Any]) -> np.ndarray | None:
+    """The estimate's spreads in a passes.csv row (gene order), or None without them."""
+    keys = list(row)
+    if "spread_evaluations" not in keys:
+        return None
+    names = keys[keys.index("spread_evaluations") + 1 :]  # NAME_sd, in gene order
+    return np.array([row[k] for k in names], dtype=np.float64) if names else None
