@@ -27,9 +27,10 @@ from scipy import stats
 from eea.config import load_config
 from eea.cycle.problem import Problem
 from eea.rollout import make_engine
-from eea.runs.store import atomic_write, read_passes
-from eea.runs.targets import SimulatedTarget, load_target
-from eea.study.baselines import best_so_far, run_baselines
+from eea.runs.store import read_passes
+from eea.runs.targets import load_target
+from eea.study.baselines import best_so_far
+from eea.study.one_run import ensure_baselines
 from eea.study.random_targets import draw_targets, record_run
 
 METHODS = ("domain_randomisation", "no_estimation", "oracle")
@@ -41,16 +42,7 @@ def _job(args: tuple) -> str:
     engine = make_engine(config.run.engine, 1)
     problem = Problem.build(config)
     run = record_run(Path(out) / "runs" / f"{spec.name}_s{seed}", problem, spec, engine)
-    if not (run / "baselines.json").exists():
-        goal = read_passes(run)[-1]["target_distance"]
-        found = run_baselines(
-            problem,
-            engine,
-            lambda: SimulatedTarget(problem.robot, spec, engine),
-            goal,
-            truth=spec.simulator(problem.robot),
-        )
-        atomic_write(run / "baselines.json", json.dumps(found, indent=1).encode())
+    ensure_baselines(run, config, spec, engine)
     return str(run)
 
 

@@ -19,7 +19,7 @@ import numpy as np
 from eea.config import Config, from_dict
 from eea.cycle.problem import Problem
 from eea.errors import EeaError
-from eea.rollout import make_engine
+from eea.rollout import Engine, make_engine
 from eea.runs.lock import LOCK_NAME, locked
 from eea.runs.runner import TargetChoice, resume_run, start_run
 from eea.runs.store import atomic_write, read_passes
@@ -87,21 +87,32 @@ def _run_and_baselines(run: Path, config: Config, spec: TargetSpec, baselines: b
         start_run(str(run), config, TargetChoice(spec=spec), engine)
     _add_time(run, "eea_s", time.monotonic() - started)
     started = time.monotonic()
-    done = read_baselines(run)
-    if baselines and (done is None or not set(BASELINE_NAMES) <= set(done)):
-        problem = Problem.build(config)
-        goal = read_passes(run)[-1]["target_distance"]
-        results = run_baselines(
-            problem,
-            engine,
-            lambda: SimulatedTarget(problem.robot, spec, engine),
-            goal,
-            truth=spec.simulator(problem.robot),
-            done=done,  # baselines.json of an earlier eea: only the new baselines are run
-        )
-        results["seed"] = config.run.seed
-        atomic_write(run / BASELINES, json.dumps(results, indent=1).encode())
+    if baselines and ensure_baselines(run, config, spec, engine):
         _add_time(run, "baselines_s", time.monotonic() - started)
+
+
+def ensure_baselines(run: Path, config: Config, spec: TargetSpec, engine: Engine) -> bool:
+    """Compute what ``run/baselines.json`` lacks (all of it, or the baselines added since).
+
+    Returns:
+        Whether anything was computed.
+    """
+    done = read_baselines(run)
+    if done is not None and set(BASELINE_NAMES) <= set(done):
+        return False
+    problem = Problem.build(config)
+    goal = read_passes(run)[-1]["target_distance"]
+    results = run_baselines(
+        problem,
+        engine,
+        lambda: SimulatedTarget(problem.robot, spec, engine),
+        goal,
+        truth=spec.simulator(problem.robot),
+        done=done,  # baselines.json of an earlier eea: only the new baselines are run
+    )
+    results["seed"] = config.run.seed
+    atomic_write(run / BASELINES, json.dumps(results, indent=1).encode())
+    return True
 
 
 def read_baselines(run: Path) -> dict | None:
