@@ -360,6 +360,33 @@ def test_the_shipped_ant_example_fits_its_robot():
     assert not result.unstable.any()
 
 
+def test_the_shipped_go1_example_has_the_real_robots_masses_and_stands_still():
+    from eea.config import load_config
+    from eea.cycle.metrics import forward_distance
+    from eea.runs.targets import load_target
+
+    here = Path(__file__).parents[1] / "examples" / "robots" / "go1"
+    config = load_config(here / "go1.toml")
+    go1 = robot_for(config)
+    assert (go1.shape.inputs, go1.shape.outputs) == (12, 12)
+    assert go1.model.body_subtreemass[1] == pytest.approx(5.204 + 4 * (0.68 + 1.009 + 0.196))
+    space = estimation_space(config, go1)
+    assert {p.kind for p in space.parameters} == {
+        "body_mass", "geom_friction", "actuator_gain", "joint_damping", "sensor_lag"
+    }  # fmt: skip
+    truth = load_target(str(here / "target.toml")).truth(go1, space)
+    np.testing.assert_array_equal(truth, [1.5, 0.6, 0.7, 3.5, 3.0])
+    # a silent network commands the centre of every control range: the standing pose
+    engine = make_engine("auto", 1)
+    still = engine.rollout(
+        go1, space.simulators(space.encode(truth)), np.zeros((1, go1.shape.weights)), 250
+    )
+    assert not still.unstable.any()
+    assert abs(float(forward_distance(still.com[0], go1.forward))) < 0.03  # 2 s, no walk
+    assert still.com[0, -1, 2] > 0.15  # still on its feet
+    assert (still.sensors[0, -1, :4] == 1).all()  # every foot on the ground
+
+
 def test_an_mjcf_run_killed_after_a_pass_resumes_to_the_same_files(tmp_path):
     from tests.helpers import eea, killed_run
 
