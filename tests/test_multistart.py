@@ -133,3 +133,10 @@ def test_estimate_status_says_when_an_estimate_cannot_be_trusted():
         assert estimate_status(SPACE, _result([best, rival], [0.9999, 0.9995]), 0.99) == "ok"
         assert estimate_status(SPACE, _result([best, rival], [0.9999, 0.99]), 0.99) == "ok"
     assert estimate_status(SPACE, _result([best, near], [0.9999, 0.9999]), 0.99) == "ok"
+    # a noisy target, its repeat fitness measured by retests: noise explains a drop below
+    # earlier passes, not a fit worse than the robot's fit to itself
+    noisy = _result([best], [0.95])
+    assert estimate_status(SPACE, noisy, best_before=0.96) == "misfit"  # no retests yet
+    assert estimate_status(SPACE, noisy, best_before=0.96, repeat=0.94) == "ok"
+    assert estimate_status(SPACE, noisy, best_before=0.96, repeat=0.9505) == "ok"
+    assert estimate_status(SPACE, noisy, best_before=0.90, repeat=0.952) == "misfit"

@@ -10,7 +10,10 @@ import numpy as np
 import pytest
 
 from eea.cli import main
+from eea.config import load_config
 from eea.cycle.champion import spread, worth_retesting
+from eea.cycle.estimation import repeat_fitness
+from eea.cycle.problem import Problem
 from eea.runs.ledger import Ledger
 from eea.runs.store import load_pass, read_passes, trials_through
 from eea.runs.targets import parse_target
@@ -51,7 +54,8 @@ def test_spread_and_the_retest_rule():
     assert worth_retesting(1.0, 2, 1.5) and not worth_retesting(1.0, 2, 1.0)
 
 
-def test_a_pass_that_may_lead_is_retested_and_the_champion_is_the_farthest_mean(run):
+def test_a_pass_that_may_lead_is_retested_and_the_champion_is_the_farthest_mean(run, files):
+    problem = Problem.build(load_config(files / "c.toml"))
     rows = read_passes(run)
     ledger = Ledger(run)
     assert ledger.count() == int(rows[-1]["target_trials"])
@@ -73,6 +77,10 @@ def test_a_pass_that_may_lead_is_retested_and_the_champion_is_the_farthest_mean(
         assert int(row["best_pass"]) == best_pass and row["best_target_distance"] == best
         assert row["best_target_sd"] == means[best_pass][1]
         assert row["best_target_trials"] == (3 if means[best_pass][1] > 0 else 1)
+        if n == 3:  # the target's fit to itself, from this pass's three trials
+            assert row["repeat_fitness"] == repeat_fitness(problem, trials) < 1
+        else:
+            assert math.isnan(row["repeat_fitness"])
         spent = int(row["target_trials"])
     assert spent > len(rows)  # at least pass 1 was retested
 
@@ -99,3 +107,13 @@ def test_bad_retests_are_refused_in_one_line(tmp_path, capsys):
     assert main(["run", "--out", str(tmp_path / "r"), "--config", str(tmp_path / "c.toml")]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "retests" in err and "[0, 100]" in err
+
+
+def test_a_deterministic_target_reproduces_itself_exactly(tmp_path):
+    (tmp_path / "c.toml").write_text(CONFIG.replace("passes = 4", "passes = 2"))
+    out = tmp_path / "run"
+    args = ["--config", str(tmp_path / "c.toml"), "--target", "paper", "--quiet"]
+    assert main(["run", "--out", str(out), *args]) == 0
+    first = read_passes(out)[0]
+    assert first["target_trials"] == 3 and first["repeat_fitness"] == 1.0
+    assert first["best_target_sd"] == 0.0  # three identical walks

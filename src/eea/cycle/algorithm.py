@@ -8,6 +8,7 @@ in `eea.search.base`.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
@@ -23,6 +24,7 @@ from eea.cycle.estimation import (
     estimate_spreads,
     estimate_status,
     estimation_fitness,
+    repeat_fitness,
     top_estimates,
 )
 from eea.cycle.exploration import Members, choose_trial, ensemble_members, explore, predict
@@ -118,6 +120,8 @@ class PassRecord:
             walked farther than the champion), in order; empty otherwise.
         best_target_sd: the SD of the champion's distances over its trials (0 for one).
         best_target_trials: the champion's trials.
+        repeat_fitness: how well this pass's trials of C_i fit each other
+            (`eea.cycle.estimation.repeat_fitness`; NaN without retests).
     """
 
     index: int
@@ -143,6 +147,7 @@ class PassRecord:
     retests: tuple[Recording, ...] = ()
     best_target_sd: float = float("nan")
     best_target_trials: int = 0
+    repeat_fitness: float = float("nan")
 
     @property
     def increases(self) -> np.ndarray:
@@ -194,6 +199,9 @@ class CycleState:
         best_target_trials: its trials.
         spreads: (p,) the last estimate's spreads, or None before pass 1 (the
             ``uncertainty`` ensemble draws from them).
+        repeat_sum: the sum of the repeat fitness of the passes with retests so far, in
+            pass order, and ``repeat_passes`` their number: their mean is the target's
+            repeat fitness (`estimate_status` on a noisy target).
     """
 
     passes_done: int = 0
@@ -209,6 +217,13 @@ class CycleState:
     best_target_sd: float = float("nan")
     best_target_trials: int = 0
     spreads: np.ndarray | None = None
+    repeat_sum: float = 0.0
+    repeat_passes: int = 0
+
+    @property
+    def repeat_fitness(self) -> float:
+        """The mean repeat fitness so far (NaN before any pass with retests)."""
+        return self.repeat_sum / self.repeat_passes if self.repeat_passes else float("nan")
 
 
 def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleState:
@@ -232,7 +247,15 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
         best_target_sd=record.best_target_sd,
         best_target_trials=record.best_target_trials,
         spreads=record.spreads,
+        **_repeat(state, record.repeat_fitness),
     )
+
+
+def _repeat(state: CycleState, value: float) -> dict[str, float | int]:
+    """The repeat fitness sum and count with this pass's value (NaN: none) added."""
+    if not math.isfinite(value):
+        return {"repeat_sum": state.repeat_sum, "repeat_passes": state.repeat_passes}
+    return {"repeat_sum": state.repeat_sum + value, "repeat_passes": state.repeat_passes + 1}
 
 
 def run_cycle(
@@ -319,11 +342,13 @@ def run_cycle(
             state.estimation_population,
         )
         decoded = space.decode(estimated.genome)[0]
+        repeat = repeat_fitness(problem, [recording, *retests])
         status = estimate_status(
             space,
             estimated,
             state.best_fitness,
             consistent=config.estimation.uncertainty_tolerance,
+            repeat=CycleState(**_repeat(state, repeat)).repeat_fitness,
         )
         spreads, spread_evaluations = estimate_spreads(
             problem, engine, recordings, estimated.genome
@@ -352,6 +377,7 @@ def run_cycle(
             retests=retests,
             best_target_sd=best_sd,
             best_target_trials=best_trials,
+            repeat_fitness=repeat,
         )
         state = _next_state(config, state, record)
         yield record, state

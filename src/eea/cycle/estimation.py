@@ -75,6 +75,7 @@ def estimate_status(
     best_before: float,
     tolerance: float = STATUS_TOLERANCE,
     consistent: float = 1e-4,
+    repeat: float = float("nan"),
 ) -> str:
     """Whether a pass's estimate can be trusted (passes.csv ``estimate_status``).
 
@@ -82,7 +83,12 @@ def estimate_status(
       the best fitness an earlier pass's estimate had on its own (fewer) recordings. On a
       simulated target the truth reproduces every trial exactly, whatever the trials, so
       a drop says the estimate cannot reproduce a new trial: it is wrong (a trapped
-      search, or a difference the unknowns do not model).
+      search, or a difference the unknowns do not model). A noisy target reproduces no
+      trial exactly, so once retests have measured how well the target reproduces itself
+      (``repeat``: the fitness of one trial of a controller against another trial of the
+      same controller, `repeat_fitness`), the rule is instead: more than ``tolerance``
+      below ``repeat``, i.e. the estimate fits the trials worse than the robot fits
+      itself, which noise cannot explain.
     * ``ambiguous``: another genome of the estimation's final population lies in another
       basin (a lag differs, or a continuous gene by more than `BASIN`, 5% of its range) and
       scores within ``consistent`` of the best (``[estimation] uncertainty_tolerance``,
@@ -95,11 +101,15 @@ def estimate_status(
         best_before: the best estimation fitness of the earlier passes (-inf in pass 1).
         tolerance: the fitness drop of a misfit.
         consistent: the fitness margin within which two estimates fit alike.
+        repeat: the target's repeat fitness so far (NaN: not measured, no retests).
 
     Returns:
         ``"misfit"``, ``"ambiguous"`` or ``"ok"`` (misfit first where both hold).
     """
-    if np.isfinite(best_before) and result.fitness < best_before - tolerance:
+    if np.isfinite(repeat):
+        if result.fitness < repeat - tolerance:
+            return "misfit"
+    elif np.isfinite(best_before) and result.fitness < best_before - tolerance:
         return "misfit"
     g, f = np.atleast_2d(result.population), np.asarray(result.population_fitness, float)
     close = np.isfinite(f) & (f >= result.fitness - consistent)
@@ -112,6 +122,26 @@ def estimate_status(
         if (other_lags | far).any():
             return "ambiguous"
     return "ok"
+
+
+def repeat_fitness(problem: Problem, trials: list[Recording]) -> float:
+    """How well a target reproduces itself: trials of one controller scored against each other.
+
+    The mean over every pair of the rolling mean metric of one trial's series against the
+    other's, over the estimation's header; NaN for fewer than two trials. A deterministic
+    target gives exactly 1; on a noisy one it bounds what a simulator can be asked to fit.
+
+    Args:
+        problem: the configuration (``[estimation] header``, ``window``).
+        trials: recordings of one controller (its first trial and its retests).
+    """
+    est = problem.config.estimation
+    scores = [
+        float(rolling_mean_fitness(a.sensors[None], b.sensors[None], est.header, est.window))
+        for i, a in enumerate(trials)
+        for b in trials[i + 1 :]
+    ]
+    return float(np.mean(scores)) if scores else float("nan")
 
 
 def estimation_fitness(problem: Problem, engine: Engine, recordings: list[Recording]) -> Evaluate:

@@ -154,7 +154,14 @@ def resume_state(out: Path, doc: dict[str, Any]) -> CycleState:
         best_target_sd=far_sd,
         best_target_trials=far_trials,
         spreads=_spreads(rows[-1]) if rows else None,
+        **_repeat(rows),
     )
+
+
+def _repeat(rows: list[dict[str, Any]]) -> dict[str, float | int]:
+    """The sum (in pass order, as the cycle adds them) and count of the rows' repeat fitness."""
+    values = [r["repeat_fitness"] for r in rows if math.isfinite(r.get("repeat_fitness", math.nan))]
+    return {"repeat_sum": sum(values, 0.0), "repeat_passes": len(values)}
 
 
 def _spreads(row: dict[str, Any]) -> np.ndarray | None:
