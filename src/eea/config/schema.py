@@ -13,6 +13,7 @@ from typing import Any
 
 from eea.config.sections import (
     AGGREGATES,
+    DRIVES,
     OPTIMIZERS,
     SOURCES,
     TRIAL_RULES,
@@ -70,7 +71,7 @@ _CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
         "aggregate": AGGREGATES,
         "trial_choice": TRIAL_RULES,
     },
-    "estimation": {"optimizer": OPTIMIZERS},
+    "estimation": {"optimizer": OPTIMIZERS, "drive": DRIVES},
     "robot": {"forward": FORWARDS},
 }
 _FREE_STRINGS = {("robot", "mjcf"), ("robot", "start"), ("robot", "root")}

@@ -11,6 +11,8 @@ from dataclasses import dataclass
 from eea.robot.parameters import Parameter
 
 OPTIMIZERS = ("ga", "ga_carry", "cmaes", "alternating", "multistart")
+DRIVES = ("closed_loop", "replay")
+"""``[estimation] drive``: what a candidate simulator's network reads (`eea.cycle.estimation`)."""
 """``[estimation] optimizer``: the searches of `eea.cycle.estimation`."""
 SOURCES = ("noise", "estimation", "both", "uncertainty")
 """``[exploration] ensemble_source``: where ensemble members come from (`eea.cycle.ensemble`)."""
@@ -104,6 +106,11 @@ class EstimationSettings:
             every lag between CMA-ES runs on the continuous parameters,
             `eea.search.alternating`), these with the GA's evaluation budget (docs/spec.md
             §7).
+        drive: what each candidate's network reads over the header: ``closed_loop`` (its
+            own simulated sensors, the paper) or ``replay`` (the inputs the target's
+            network recorded, so every candidate makes the target's commands and only the
+            physics is compared; a noisy robot's sensor noise then cannot send the
+            simulated walk elsewhere; docs/spec.md §14). Replay runs on the NumPy engine.
         uncertainty_tolerance: how far below the best fitness a parameter value still
             counts as consistent with the recordings, for each parameter's spread
             (`eea.cycle.uncertainty`).
@@ -120,6 +127,7 @@ class EstimationSettings:
     max_lag: int = 20
     optimizer: str = "multistart"
     uncertainty_tolerance: float = 1e-4
+    drive: str = "closed_loop"
     parameters: tuple[Parameter, ...] = ()
 
 

@@ -16,7 +16,7 @@ from eea.cycle.problem import Problem
 from eea.cycle.trial import Recording
 from eea.cycle.uncertainty import parameter_spreads
 from eea.robot.simparams import EstimationSpace
-from eea.rollout import Engine
+from eea.rollout import Engine, NumpyEngine
 from eea.search.alternating import alternating_search
 from eea.search.base import Evaluate, SearchResult, run_search
 from eea.search.cmaes_search import cmaes_budget, cmaes_search
@@ -156,10 +156,17 @@ def estimation_fitness(problem: Problem, engine: Engine, recordings: list[Record
     actual = np.stack([r.sensors[: est.header] for r in recordings])  # (c, h, inputs)
     c = len(recordings)
 
+    replay = NumpyEngine(engine.threads) if est.drive == "replay" else None
+
     def evaluate(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         k = len(genomes)
         params = space.simulators(genomes).repeat(c)  # candidate-major: (k * c)
-        result = engine.rollout(robot, params, np.tile(controllers, (k, 1)), est.header)
+        tried = np.tile(controllers, (k, 1))
+        if replay is not None:  # every candidate's network reads what the target's read
+            given = np.tile(actual, (k, 1, 1))
+            result = replay.rollout(robot, params, tried, est.header, inputs=given)
+        else:
+            result = engine.rollout(robot, params, tried, est.header)
         observed = result.sensors.reshape(k, c, est.header, -1)
         fitness = rolling_mean_fitness(actual, observed, est.header, est.window)
         return fitness, result.unstable.reshape(k, c).any(axis=1)

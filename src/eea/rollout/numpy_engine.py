@@ -46,6 +46,7 @@ class NumpyEngine:
         controllers: np.ndarray,
         steps: int,
         perturb: Perturbation | None = None,
+        inputs: np.ndarray | None = None,
     ) -> RolloutResult:
         """Run one rollout per (simulator, controller) pair.
 
@@ -56,6 +57,10 @@ class NumpyEngine:
             steps: control steps.
             perturb: a noisy target's additions, the same for every rollout of the batch
                 (None: none; the rollout is then exactly the noise-free one).
+            inputs: (B, >= steps, inputs) what each network reads instead of what its
+                simulator senses (a replay of recorded inputs: the estimation's ``drive =
+                "replay"``); the result still holds what the simulator sensed. None: the
+                closed loop.
 
         Returns:
             The rollouts' delivered sensors, centre-of-mass paths and instability flags.
@@ -106,6 +111,8 @@ class NumpyEngine:
             if perturb is not None:
                 x = _perturbed(x, t, touch, perturb)
             delivered[:, t] = x
+            if inputs is not None:
+                x = inputs[:, t]
             h, m = network_step(weights, x, h, out=motors[:, t])
             if perturb is not None and perturb.motor_add is not None:
                 m = np.clip(m + perturb.motor_add[t], -1.0, 1.0)

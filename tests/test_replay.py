@@ -1,0 +1,59 @@
+"""[estimation] drive = "replay": candidates' networks read the target's recorded inputs."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from eea.cycle.estimation import estimation_fitness
+from eea.cycle.problem import Problem
+from eea.errors import ConfigError
+from eea.rollout import NumpyEngine
+from eea.runs.targets import SimulatedTarget, load_target, parse_target
+from tests.conftest import make_tiny_config
+
+STEPS = 120
+
+
+def test_replaying_what_the_network_read_retraces_the_closed_loop(robot, rng):
+    engine = NumpyEngine(1)
+    sims = load_target("paper").simulator(robot).tile(3)
+    controllers = rng.uniform(-1, 1, (3, robot.shape.weights))
+    closed = engine.rollout(robot, sims, controllers, STEPS)
+    replayed = engine.rollout(robot, sims, controllers, STEPS, inputs=closed.sensors)
+    np.testing.assert_array_equal(replayed.sensors, closed.sensors)
+    np.testing.assert_array_equal(replayed.com, closed.com)
+    other = engine.rollout(robot, sims, controllers, STEPS, inputs=closed.sensors[::-1])
+    assert not np.array_equal(other.com, closed.com)  # another input drives another walk
+
+
+def _fitness(drive: str, noise: dict | None, rng) -> tuple[float, float]:
+    problem = Problem.build(make_tiny_config(estimation={"drive": drive, "header": 60}))
+    table = {**{"masses": list(load_target("paper").masses), "lags": [3] * 8}}
+    spec = parse_target({"target": {**table, **({"noise": noise} if noise else {})}}, "t")
+    target = SimulatedTarget(problem.robot, spec, NumpyEngine(1))
+    recordings = [target.trial(rng.uniform(-1, 1, problem.robot.shape.weights), STEPS)]
+    truth = problem.space.encode(spec.truth(problem.robot, problem.space))
+    wrong = problem.space.encode(
+        spec.truth(problem.robot, problem.space) + 0.5 * problem.space.is_mass
+    )
+    f, _ = estimation_fitness(problem, NumpyEngine(1), recordings)(np.vstack([truth, wrong]))
+    return float(f[0]), float(f[1])
+
+
+def test_replay_scores_the_truth_1_and_under_sensor_noise_only_the_noise_is_left(rng):
+    truth, wrong = _fitness("replay", None, rng)
+    assert truth == 1.0 and wrong < 1.0
+    noisy_truth, _ = _fitness("replay", {"seed": 2, "sensor_sd": 0.02}, rng)
+    # the angles (half the inputs) carry N(0, 0.02): E|e| = 0.02 sqrt(2 / pi) of misfit each
+    expected = 1 - 0.5 * 0.02 * math.sqrt(2 / math.pi)
+    assert noisy_truth == pytest.approx(expected, abs=0.0015)
+    closed_truth, _ = _fitness("closed_loop", {"seed": 2, "sensor_sd": 0.02}, rng)
+    assert closed_truth <= noisy_truth  # closed loop: the noise also moves the walk
+
+
+def test_an_unknown_drive_is_refused():
+    with pytest.raises(ConfigError, match="drive must be one of closed_loop, replay"):
+        make_tiny_config(estimation={"drive": "open"})
