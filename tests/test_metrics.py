@@ -64,3 +64,20 @@ def test_bad_header_or_window_is_refused(header, window, match):
 def test_mismatched_controllers_are_refused():
     with pytest.raises(ValueError, match="same c"):
         rolling_mean_fitness(np.zeros((2, 20, 8)), np.zeros((3, 20, 8)))
+
+
+def test_the_smoothed_metric_averages_a_difference_before_it_counts():
+    rng = np.random.default_rng(3)
+    a = rng.uniform(-1, 1, (2, 40, 3))
+    for smoothed in (False, True):
+        assert rolling_mean_fitness(a, a[None], 40, 5, smoothed)[0] == 1.0
+        # a constant offset counts in full either way
+        off = rolling_mean_fitness(a, (a + 0.1)[None], 40, 5, smoothed)[0]
+        assert off == pytest.approx(0.9)
+    sign = np.where(np.arange(40) % 2 == 0, 1.0, -1.0)[None, :, None]  # +e, -e, +e, ...
+    flicker = (a + 0.1 * sign)[None]
+    assert rolling_mean_fitness(a, flicker, 40, 5)[0] == pytest.approx(0.9)
+    assert rolling_mean_fitness(a, flicker, 40, 5, True)[0] == pytest.approx(1 - 0.1 / 5)
+    noisy = (a + rng.normal(0, 0.05, a.shape))[None]  # E|mean of 5| = s sqrt(2 / pi / 5)
+    got = 1 - rolling_mean_fitness(a, noisy, 40, 5, True)[0]
+    assert got == pytest.approx(0.05 * np.sqrt(2 / np.pi / 5), rel=0.15)

@@ -46,11 +46,12 @@ def main() -> None:
     parser.add_argument("--passes", type=int, default=6)
     parser.add_argument("--drive", default="closed_loop", choices=("closed_loop", "replay"))
     parser.add_argument("--terms", nargs="+", default=list(TERMS), choices=list(TERMS))
+    parser.add_argument("--metric", default="rolling_mean", choices=("rolling_mean", "smoothed"))
     parser.add_argument("--json", help="write the results here")
     args = parser.parse_args()
     run = Path(args.run)
     config, _, _ = read_run(run)
-    config = config.replace("estimation", drive=args.drive)
+    config = config.replace("estimation", drive=args.drive, metric=args.metric)
     problem = Problem.build(config)
     space, spec = problem.space, read_truth(run)
     if spec is None:

@@ -14,6 +14,7 @@ from typing import Any
 from eea.config.sections import (
     AGGREGATES,
     DRIVES,
+    METRICS,
     OPTIMIZERS,
     SOURCES,
     TRIAL_RULES,
@@ -71,7 +72,7 @@ _CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
         "aggregate": AGGREGATES,
         "trial_choice": TRIAL_RULES,
     },
-    "estimation": {"optimizer": OPTIMIZERS, "drive": DRIVES},
+    "estimation": {"optimizer": OPTIMIZERS, "drive": DRIVES, "metric": METRICS},
     "robot": {"forward": FORWARDS},
 }
 _FREE_STRINGS = {("robot", "mjcf"), ("robot", "start"), ("robot", "root")}

@@ -12,6 +12,8 @@ from eea.robot.parameters import Parameter
 
 OPTIMIZERS = ("ga", "ga_carry", "cmaes", "alternating", "multistart")
 DRIVES = ("closed_loop", "replay")
+METRICS = ("rolling_mean", "smoothed")
+"""``[estimation] metric``: how two series are compared (`eea.cycle.metrics`)."""
 """``[estimation] drive``: what a candidate simulator's network reads (`eea.cycle.estimation`)."""
 """``[estimation] optimizer``: the searches of `eea.cycle.estimation`."""
 SOURCES = ("noise", "estimation", "both", "uncertainty")
@@ -111,6 +113,9 @@ class EstimationSettings:
             network recorded, so every candidate makes the target's commands and only the
             physics is compared; a noisy robot's sensor noise then cannot send the
             simulated walk elsewhere; docs/spec.md §14). Replay runs on the NumPy engine.
+        metric: ``rolling_mean`` (the paper: the windowed mean of absolute differences) or
+            ``smoothed`` (the absolute windowed mean difference: measurement noise is
+            averaged over the window before it counts).
         uncertainty_tolerance: how far below the best fitness a parameter value still
             counts as consistent with the recordings, for each parameter's spread
             (`eea.cycle.uncertainty`).
@@ -128,6 +133,7 @@ class EstimationSettings:
     optimizer: str = "multistart"
     uncertainty_tolerance: float = 1e-4
     drive: str = "closed_loop"
+    metric: str = "rolling_mean"
     parameters: tuple[Parameter, ...] = ()
 
 

@@ -137,7 +137,11 @@ def repeat_fitness(problem: Problem, trials: list[Recording]) -> float:
     """
     est = problem.config.estimation
     scores = [
-        float(rolling_mean_fitness(a.sensors[None], b.sensors[None], est.header, est.window))
+        float(
+            rolling_mean_fitness(
+                a.sensors[None], b.sensors[None], est.header, est.window, est.metric == "smoothed"
+            )
+        )
         for i, a in enumerate(trials)
         for b in trials[i + 1 :]
     ]
@@ -168,7 +172,9 @@ def estimation_fitness(problem: Problem, engine: Engine, recordings: list[Record
         else:
             result = engine.rollout(robot, params, tried, est.header)
         observed = result.sensors.reshape(k, c, est.header, -1)
-        fitness = rolling_mean_fitness(actual, observed, est.header, est.window)
+        fitness = rolling_mean_fitness(
+            actual, observed, est.header, est.window, est.metric == "smoothed"
+        )
         return fitness, result.unstable.reshape(k, c).any(axis=1)
 
     return evaluate

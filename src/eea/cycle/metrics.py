@@ -25,7 +25,11 @@ def forward_distance(com: np.ndarray, forward: tuple[int, float] = FORWARD_X) ->
 
 
 def rolling_mean_fitness(
-    actual: np.ndarray, observed: np.ndarray, header: int = 20, window: int = 5
+    actual: np.ndarray,
+    observed: np.ndarray,
+    header: int = 20,
+    window: int = 5,
+    smoothed: bool = False,
 ) -> np.ndarray:
     """The rolling mean metric of the paper (its equations 1 and 2), as an exact mean.
 
@@ -35,7 +39,10 @@ def rolling_mean_fitness(
         f = 1 - mean of d over controllers i, sensors j and centres k = r .. header-1-r
 
     so that every window lies inside the first ``header`` steps, and ``f = 1`` exactly for
-    identical series.
+    identical series. ``smoothed`` takes the mean inside the absolute value instead,
+    ``d(i, j, k) = |mean_t (actual - observed)|``: a difference is averaged over the
+    window before it counts, so independent measurement noise of SD s costs about
+    s / sqrt(window) instead of s (``[estimation] metric = "smoothed"``).
 
     Args:
         actual: (c, steps, n) series recorded on the target, one per controller.
@@ -43,6 +50,7 @@ def rolling_mean_fitness(
             controllers.
         header: how many initial steps are compared (``steps >= header``).
         window: width of the rolling window, odd, ``1 <= window <= header``.
+        smoothed: the absolute value of the windowed mean difference (see above).
 
     Returns:
         (...) one fitness per leading index of ``observed``.
@@ -63,7 +71,11 @@ def rolling_mean_fitness(
             f"header must lie in [window, steps] = [{window}, "
             f"{min(actual.shape[1], observed.shape[-2])}], got {header}"
         )
-    diff = np.abs(actual[:, :header] - observed[..., :header, :])  # (..., c, h, n)
+    diff = actual[:, :header] - observed[..., :header, :]  # (..., c, h, n)
+    if not smoothed:
+        diff = np.abs(diff)
     windows = np.lib.stride_tricks.sliding_window_view(diff, window, axis=-2)
     d = windows.mean(axis=-1)  # (..., c, h - w + 1, n): one value per window centre
+    if smoothed:
+        d = np.abs(d)
     return 1.0 - d.mean(axis=(-3, -2, -1))
