@@ -8,7 +8,13 @@ Per pass it prints (estimation fitness, the truth's fitness, mean mass error (kg
 exact).
 
     python examples/experiments/noise_ablation.py RUN [--passes 6] \
-        [--drive closed_loop|replay] [--terms none sensor touch start friction]
+        [--drive closed_loop|replay] [--metric rolling_mean|smoothed] \
+        [--terms none sensor touch start friction] [--decay]
+
+``--decay`` instead scores the truth itself against each term's noisy trials (400 steps),
+in 20-step windows starting at steps 0, 20, 50, 100, 200 and 380 (the truth's simulator
+driven in closed loop, or by the recorded inputs with ``--drive replay``): whether the
+noise's effect on the series fades with time or grows.
 """
 
 from __future__ import annotations
@@ -47,6 +53,7 @@ def main() -> None:
     parser.add_argument("--drive", default="closed_loop", choices=("closed_loop", "replay"))
     parser.add_argument("--terms", nargs="+", default=list(TERMS), choices=list(TERMS))
     parser.add_argument("--metric", default="rolling_mean", choices=("rolling_mean", "smoothed"))
+    parser.add_argument("--decay", action="store_true")
     parser.add_argument("--json", help="write the results here")
     args = parser.parse_args()
     run = Path(args.run)
@@ -60,6 +67,9 @@ def main() -> None:
     engine = make_engine("c", 1)
     ledger = Ledger(run)
     controllers = [ledger.read(i)[0].controller for i in range(1, args.passes + 1)]
+    if args.decay:
+        decay(problem, spec, controllers, args.terms, args.drive == "replay")
+        return
     found_all = {}
     for name in args.terms:
         noisy = dataclasses.replace(spec, noise=TERMS[name])
@@ -86,6 +96,27 @@ def main() -> None:
         print(name, rows, flush=True)
     if args.json:
         Path(args.json).write_text(json.dumps(found_all, indent=1) + "\n")
+
+
+def decay(problem: Problem, spec, controllers: list, terms: list[str], replay: bool) -> None:
+    """The truth's fitness on each term's noisy trials, window by window."""
+    from eea.cycle.metrics import rolling_mean_fitness
+    from eea.rollout import NumpyEngine
+
+    engine, steps, starts = NumpyEngine(1), 400, (0, 20, 50, 100, 200, 380)
+    truth = spec.simulator(problem.robot)
+    for name in terms:
+        noisy = SimulatedTarget(problem.robot, dataclasses.replace(spec, noise=TERMS[name]), engine)
+        rows = []
+        for c in controllers:
+            a = noisy.trial(c, steps).sensors
+            given = a[None] if replay else None
+            b = engine.rollout(problem.robot, truth, c[None], steps, inputs=given).sensors
+            rows.append(
+                [float(rolling_mean_fitness(a[None, s : s + 20], b[None, :, s : s + 20], 20, 5)[0])
+                 for s in starts]
+            )  # fmt: skip
+        print(name, dict(zip(starts, np.round(np.mean(rows, axis=0), 4).tolist())), flush=True)
 
 
 if __name__ == "__main__":
