@@ -67,6 +67,7 @@ def main() -> None:
     parser.add_argument("--extra", nargs="*", default=[])
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--summary")
+    parser.add_argument("--plot", help="PNG: the random targets' curves, mean and 1 SD")
     args = parser.parse_args()
     out = Path(args.out)
     base = load_config(args.config)
@@ -84,10 +85,39 @@ def main() -> None:
     for group, names in groups.items():
         runs = [out / "runs" / f"{name}_s{seed}" for name in names for seed in args.seeds]
         doc[group] = figures([curves(r, n) for r in runs])
+        if group == "random" and args.plot:
+            plot([curves(r, n) for r in runs], args.plot)
         print(f"\n{group} ({len(runs)} runs)")
         print(table(doc[group]))
     if args.summary:
         Path(args.summary).write_text(json.dumps(doc, indent=1) + "\n")
+
+
+def plot(rows: list[dict[str, np.ndarray]], path: str) -> None:
+    """Each method's best distance against trials: mean over (target, seed) pairs, 1 SD."""
+    from matplotlib.figure import Figure
+
+    labels = {
+        "EEA": "EEA: its champion",
+        "domain_randomisation": "domain randomisation: best of n",
+        "no_estimation": "no estimation: best of n",
+        "oracle": "oracle (exploration in the truth): best of n",
+    }
+    fig = Figure(figsize=(8, 4.5), layout="constrained")
+    ax = fig.subplots()
+    for k, (m, label) in enumerate(labels.items()):
+        d = np.array([r[m] for r in rows])
+        x = np.arange(1, d.shape[1] + 1)
+        mean, sd = d.mean(axis=0), d.std(axis=0, ddof=1)
+        ax.plot(x, mean, marker="o", ms=3, color=f"C{k}", label=label)
+        ax.fill_between(x, mean - sd, mean + sd, color=f"C{k}", alpha=0.12)
+    ax.set(
+        xlabel="target trials",
+        ylabel="farthest walk on the target so far (m)",
+        title=f"Random quadruped targets at equal target trials ({len(rows)} pairs)",
+    )
+    ax.legend(fontsize=8, loc="upper left")
+    fig.savefig(path, dpi=110)
 
 
 def figures(rows: list[dict[str, np.ndarray]]) -> dict:
