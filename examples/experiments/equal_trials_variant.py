@@ -1,0 +1,99 @@
+"""Another EEA configuration against the equal-trials benchmark's runs and baselines.
+
+Runs the EEA alone with ``--config`` on the random targets and seeds of a finished
+`equal_trials.py` benchmark (``--base``), in OUT/runs/NAME_sSEED (resumable), and prints,
+after n = 1..passes target trials, its champion against the base runs' EEA, domain
+randomisation and oracle on the same pairs (means; pairs ahead and a paired t-test).
+
+    python examples/experiments/equal_trials_variant.py --out OUT --base BASE \
+        --config FILE [--targets 5] [--seeds 1 2] [--workers 2] [--summary FILE.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+from scipy import stats
+
+from eea.config import load_config
+from eea.cycle.problem import Problem
+from eea.rollout import make_engine
+from eea.runs.store import read_passes
+from eea.study.baselines import best_so_far
+from eea.study.random_targets import draw_targets, record_run
+
+
+def _job(args: tuple) -> str:
+    out, config_path, spec, seed = args
+    config = load_config(config_path).replace("run", seed=seed, threads=1)
+    problem = Problem.build(config)
+    run = Path(out) / "runs" / f"{spec.name}_s{seed}"
+    return str(record_run(run, problem, spec, make_engine(config.run.engine, 1)))
+
+
+def main() -> None:
+    """Run what is missing, then the comparison."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", required=True)
+    parser.add_argument("--base", required=True, help="an equal_trials.py OUT")
+    parser.add_argument("--config", required=True)
+    parser.add_argument("--targets", type=int, default=5)
+    parser.add_argument("--target-seed", type=int, default=2026)
+    parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--summary")
+    args = parser.parse_args()
+    config = load_config(args.config)
+    targets = draw_targets(Problem.build(config), args.targets, args.target_seed)
+    jobs = [(args.out, args.config, t, s) for t in targets for s in args.seeds]
+    with ProcessPoolExecutor(max_workers=args.workers) as pool:
+        for run in pool.map(_job, jobs):
+            print(f"{run}: done", flush=True)
+    n = config.run.passes
+    names = [f"{t.name}_s{s}" for t in targets for s in args.seeds]
+    curves: dict[str, list[np.ndarray]] = {"variant": [], "EEA": [], "dr": [], "oracle": []}
+    ratios: dict[str, list[list[float]]] = {"variant": [], "EEA": []}
+    for name in names:
+        mine, base = Path(args.out) / "runs" / name, Path(args.base) / "runs" / name
+        found = json.loads((base / "baselines.json").read_text())
+        for key, run in (("variant", mine), ("EEA", base)):
+            rows = read_passes(run)[:n]
+            curves[key].append(np.array([r["best_target_distance"] for r in rows]))
+            ratios[key].append([r["target_distance"] / r["predicted_distance"] for r in rows[4:]])
+        curves["dr"].append(best_so_far(found["domain_randomisation"]["target_distances"], n))
+        curves["oracle"].append(best_so_far(found["oracle"]["target_distances"], n))
+    c = {k: np.array(v) for k, v in curves.items()}
+    lines = [
+        f"{len(names)} pairs",
+        "| trials | this configuration | the base EEA | domain randomisation | oracle | "
+        "vs the base EEA: pairs ahead, paired p | vs domain randomisation: pairs ahead, p |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    doc: dict = {"pairs": len(names), "trials": []}
+    for t in range(n):
+        v = c["variant"][:, t]
+        p_base = float(stats.ttest_rel(v, c["EEA"][:, t]).pvalue)
+        p_dr = float(stats.ttest_rel(v, c["dr"][:, t]).pvalue)
+        cell = {k: float(a[:, t].mean()) for k, a in c.items()} | {"p_base": p_base, "p_dr": p_dr}
+        doc["trials"].append(cell)
+        lines.append(
+            f"| {t + 1} | {cell['variant']:.2f} | {cell['EEA']:.2f} | {cell['dr']:.2f} "
+            f"| {cell['oracle']:.2f} | {np.mean(v > c['EEA'][:, t]):.0%}, {p_base:.3f} "
+            f"| {np.mean(v > c['dr'][:, t]):.0%}, {p_dr:.3f} |"
+        )
+    for key in ratios:
+        mean = np.mean(np.array(ratios[key]), axis=0)
+        doc[f"ratio_from_5_{key}"] = mean.tolist()
+        lines.append(f"target / predicted from pass 5, {key}: {np.round(mean, 3).tolist()}")
+    print("\n".join(lines))
+    if args.summary:
+        Path(args.summary).write_text(json.dumps(doc, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()
