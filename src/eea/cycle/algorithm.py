@@ -223,7 +223,7 @@ class CycleState:
     @property
     def repeat_fitness(self) -> float:
         """The mean repeat fitness so far (NaN before any pass with retests)."""
-        return self.repeat_sum / self.repeat_passes if self.repeat_passes else float("nan")
+        return _mean(self.repeat_sum, self.repeat_passes)
 
 
 def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleState:
@@ -249,6 +249,10 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
         spreads=record.spreads,
         **_repeat(state, record.repeat_fitness),
     )
+
+
+def _mean(total: float, n: int) -> float:
+    return total / n if n else float("nan")
 
 
 def _repeat(state: CycleState, value: float) -> dict[str, float | int]:
@@ -343,12 +347,13 @@ def run_cycle(
         )
         decoded = space.decode(estimated.genome)[0]
         repeat = repeat_fitness(problem, [recording, *retests])
+        repeats = _repeat(state, repeat)  # this pass's value counted in
         status = estimate_status(
             space,
             estimated,
             state.best_fitness,
             consistent=config.estimation.uncertainty_tolerance,
-            repeat=CycleState(**_repeat(state, repeat)).repeat_fitness,
+            repeat=_mean(float(repeats["repeat_sum"]), int(repeats["repeat_passes"])),
         )
         spreads, spread_evaluations = estimate_spreads(
             problem, engine, recordings, estimated.genome
