@@ -40,7 +40,7 @@ def _controller(robot, rng, deaf: bool = False) -> np.ndarray:
 
 def _clean(robot, target, controller, trial: int = 1):
     """The same trial without noise on the NumPy engine (the noisy target's engine)."""
-    params, _ = draw_noise(target.spec.noise, robot, target._params, trial, STEPS)
+    params, _, _ = draw_noise(target.spec.noise, robot, target._params, trial, STEPS)
     return NumpyEngine(1).rollout(robot, params, controller[None], STEPS)
 
 
@@ -84,12 +84,14 @@ def test_touch_flips_flip_touch_samples_only_at_their_rate(robot, rng):
 
 def test_start_jitter_moves_the_start_by_its_sd_on_the_robots_dofs(robot):
     target = _target(robot, None, start_qpos_sd=0.002)
-    draws = np.array(
-        [
-            draw_noise(target.spec.noise, robot, target._params, k, 1)[1].start_dq
-            for k in range(1, 401)
-        ]
-    )
+    key = robot.model.key_qpos[robot.stand_key]
+    draws = []
+    for k in range(1, 401):
+        start = draw_noise(target.spec.noise, robot, target._params, k, 1)[1]
+        dq = np.zeros(robot.model.nv)
+        mujoco.mj_differentiatePos(robot.model, dq, 1.0, key, start)
+        draws.append(dq)
+    draws = np.array(draws)
     dofs = subtree_dofs(robot)
     assert dofs.all()  # the quadruped: every dof belongs to its torso's subtree
     assert abs(draws.std() / 0.002 - 1) < 0.05 and abs(draws.mean()) < 1e-4
@@ -106,9 +108,7 @@ def test_start_jitter_moves_the_start_by_its_sd_on_the_robots_dofs(robot):
 def test_a_free_joint_stays_a_pose(robot):
     """Jitter through mj_integratePos keeps the root's quaternion a unit quaternion."""
     target = _target(robot, None, start_qpos_sd=0.05)
-    _, perturb = draw_noise(target.spec.noise, robot, target._params, 1, 1)
-    q = robot.model.key_qpos[robot.stand_key].copy()
-    mujoco.mj_integratePos(robot.model, q, perturb.start_dq, 1.0)
+    _, q, _ = draw_noise(target.spec.noise, robot, target._params, 1, 1)
     free = int(np.flatnonzero(robot.model.jnt_type == mujoco.mjtJoint.mjJNT_FREE)[0])
     adr = robot.model.jnt_qposadr[free]
     assert abs(np.linalg.norm(q[adr + 3 : adr + 7]) - 1) < 1e-12
@@ -121,7 +121,7 @@ def test_actuator_noise_moves_the_robot_not_the_start(robot, rng):
     clean = _clean(robot, target, c)
     np.testing.assert_array_equal(noisy.sensors[0], clean.sensors[0][0])  # before any command
     assert not np.array_equal(noisy.com, clean.com[0])
-    _, perturb = draw_noise(target.spec.noise, robot, target._params, 1, 2000)
+    _, _, perturb = draw_noise(target.spec.noise, robot, target._params, 1, 2000)
     assert abs(perturb.motor_add.std() / 0.1 - 1) < 0.05  # 5% of a width of 2
 
 

@@ -17,6 +17,7 @@ from eea.config.sections import (
     METRICS,
     OPTIMIZERS,
     SOURCES,
+    STARTS,
     TRIAL_RULES,
     BaselineSettings,
     ControllerSettings,
@@ -72,7 +73,12 @@ _CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
         "aggregate": AGGREGATES,
         "trial_choice": TRIAL_RULES,
     },
-    "estimation": {"optimizer": OPTIMIZERS, "drive": DRIVES, "metric": METRICS},
+    "estimation": {
+        "optimizer": OPTIMIZERS,
+        "drive": DRIVES,
+        "metric": METRICS,
+        "start": STARTS,
+    },
     "robot": {"forward": FORWARDS},
 }
 _FREE_STRINGS = {("robot", "mjcf"), ("robot", "start"), ("robot", "root")}

@@ -11,11 +11,13 @@ from dataclasses import dataclass
 from eea.robot.parameters import Parameter
 
 OPTIMIZERS = ("ga", "ga_carry", "cmaes", "alternating", "multistart")
+"""``[estimation] optimizer``: the searches of `eea.cycle.estimation`."""
 DRIVES = ("closed_loop", "replay")
+"""``[estimation] drive``: what a candidate simulator's network reads (`eea.cycle.estimation`)."""
 METRICS = ("rolling_mean", "smoothed")
 """``[estimation] metric``: how two series are compared (`eea.cycle.metrics`)."""
-"""``[estimation] drive``: what a candidate simulator's network reads (`eea.cycle.estimation`)."""
-"""``[estimation] optimizer``: the searches of `eea.cycle.estimation`."""
+STARTS = ("recorded", "keyframe")
+"""``[estimation] start``: where a candidate's rollouts of a trial start (`eea.cycle`)."""
 SOURCES = ("noise", "estimation", "both", "uncertainty")
 """``[exploration] ensemble_source``: where ensemble members come from (`eea.cycle.ensemble`)."""
 AGGREGATES = ("mean", "mean_minus_std", "cvar")
@@ -116,6 +118,11 @@ class EstimationSettings:
         metric: ``rolling_mean`` (the paper: the windowed mean of absolute differences) or
             ``smoothed`` (the absolute windowed mean difference: measurement noise is
             averaged over the window before it counts).
+        start: where each candidate's rollout of a trial starts: ``recorded`` (the pose
+            the target measured at the trial's start, where its recording carries one,
+            else the start keyframe) or ``keyframe`` (always the start keyframe, the
+            paper's assumption of a robot that starts every trial from the same pose;
+            docs/spec.md §14).
         uncertainty_tolerance: how far below the best fitness a parameter value still
             counts as consistent with the recordings, for each parameter's spread
             (`eea.cycle.uncertainty`).
@@ -134,6 +141,7 @@ class EstimationSettings:
     uncertainty_tolerance: float = 1e-4
     drive: str = "closed_loop"
     metric: str = "rolling_mean"
+    start: str = "recorded"
     parameters: tuple[Parameter, ...] = ()
 
 

@@ -148,17 +148,45 @@ def repeat_fitness(problem: Problem, trials: list[Recording]) -> float:
     return float(np.mean(scores)) if scores else float("nan")
 
 
+def start_poses(problem: Problem, recordings: list[Recording]) -> np.ndarray | None:
+    """Where each trial's candidate rollouts start: (c, nq) positions, or None (the keyframe).
+
+    With ``[estimation] start = "recorded"`` (the default) a trial whose recording carries
+    the pose its target measured at the start starts there, the others from the start
+    keyframe; None where no recording carries one (every rollout then starts from the
+    keyframe, exactly as before recorded starts existed) or with ``start = "keyframe"``.
+
+    Raises:
+        ValueError: for a recorded pose whose length is not the model's ``nq``.
+    """
+    if problem.config.estimation.start != "recorded":
+        return None
+    if all(r.start is None for r in recordings):
+        return None
+    model = problem.robot.model
+    key = model.key_qpos[problem.robot.stand_key]
+    poses = [key if r.start is None else np.asarray(r.start, dtype=np.float64) for r in recordings]
+    for i, q in enumerate(poses):
+        if q.shape != (model.nq,):
+            raise ValueError(
+                f"target trial {i + 1}'s start pose has {q.size} values; the robot's model "
+                f"has nq = {model.nq}"
+            )
+    return np.stack(poses)
+
+
 def estimation_fitness(problem: Problem, engine: Engine, recordings: list[Recording]) -> Evaluate:
     """The estimation's fitness: (k, p) genomes -> ((k,) fitness, (k,) unstable).
 
     Each candidate runs every tried controller for ``header`` steps in one batched call,
-    and its delivered sensors are scored against the recordings by the rolling mean
-    metric (SPEC §7).
+    from the trial's recorded start pose (`start_poses`), and its delivered sensors are
+    scored against the recordings by the rolling mean metric (SPEC §7).
     """
     est, space, robot = problem.config.estimation, problem.space, problem.robot
     controllers = np.stack([r.controller for r in recordings])  # (c, weights)
     actual = np.stack([r.sensors[: est.header] for r in recordings])  # (c, h, inputs)
     c = len(recordings)
+    starts = start_poses(problem, recordings)
 
     replay = NumpyEngine(engine.threads) if est.drive == "replay" else None
 
@@ -166,11 +194,12 @@ def estimation_fitness(problem: Problem, engine: Engine, recordings: list[Record
         k = len(genomes)
         params = space.simulators(genomes).repeat(c)  # candidate-major: (k * c)
         tried = np.tile(controllers, (k, 1))
+        q0 = None if starts is None else np.tile(starts, (k, 1))
         if replay is not None:  # every candidate's network reads what the target's read
             given = np.tile(actual, (k, 1, 1))
-            result = replay.rollout(robot, params, tried, est.header, inputs=given)
+            result = replay.rollout(robot, params, tried, est.header, start=q0, inputs=given)
         else:
-            result = engine.rollout(robot, params, tried, est.header)
+            result = engine.rollout(robot, params, tried, est.header, start=q0)
         observed = result.sensors.reshape(k, c, est.header, -1)
         fitness = rolling_mean_fitness(
             actual, observed, est.header, est.window, est.metric == "smoothed"

@@ -25,12 +25,16 @@ class Recording:
         com: (steps + 1, 3) centre-of-mass path, or None where the target cannot
             measure it.
         forward: (axis, sign) of the forward direction its distance is measured along.
+        start: (nq,) the pose the trial started from, as the target measured it (MuJoCo
+            ``qpos`` of the robot's model), or None where the target starts from the
+            start keyframe itself or does not measure its start.
     """
 
     controller: np.ndarray
     sensors: np.ndarray
     com: np.ndarray | None
     forward: tuple[int, float] = FORWARD_X
+    start: np.ndarray | None = None
 
     @property
     def distance(self) -> float:

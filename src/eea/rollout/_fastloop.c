@@ -8,7 +8,7 @@
  * Network sizes, input channels, actuators and the genome's block offsets come from
  * Python in the job, and every index is checked against the model before anything runs. Simulations are
  * handed out in small chunks of consecutive ones from an atomic counter; every simulation
- * starts from the same keyframe and depends on nothing else, so results do not depend on
+ * starts from the same keyframe (or its own recorded pose) and depends on nothing else, so results do not depend on
  * nthread or on which thread ran what.
  *
  * The sensor convention, network and recording are those of eea/rollout/numpy_engine.py
@@ -66,6 +66,10 @@ typedef struct {
   double* com;            /* (n, steps + 1, 3) */
   double* motors;         /* (n, steps, n_out) */
   int8_t* unstable;       /* (n,) */
+  /* where each simulation starts: (n, nq_start) positions replacing the keyframe's (its
+   * velocities kept), or NULL for the keyframe itself; nq_start must be the model's nq */
+  int32_t nq_start;
+  const double* start;
 } eea_job;
 
 typedef struct {
@@ -145,23 +149,27 @@ static void set_fields(mjModel* m, mjData* d, const mjModel* base, const eea_job
  * that (state0: mj_getState's mjSTATE_INTEGRATION right after a reset to the start
  * keyframe, the same for every field set, since no field writes the keyframe) and clearing
  * the warning counters (read after the rollout) starts the same simulation bit for bit. A model that lets bodies sleep keeps sleep state outside
- * the integration state: it is reset in full. */
-static void restart(const mjModel* m, mjData* d, const eea_job* job, const double* state0) {
+ * the integration state: it is reset in full. q0 (nq,), where not NULL, then replaces the
+ * keyframe's positions (a recorded start pose). */
+static void restart(const mjModel* m, mjData* d, const eea_job* job, const double* state0,
+                    const double* q0) {
   if (m->opt.enableflags & mjENBL_SLEEP) {
     mj_resetDataKeyframe(m, d, job->key);
-    return;
+  } else {
+    mj_setState(m, d, state0, mjSTATE_INTEGRATION);
+    memset(d->warning, 0, sizeof(d->warning));
   }
-  mj_setState(m, d, state0, mjSTATE_INTEGRATION);
-  memset(d->warning, 0, sizeof(d->warning));
+  if (q0) memcpy(d->qpos, q0, sizeof(double) * (size_t)m->nq);
 }
 
 /* What the initial state gives every simulation of one field set: the step-0 sensor values
  * and centre of mass, from mj_forward with zero commands at the start state. mj_forward
  * only derives quantities from the state, and mj_step recomputes them all, so computing
- * them once per field set instead of once per simulation changes no result. */
+ * them once per field set instead of once per simulation changes no result (with recorded
+ * start poses, q0, it is computed for every simulation from its own). */
 static void initial_state(const mjModel* m, mjData* d, const eea_job* job, double* init,
-                          const double* state0) {
-  restart(m, d, job, state0);
+                          const double* state0, const double* q0) {
+  restart(m, d, job, state0, q0);
   mj_forward(m, d);
   for (int j = 0; j < job->n_in; j++)
     init[j] = job->in_kind[j] == IN_JOINTPOS ? 0.0 : d->sensordata[job->in_adr[j]];
@@ -172,7 +180,7 @@ static double clip1(double a) { return a < -1.0 ? -1.0 : (a > 1.0 ? 1.0 : a); }
 
 /* scratch: raw (steps * n_in), x (n_in), h, hn (n_hidden), out (n_out) */
 static void run_one(mjModel* m, mjData* d, const eea_job* job, int i, const double* init,
-                    const double* state0, double* raw, double* x, double* h, double* hn,
+                    const double* state0, const double* q0, double* raw, double* x, double* h, double* hn,
                     double* out) {
   const int T = job->steps, NI = job->n_in, NO = job->n_out;
   const int64_t* lags = job->lags + (size_t)i * job->n_sensors;
@@ -183,7 +191,7 @@ static void run_one(mjModel* m, mjData* d, const eea_job* job, int i, const doub
   const int root = job->root;
   memset(h, 0, sizeof(double) * (size_t)job->n_hidden);
 
-  restart(m, d, job, state0);
+  restart(m, d, job, state0, q0);
   memcpy(com, init + NI, 3 * sizeof(double));
   for (int t = 0; t < T; t++) {
     double* r = raw + (size_t)t * NI;
@@ -251,12 +259,14 @@ static void* worker(void* arg) {
       if (k >= sh->ntask) break;
       for (int i = sh->task[k]; i < sh->task[k + 1]; i++) {
         const double* values = job->values + (size_t)i * job->n_fields;
+        const double* q0 = job->start ? job->start + (size_t)i * job->nq_start : NULL;
         if (!current || memcmp(current, values, row) != 0) {
           set_fields(m, d, sh->base, job, values);
-          initial_state(m, d, job, init, state0);
+          if (!q0) initial_state(m, d, job, init, state0, NULL);
           current = values;
         }
-        run_one(m, d, job, i, init, state0, raw, x, h, hn, out);
+        if (q0) initial_state(m, d, job, init, state0, q0);
+        run_one(m, d, job, i, init, state0, q0, raw, x, h, hn, out);
       }
     }
   }
@@ -317,6 +327,11 @@ static int job_fits_model(const mjModel* m, const eea_job* job) {
   }
   for (size_t k = 0; k < (size_t)job->n * job->n_sensors; k++)
     if (job->lags[k] < 0) return 0;
+  if (job->start) {
+    if (job->nq_start != m->nq) return 0;
+    for (size_t k = 0; k < (size_t)job->n * m->nq; k++)
+      if (!isfinite(job->start[k])) return 0;
+  }
   return 1;
 }
 

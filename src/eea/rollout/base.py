@@ -62,10 +62,11 @@ class Perturbation:
     Every array is drawn beforehand (`eea.runs.target_noise`), so a rollout stays a pure
     function of its inputs. None leaves that part of the rollout as it is.
 
+    The start pose's jitter is not here: the target draws it and passes the jittered
+    positions as the rollout's ``start`` (and records them, as a real robot measures its
+    start pose).
+
     Attributes:
-        start_dq: (nv,) a displacement of the start pose in velocity space (m, rad),
-            integrated into the keyframe's positions (`mujoco.mj_integratePos`) before the
-            first step.
         sensor_add: (steps, inputs) added to every delivered input that is not a touch
             input, the sum clipped to [-1, 1].
         touch_flip: (steps, inputs) True where a delivered touch input reads the opposite
@@ -74,7 +75,6 @@ class Perturbation:
             command, the sum clipped to [-1, 1] (the recorded motors stay the network's).
     """
 
-    start_dq: np.ndarray | None = None
     sensor_add: np.ndarray | None = None
     touch_flip: np.ndarray | None = None
     motor_add: np.ndarray | None = None
@@ -87,9 +87,18 @@ class Engine(Protocol):
     threads: int
 
     def rollout(
-        self, robot: Robot, params: SimParams, controllers: np.ndarray, steps: int
+        self,
+        robot: Robot,
+        params: SimParams,
+        controllers: np.ndarray,
+        steps: int,
+        start: np.ndarray | None = None,
     ) -> RolloutResult:
-        """Run ``len(params)`` rollouts; ``controllers`` is (batch, robot.shape.weights)."""
+        """Run ``len(params)`` rollouts; ``controllers`` is (batch, robot.shape.weights).
+
+        ``start`` (batch, nq), where given, holds the positions each rollout starts from
+        instead of the start keyframe's (the keyframe's velocities kept).
+        """
         ...
 
 
@@ -131,3 +140,20 @@ def check_batch(robot: Robot, params: SimParams, controllers: np.ndarray) -> np.
             f"{len(params)} simulators need ({len(params)}, {w}) controllers, got {c.shape}"
         )
     return c
+
+
+def check_start(robot: Robot, batch: int, start: np.ndarray | None) -> np.ndarray | None:
+    """The start poses as a C-contiguous (batch, nq) float64 array, or None for the keyframe.
+
+    Raises:
+        ValueError: for another shape or a value that is not finite.
+    """
+    if start is None:
+        return None
+    q0 = np.ascontiguousarray(start, dtype=np.float64)
+    nq = robot.model.nq
+    if q0.shape != (batch, nq):
+        raise ValueError(f"{batch} rollouts need ({batch}, {nq}) start poses, got {q0.shape}")
+    if not np.isfinite(q0).all():
+        raise ValueError("a start pose holds a NaN or infinite value")
+    return q0

@@ -21,7 +21,7 @@ import numpy as np
 
 from eea.robot.model import Robot
 from eea.robot.simparams import SimParams
-from eea.rollout.base import RolloutResult, check_batch, default_threads
+from eea.rollout.base import RolloutResult, check_batch, check_start, default_threads
 
 _P = ctypes.POINTER
 _BADJOB = 2
@@ -71,6 +71,8 @@ class _Job(ctypes.Structure):
         ("com", _F64),
         ("motors", _F64),
         ("unstable", _P(ctypes.c_int8)),
+        ("nq_start", ctypes.c_int32),
+        ("start", _F64),
     ]
 
 
@@ -155,7 +157,12 @@ class CEngine:
         quiet_mujoco_warnings()
 
     def rollout(
-        self, robot: Robot, params: SimParams, controllers: np.ndarray, steps: int
+        self,
+        robot: Robot,
+        params: SimParams,
+        controllers: np.ndarray,
+        steps: int,
+        start: np.ndarray | None = None,
     ) -> RolloutResult:
         """Run one rollout per (simulator, controller) pair.
 
@@ -164,12 +171,15 @@ class CEngine:
             params: the batch's simulators (field values and lags), batch B.
             controllers: (B, robot.shape.weights) controller genomes.
             steps: control steps.
+            start: (B, nq) the positions each rollout starts from instead of the start
+                keyframe's (its velocities kept; a recorded start pose), or None.
 
         Returns:
             The rollouts' delivered sensors, centre-of-mass paths and instability flags.
         """
         weights = check_batch(robot, params, controllers)
         n = len(params)
+        q0 = check_start(robot, n, start)
         wiring, shape = robot.wiring, robot.shape
         writes = robot.writes(params.table(robot))
         values = np.ascontiguousarray(params.values, dtype=np.float64)
@@ -233,13 +243,15 @@ class CEngine:
             com=_ptr(com, f64),
             motors=_ptr(motors, f64),
             unstable=_ptr(unstable, ctypes.c_int8),
+            nq_start=model.nq if q0 is not None else 0,
+            start=_ptr(q0, f64) if q0 is not None else None,
         )
         code = self._lib.eea_rollout(model._address, ctypes.byref(job), self.threads) if n else 0
         if code == _BADJOB:
             raise ValueError(
                 "the compiled engine refused a job that does not fit the robot's model "
-                "(network sizes, keyframe, root, input, actuator or field index, or a "
-                "negative lag)"
+                "(network sizes, keyframe, root, input, actuator or field index, a "
+                "negative lag or a start pose that is not finite)"
             )
         if code != 0:
             raise MemoryError("the compiled engine could not allocate its MuJoCo data")

@@ -22,7 +22,13 @@ from eea.robot.parameters import (
 )
 from eea.robot.simparams import SimParams
 from eea.robot.wiring import IN_JOINTPOS, IN_SCALED, IN_TOUCH
-from eea.rollout.base import Perturbation, RolloutResult, check_batch, default_threads
+from eea.rollout.base import (
+    Perturbation,
+    RolloutResult,
+    check_batch,
+    check_start,
+    default_threads,
+)
 from eea.rollout.c_engine import quiet_mujoco_warnings
 
 
@@ -45,6 +51,7 @@ class NumpyEngine:
         params: SimParams,
         controllers: np.ndarray,
         steps: int,
+        start: np.ndarray | None = None,
         perturb: Perturbation | None = None,
         inputs: np.ndarray | None = None,
     ) -> RolloutResult:
@@ -55,6 +62,8 @@ class NumpyEngine:
             params: the batch's simulators (field values and lags), batch B.
             controllers: (B, robot.shape.weights) controller genomes.
             steps: control steps.
+            start: (B, nq) the positions each rollout starts from instead of the start
+                keyframe's (its velocities kept; a recorded start pose), or None.
             perturb: a noisy target's additions, the same for every rollout of the batch
                 (None: none; the rollout is then exactly the noise-free one).
             inputs: (B, >= steps, inputs) what each network reads instead of what its
@@ -68,6 +77,7 @@ class NumpyEngine:
         n = len(params)
         shape, wiring = robot.shape, robot.wiring
         weights = unpack(check_batch(robot, params, controllers), shape)
+        q0 = check_start(robot, n, start)
         substeps = robot.spec.substeps
         batch = Batch(robot.model, n, nthread=min(self.threads, n))
         write_fields(batch, robot, robot.writes(params.table(robot)), params.values)
@@ -79,11 +89,8 @@ class NumpyEngine:
         subtree_com = batch.bind("subtree_com")
         # The start keyframe, then mj_forward with zero commands: step-0 sensors.
         batch.reset(keyframe=robot.stand_key)
-        if perturb is not None and perturb.start_dq is not None:
-            for i in range(n):
-                q = np.array(qpos[i])
-                mujoco.mj_integratePos(robot.model, q, np.asarray(perturb.start_dq, float), 1.0)
-                qpos[i] = q
+        if q0 is not None:
+            qpos[:] = q0
             batch.forward()
 
         kind, adr = wiring.in_kind, wiring.in_adr

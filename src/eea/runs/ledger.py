@@ -2,9 +2,10 @@
 
 ``DIR/trials/trial_NNN.npz`` holds trial N: the controller sent (``controller``, (weights,)),
 the steps asked for (``steps``), the delivered sensors received (``sensors``,
-(steps, 8)) and, where the target measured it, the centre-of-mass path (``com``,
-(steps + 1, 3)). A resumed run reuses the trials already in the ledger instead of
-repeating them: on a real robot, a trial is a person's time and wear on hardware.
+(steps, 8)) and, where the target measured them, the centre-of-mass path (``com``,
+(steps + 1, 3)) and the start pose (``start``, (nq,)). A resumed run reuses the trials
+already in the ledger instead of repeating them: on a real robot, a trial is a person's
+time and wear on hardware.
 """
 
 from __future__ import annotations
@@ -57,6 +58,8 @@ class Ledger:
         }
         if recording.com is not None:
             arrays["com"] = recording.com
+        if recording.start is not None:
+            arrays["start"] = recording.start
         buf = io.BytesIO()
         np.savez(buf, **arrays)
         atomic_write(self.path(index), buf.getvalue())
@@ -76,13 +79,15 @@ class Ledger:
         try:
             steps = int(arrays["steps"])
             controller, sensors = arrays["controller"], arrays["sensors"]
-            com = arrays.get("com")
+            com, start = arrays.get("com"), arrays.get("start")
         except KeyError as err:
             raise LedgerError(f"target trial {path} lacks {err}") from None
         ok = controller.ndim == 1 and sensors.ndim == 2 and sensors.shape[0] == steps
         if not ok or (com is not None and com.shape != (steps + 1, 3)):
             raise LedgerError(f"target trial {path} has arrays of the wrong shape")
-        return Recording(controller, sensors, com, self.forward), steps
+        if start is not None and (start.ndim != 1 or not np.isfinite(start).all()):
+            raise LedgerError(f"target trial {path} has a start pose that is not a finite vector")
+        return Recording(controller, sensors, com, self.forward, start), steps
 
 
 class LedgeredTarget:

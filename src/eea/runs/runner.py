@@ -69,7 +69,9 @@ class TargetChoice:
         robot = problem.robot
         if self.command is not None:
             t = problem.config.trial
-            return CommandTarget(self.command, t.timeout_s, t.retries, robot.shape, robot.wiring)
+            return CommandTarget(
+                self.command, t.timeout_s, t.retries, robot.shape, robot.wiring, robot.model.nq
+            )
         assert self.spec is not None
         return SimulatedTarget(robot, self.spec, engine)
 

@@ -181,7 +181,7 @@ def subtree_dofs(robot: Robot) -> np.ndarray:
 
 def draw_noise(
     noise: NoiseSpec, robot: Robot, params: SimParams, trial: int, steps: int
-) -> tuple[SimParams, Perturbation]:
+) -> tuple[SimParams, np.ndarray | None, Perturbation]:
     """Trial ``trial``'s noise: the target's simulator for it and the rollout's additions.
 
     Args:
@@ -192,7 +192,10 @@ def draw_noise(
         steps: the trial's control steps.
 
     Returns:
-        The simulator (batch 1) with the redrawn parameters, and the `Perturbation`.
+        The simulator (batch 1) with the redrawn parameters; the start pose, (nq,)
+        positions (the start keyframe's with the jitter integrated by
+        `mujoco.mj_integratePos`, so a free joint stays a pose), or None without jitter;
+        and the `Perturbation`.
 
     Raises:
         ConfigError: for a redrawn parameter that does not fit the robot.
@@ -204,8 +207,10 @@ def draw_noise(
     start = None
     if noise.start_qpos_sd > 0:
         dofs = subtree_dofs(robot)
-        start = np.zeros(model.nv)
-        start[dofs] = rng[1].normal(0.0, noise.start_qpos_sd, int(dofs.sum()))
+        dq = np.zeros(model.nv)
+        dq[dofs] = rng[1].normal(0.0, noise.start_qpos_sd, int(dofs.sum()))
+        start = model.key_qpos[robot.stand_key].copy()
+        mujoco.mj_integratePos(model, start, dq, 1.0)
     touch = wiring.in_kind == IN_TOUCH
     n_in = len(touch)
     by_kind = dict(noise.sensor_sd_by_kind)
@@ -220,7 +225,7 @@ def draw_noise(
     if noise.actuator_sd > 0:
         # A share of the ctrlrange's width (2 x half) is twice that share of the neuron's [-1, 1].
         motor = rng[4].normal(0.0, 2.0 * noise.actuator_sd, (steps, len(wiring.act_id)))
-    return params, Perturbation(start, sensor, flip, motor)
+    return params, start, Perturbation(sensor, flip, motor)
 
 
 def _redrawn(

@@ -17,7 +17,13 @@ Recording (schema ``eea.recording/1``)::
 
     {"schema": "eea.recording/1",
      "sensors": [[8 numbers] x steps],          # delivered values, sensor order as asked
-     "com": [[x, y, z] x (steps + 1)]}          # optional: centre-of-mass path (m)
+     "com": [[x, y, z] x (steps + 1)],          # optional: centre-of-mass path (m)
+     "start": [nq numbers]}                     # optional: the measured start pose
+
+``start`` is the pose the robot started the trial from, as the positions (``qpos``) of
+the robot's MuJoCo model (a free joint: x, y, z, then a unit quaternion w, x, y, z); the
+estimation then starts every candidate simulator of that trial from it (docs/spec.md
+§14). Without it, trials are taken to start from the model's start keyframe.
 
 That is the quadruped's request; for any other robot ``sensors`` and ``motors`` name its
 wired sensors and actuators, and the layout has its sizes (`eea.robot.controller.Shape`); the
@@ -123,7 +129,11 @@ def _numbers(value: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
 
 
 def parse_recording(
-    doc: Any, controller: np.ndarray, steps: int, wiring: Wiring | None = None
+    doc: Any,
+    controller: np.ndarray,
+    steps: int,
+    wiring: Wiring | None = None,
+    nq: int | None = None,
 ) -> Recording:
     """Validate a recording for a trial of ``steps`` steps.
 
@@ -132,6 +142,8 @@ def parse_recording(
         controller: the controller that was run.
         steps: the steps asked for.
         wiring: the robot's inputs (None: the quadruped's, 4 touch then 4 angles).
+        nq: the robot model's position count, the length of a ``start`` pose (None: a
+            recording may not carry one).
 
     Raises:
         TrialError: naming what is wrong.
@@ -154,8 +166,14 @@ def parse_recording(
     com = None
     if doc.get("com") is not None:
         com = _numbers(doc["com"], (steps + 1, 3), "recording com")
+    start = None
+    if doc.get("start") is not None:
+        if nq is None:
+            raise TrialError("recording start: this target's recordings cannot carry a start pose")
+        start = _numbers(doc["start"], (nq,), "recording start")
     forward = (0, 1.0) if wiring is None else (wiring.axis, wiring.sign)
-    return Recording(np.asarray(controller, dtype=np.float64).copy(), sensors, com, forward)
+    controller = np.asarray(controller, dtype=np.float64).copy()
+    return Recording(controller, sensors, com, forward, start)
 
 
 def recording_json(recording: Recording) -> dict[str, Any]:
@@ -163,6 +181,8 @@ def recording_json(recording: Recording) -> dict[str, Any]:
     doc: dict[str, Any] = {"schema": RECORDING_SCHEMA, "sensors": recording.sensors.tolist()}
     if recording.com is not None:
         doc["com"] = recording.com.tolist()
+    if recording.start is not None:
+        doc["start"] = recording.start.tolist()
     return doc
 
 
@@ -195,6 +215,7 @@ class CommandTarget:
         retries: further attempts after a failed trial (0: stop at the first failure).
         shape: the controllers' network sizes.
         wiring: the robot's inputs and outputs (None: the quadruped's).
+        nq: the robot model's position count (a recording's ``start`` pose).
     """
 
     def __init__(
@@ -204,6 +225,7 @@ class CommandTarget:
         retries: int = 0,
         shape: Shape = PAPER,
         wiring: Wiring | None = None,
+        nq: int | None = None,
     ) -> None:
         self.argv = check_command(command)
         self.command = command
@@ -211,6 +233,7 @@ class CommandTarget:
         self.retries = retries
         self.shape = shape
         self.wiring = wiring
+        self.nq = nq
         self.trials = 0
 
     def _attempt(self, request: bytes, controller: np.ndarray, steps: int) -> Recording:
@@ -232,7 +255,7 @@ class CommandTarget:
             doc = json.loads(done.stdout)
         except (ValueError, UnicodeDecodeError) as err:
             raise TrialError(f"target command printed malformed JSON ({err})") from None
-        return parse_recording(doc, controller, steps, self.wiring)
+        return parse_recording(doc, controller, steps, self.wiring, self.nq)
 
     def trial(self, controller: np.ndarray, steps: int) -> Recording:
         """Run one trial; retry up to ``retries`` times.

@@ -279,9 +279,14 @@ class SimulatedTarget:
         index = self.trials + 1
         noise = self.spec.noise
         if noise is not None and noise.active:
-            params, perturb = draw_noise(noise, self.robot, self._params, index, steps)
-            result = NumpyEngine(1).rollout(self.robot, params, controller, steps, perturb)
+            params, start, perturb = draw_noise(noise, self.robot, self._params, index, steps)
+            q0 = None if start is None else start[None]
+            result = NumpyEngine(1).rollout(
+                self.robot, params, controller, steps, start=q0, perturb=perturb
+            )
         else:
-            result = self.engine.rollout(self.robot, self._params, controller, steps)
+            start, result = None, self.engine.rollout(self.robot, self._params, controller, steps)
         self.trials = index
-        return Recording(controller[0].copy(), result.sensors[0], result.com[0], self.robot.forward)
+        return Recording(
+            controller[0].copy(), result.sensors[0], result.com[0], self.robot.forward, start
+        )
