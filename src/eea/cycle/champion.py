@@ -39,8 +39,14 @@ def worth_retesting(best: float, best_pass: int, distance: float) -> bool:
 
 
 def spread(distances: list[float]) -> tuple[float, float]:
-    """Mean and SD (ddof 1; 0 for a single trial) of a controller's target distances (m)."""
+    """Mean and SD (ddof 1) of a controller's target distances (m).
+
+    Equal distances (a single trial, a deterministic target) give exactly that distance
+    and 0, not the rounding of a mean.
+    """
     d = np.asarray(distances, dtype=np.float64)
     if len(d) == 0 or not np.isfinite(d).all():
         return math.nan, math.nan
-    return float(d.mean()), float(d.std(ddof=1)) if len(d) > 1 else 0.0
+    if (d == d[0]).all():
+        return float(d[0]), 0.0
+    return float(d.mean()), float(d.std(ddof=1))
