@@ -123,7 +123,7 @@ def test_sim_distance_is_the_explorations_fitness(robot, engine, tiny_config):
     from eea.cycle.algorithm import run_cycle
     from eea.runs.targets import SimulatedTarget, load_target
 
-    config = tiny_config()
+    config = tiny_config(exploration={"ensemble": 1})  # the paper's: one simulator
     target = SimulatedTarget(robot, load_target("paper"), engine)
     for record, _ in run_cycle(Problem.build(config, robot), engine, target):
         assert record.sim_distance == record.exploration.fitness  # deterministic, batch-free

@@ -44,8 +44,8 @@ def test_identical_members_aggregate_to_the_member_exactly():
 
 @pytest.mark.parametrize("how", ["mean", "mean_minus_std", "cvar"])
 def test_k_copies_without_noise_equal_plain_exploration(robot, how, tiny_config):
-    plain_cfg = tiny_config()
-    cfg = tiny_config(exploration={"ensemble": 3, "aggregate": how})
+    plain_cfg = tiny_config(exploration={"ensemble": 1})
+    cfg = tiny_config(exploration={"ensemble": 3, "ensemble_source": "noise", "aggregate": how})
     engine = make()
     sim = SimParams.default(robot)
     plain = explore(Problem.build(plain_cfg, robot), engine, sim, np.random.default_rng(5))
@@ -60,7 +60,12 @@ def test_k_copies_without_noise_equal_plain_exploration(robot, how, tiny_config)
 
 def test_fresh_noise_each_generation_member_zero_is_the_estimate(robot, tiny_config):
     cfg = tiny_config(
-        exploration={"ensemble": 4, "ensemble_mass_sd": 0.2, "ensemble_lag_jitter": 2}
+        exploration={
+            "ensemble": 4,
+            "ensemble_source": "noise",
+            "ensemble_mass_sd": 0.2,
+            "ensemble_lag_jitter": 2,
+        }
     )
     spec = Problem.build(cfg, robot).ensemble
     estimate = SimParams(robot.default_masses[None] + 1.0, np.full((1, 8), 5))
@@ -123,7 +128,7 @@ def test_estimation_sourced_ensembles_run(robot, source, tiny_config):
 
 
 def test_plain_exploration_predicts_its_simulated_distance(robot, tiny_config):
-    cfg = tiny_config(run={"passes": 1})
+    cfg = tiny_config(run={"passes": 1}, exploration={"ensemble": 1})  # the paper's
     engine = make()
     spec = TargetSpec("t", robot.default_masses, np.zeros(8, dtype=int))
     ((record, _),) = list(

@@ -9,7 +9,8 @@ exact).
 
     python examples/experiments/noise_ablation.py RUN [--passes 6] \
         [--drive closed_loop|replay] [--metric rolling_mean|smoothed] \
-        [--terms none sensor touch start friction] [--decay]
+        [--terms none sensor touch start friction all] [--decay] [--header H] \
+        [--start recorded|keyframe]
 
 ``--decay`` instead scores the truth itself against each term's noisy trials (400 steps),
 in 20-step windows starting at steps 0, 20, 50, 100, 200 and 380 (the truth's simulator
@@ -42,6 +43,7 @@ TERMS = {
     "touch": NoiseSpec(touch_flip=REALISTIC.touch_flip),
     "start": NoiseSpec(start_qpos_sd=REALISTIC.start_qpos_sd),
     "friction": NoiseSpec(parameters=REALISTIC.parameters),
+    "all": REALISTIC,
 }
 
 
@@ -54,11 +56,17 @@ def main() -> None:
     parser.add_argument("--terms", nargs="+", default=list(TERMS), choices=list(TERMS))
     parser.add_argument("--metric", default="rolling_mean", choices=("rolling_mean", "smoothed"))
     parser.add_argument("--decay", action="store_true")
+    parser.add_argument("--header", type=int, help="the estimation's header (default: the run's)")
+    parser.add_argument(
+        "--start", default="recorded", choices=("recorded", "keyframe"), help="[estimation] start"
+    )
     parser.add_argument("--json", help="write the results here")
     args = parser.parse_args()
     run = Path(args.run)
     config, _, _ = read_run(run)
-    config = config.replace("estimation", drive=args.drive, metric=args.metric)
+    config = config.replace("estimation", drive=args.drive, metric=args.metric, start=args.start)
+    if args.header:
+        config = config.replace("estimation", header=args.header)
     problem = Problem.build(config)
     space, spec = problem.space, read_truth(run)
     if spec is None:
@@ -68,7 +76,7 @@ def main() -> None:
     ledger = Ledger(run)
     controllers = [ledger.read(i)[0].controller for i in range(1, args.passes + 1)]
     if args.decay:
-        decay(problem, spec, controllers, args.terms, args.drive == "replay")
+        decay(problem, spec, controllers, args.terms, args.drive == "replay", args.start)
         return
     found_all = {}
     for name in args.terms:
@@ -98,7 +106,9 @@ def main() -> None:
         Path(args.json).write_text(json.dumps(found_all, indent=1) + "\n")
 
 
-def decay(problem: Problem, spec, controllers: list, terms: list[str], replay: bool) -> None:
+def decay(
+    problem: Problem, spec, controllers: list, terms: list[str], replay: bool, start: str
+) -> None:
     """The truth's fitness on each term's noisy trials, window by window."""
     from eea.cycle.metrics import rolling_mean_fitness
     from eea.rollout import NumpyEngine
@@ -109,9 +119,11 @@ def decay(problem: Problem, spec, controllers: list, terms: list[str], replay: b
         noisy = SimulatedTarget(problem.robot, dataclasses.replace(spec, noise=TERMS[name]), engine)
         rows = []
         for c in controllers:
-            a = noisy.trial(c, steps).sensors
+            trial = noisy.trial(c, steps)
+            a = trial.sensors
             given = a[None] if replay else None
-            b = engine.rollout(problem.robot, truth, c[None], steps, inputs=given).sensors
+            q0 = trial.start[None] if start == "recorded" and trial.start is not None else None
+            b = engine.rollout(problem.robot, truth, c[None], steps, start=q0, inputs=given).sensors
             rows.append(
                 [float(rolling_mean_fitness(a[None, s : s + 20], b[None, :, s : s + 20], 20, 5)[0])
                  for s in starts]

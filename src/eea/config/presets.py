@@ -21,7 +21,10 @@ from eea.config.schema import Config, from_dict
 from eea.config.toml_io import read_toml
 from eea.errors import ConfigError
 
-PAPER: dict[str, dict[str, Any]] = {"estimation": {"optimizer": "ga", "start": "keyframe"}}
+PAPER: dict[str, dict[str, Any]] = {
+    "exploration": {"ensemble": 1, "ensemble_source": "noise"},
+    "estimation": {"optimizer": "ga", "start": "keyframe"},
+}
 """The paper's algorithm: the fields whose eea defaults differ from it, set back."""
 
 PRESETS: dict[str, dict[str, dict[str, Any]]] = {"paper": PAPER}
@@ -29,7 +32,13 @@ PRESETS: dict[str, dict[str, dict[str, Any]]] = {"paper": PAPER}
 
 LEGACY: tuple[tuple[tuple[int, ...], dict[str, dict[str, Any]]], ...] = (
     ((0, 6, 0), {"estimation": {"optimizer": "ga"}}),
-    ((0, 7, 0), {"estimation": {"start": "keyframe"}}),
+    (
+        (0, 7, 0),
+        {
+            "exploration": {"ensemble": 1, "ensemble_source": "noise"},
+            "estimation": {"start": "keyframe"},
+        },
+    ),
 )
 """(first version with a new default, the default a file from before it assumed)."""
 

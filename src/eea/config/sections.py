@@ -59,11 +59,13 @@ class ExplorationSettings:
         population: genomes per generation.
         generations: generations per pass (the initial population is the first).
         steps: control steps of an evaluation (and of a target trial).
-        ensemble: K, simulators each controller is scored in (1: the paper; see
+        ensemble: K, simulators each controller is scored in (1: the paper, ``--preset
+            paper``; the default 4, with ``uncertainty``, since eea 0.7; see
             `eea.cycle.ensemble`).
-        ensemble_source: where the members come from: ``noise``, ``estimation``, ``both``
-            or ``uncertainty`` (the prior before the first estimate, then the estimate's
-            spreads).
+        ensemble_source: where the members come from: ``uncertainty`` (the default: the
+            prior before the first estimate, then the estimate's spreads), ``noise``
+            (the paper's preset; Gaussian noise around the estimate), ``estimation`` or
+            ``both``.
         ensemble_mass_sd: SD of the Gaussian noise on every body's mass (kg).
         ensemble_lag_jitter: largest jitter of every lag (steps, uniform in -j..j).
         aggregate: how K distances become one fitness: ``mean``, ``mean_minus_std``,
@@ -80,8 +82,8 @@ class ExplorationSettings:
     population: int = 100
     generations: int = 30
     steps: int = 1000
-    ensemble: int = 1
-    ensemble_source: str = "noise"
+    ensemble: int = 4
+    ensemble_source: str = "uncertainty"
     ensemble_mass_sd: float = 0.0
     ensemble_lag_jitter: int = 0
     aggregate: str = "mean"
