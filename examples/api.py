@@ -9,6 +9,7 @@ sensor that misreads 1% of its samples, as a real one might. Small settings: sec
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -40,13 +41,14 @@ class FlakyTouchTarget:
         flip = self.rng.random((steps, 4)) < 0.01
         sensors[:, :4] = np.where(flip, 1.0 - sensors[:, :4], sensors[:, :4])
         self.trials += 1
-        return Recording(recording.controller, sensors, recording.com)
+        return dataclasses.replace(recording, sensors=sensors)
 
 
 def main() -> None:
     """Run 3 small passes and print what each found."""
     here = Path(__file__).parent
     config = load_config(here / "quick.toml").replace("run", passes=3, seed=5)
+    config = config.replace("exploration", population=30, generations=8)  # seconds
     robot = robot_for(config)
     engine = make_engine("auto", threads=0)
     hidden = load_target(str(here / "targets" / "dev.toml"), config.estimation.max_lag)
