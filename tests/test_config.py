@@ -94,3 +94,20 @@ def test_replace_validates():
     assert c.run.passes == 3
     with pytest.raises(ConfigError, match="passes"):
         Config().replace("run", passes=-1)
+
+
+def test_every_example_configuration_loads():
+    """examples/*.toml and each example robot's configuration are valid as shipped."""
+    from pathlib import Path
+
+    from eea.config import load_config
+
+    root = Path(__file__).resolve().parents[1] / "examples"
+    robots = [f for f in sorted(root.glob("robots/*/*.toml")) if f.name != "target.toml"]
+    files = sorted(root.glob("*.toml")) + robots
+    names = {f.name for f in files}
+    assert {"quick.toml", "noisy_robot.toml", "ant.toml", "go1.toml"} <= names
+    for path in files:
+        load_config(path)
+    noisy = load_config(root / "noisy_robot.toml").estimation
+    assert (noisy.drive, noisy.header, noisy.start) == ("replay", 50, "recorded")
