@@ -164,7 +164,7 @@ def start_poses(problem: Problem, recordings: list[Recording]) -> np.ndarray | N
     if all(r.start is None for r in recordings):
         return None
     model = problem.robot.model
-    key = model.key_qpos[problem.robot.stand_key]
+    key = problem.robot.start_qpos
     poses = [key if r.start is None else np.asarray(r.start, dtype=np.float64) for r in recordings]
     for i, q in enumerate(poses):
         if q.shape != (model.nq,):

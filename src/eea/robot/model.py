@@ -107,6 +107,11 @@ class Robot:
         return int(self.model.key(self.start_key).id)
 
     @property
+    def start_qpos(self) -> np.ndarray:
+        """(nq,) the positions of that keyframe (a copy), where unrecorded starts begin."""
+        return self.model.key_qpos[self.stand_key].copy()
+
+    @property
     def default_masses(self) -> np.ndarray:
         """Default masses of `mass_bodies` (kg), shape (b,)."""
         if self.builtin:

@@ -209,7 +209,7 @@ def draw_noise(
         dofs = subtree_dofs(robot)
         dq = np.zeros(model.nv)
         dq[dofs] = rng[1].normal(0.0, noise.start_qpos_sd, int(dofs.sum()))
-        start = model.key_qpos[robot.stand_key].copy()
+        start = robot.start_qpos
         mujoco.mj_integratePos(model, start, dq, 1.0)
     touch = wiring.in_kind == IN_TOUCH
     n_in = len(touch)
