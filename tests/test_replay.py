@@ -10,15 +10,14 @@ import pytest
 from eea.cycle.estimation import estimation_fitness
 from eea.cycle.problem import Problem
 from eea.errors import ConfigError
-from eea.rollout import NumpyEngine
+from eea.rollout import CEngine, NumpyEngine, load_error
 from eea.runs.targets import SimulatedTarget, load_target, parse_target
-from tests.conftest import make_tiny_config
+from tests.conftest import ENGINE_NAMES, make, make_tiny_config
 
 STEPS = 120
 
 
-def test_replaying_what_the_network_read_retraces_the_closed_loop(robot, rng):
-    engine = NumpyEngine(1)
+def test_replaying_what_the_network_read_retraces_the_closed_loop(robot, engine, rng):
     sims = load_target("paper").simulator(robot).tile(3)
     controllers = rng.uniform(-1, 1, (3, robot.shape.weights))
     closed = engine.rollout(robot, sims, controllers, STEPS)
@@ -27,6 +26,37 @@ def test_replaying_what_the_network_read_retraces_the_closed_loop(robot, rng):
     np.testing.assert_array_equal(replayed.com, closed.com)
     other = engine.rollout(robot, sims, controllers, STEPS, inputs=closed.sensors[::-1])
     assert not np.array_equal(other.com, closed.com)  # another input drives another walk
+
+
+@pytest.mark.skipif(bool(load_error()), reason=f"compiled engine: {load_error()}")
+def test_the_compiled_replay_is_the_reference_replay(robot, rng):
+    sims = load_target("paper").simulator(robot).tile(4)
+    controllers = rng.uniform(-1, 1, (4, robot.shape.weights))
+    given = rng.uniform(-1, 1, (4, STEPS + 5, robot.shape.inputs))  # longer than needed
+    ref = NumpyEngine(1).rollout(robot, sims, controllers, STEPS, inputs=given)
+    fast = CEngine(2).rollout(robot, sims, controllers, STEPS, inputs=given)
+    np.testing.assert_allclose(fast.sensors, ref.sensors, atol=1e-9)
+    np.testing.assert_allclose(fast.com, ref.com, atol=1e-9)
+    np.testing.assert_allclose(fast.motors, ref.motors, atol=1e-9)
+    closed = CEngine(1).rollout(robot, sims, controllers, STEPS)
+    assert not np.allclose(fast.com, closed.com)  # the inputs drove the networks
+
+
+@pytest.mark.parametrize("name", ENGINE_NAMES)
+@pytest.mark.parametrize(
+    "shape, message",
+    [((2, STEPS - 1), "need \\(2, >= 120, 8\\) replayed inputs"), ((3, STEPS), "need")],
+)
+def test_replayed_inputs_too_short_or_for_another_batch_are_refused(robot, name, shape, message):
+    sims = load_target("paper").simulator(robot).tile(2)
+    controllers = np.zeros((2, robot.shape.weights))
+    bad = np.zeros((*shape, robot.shape.inputs))
+    with pytest.raises(ValueError, match=message):
+        make(name).rollout(robot, sims, controllers, STEPS, inputs=bad)
+    nan = np.zeros((2, STEPS, robot.shape.inputs))
+    nan[1, 3, 2] = np.nan
+    with pytest.raises(ValueError, match="replayed input holds a NaN"):
+        make(name).rollout(robot, sims, controllers, STEPS, inputs=nan)
 
 
 def _fitness(drive: str, noise: dict | None, rng) -> tuple[float, float]:

@@ -26,7 +26,7 @@ from eea.config import load_config
 from eea.cycle.problem import Problem
 from eea.rollout import make_engine
 from eea.runs.targets import load_target
-from eea.study.random_targets import chain_scores, draw_targets, record_run, summary
+from eea.study.random_targets import chain_scores, draw_targets, record_run, summary, trapped
 
 
 def _job(args: tuple) -> tuple[str, dict | None]:
@@ -57,7 +57,12 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--passes", type=int, default=10)
     parser.add_argument("--cycle", default="alternating", help="optimizer of the recorded runs")
-    parser.add_argument("--optimizers", nargs="+", default=["ga", "alternating"])
+    parser.add_argument(
+        "--optimizers",
+        nargs="+",
+        default=["ga", "alternating"],
+        help="[estimation] optimizers; NAME+DRIVE for one with another drive (multistart+replay)",
+    )
     parser.add_argument("--extra", nargs="*", default=[], help="named targets (extra rows)")
     parser.add_argument("--trials", type=int, nargs="+", default=[3, 5, 10])
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
@@ -136,15 +141,7 @@ def plot(scores: dict, optimizers: list[str], targets: set[str], path: str) -> N
             alpha=0.15,
             color=line.get_color(),
         )
-        trap = np.array(
-            [
-                [
-                    r["passes"][p]["fitness"] < r["passes"][p]["truth_fitness"] - 1e-3
-                    for p in range(n)
-                ]
-                for r in rows
-            ]
-        )
+        trap = np.array([[trapped(r["passes"][p], True) for p in range(n)] for r in rows])
         trap_ax.plot(trials, trap.mean(axis=0), color=line.get_color(), label=name)
     label = "mean mass error (kg)" if key == "mean_mass_error" else "largest error / range"
     err_ax.set(
@@ -157,7 +154,7 @@ def plot(scores: dict, optimizers: list[str], targets: set[str], path: str) -> N
     trap_ax.set(
         xlabel="target trials",
         ylabel="share of runs",
-        title="trapped: fitness more than 1e-3 below the truth's",
+        title="trapped: closed-loop fitness > 1e-3 below the truth's",
         ylim=(0, 1),
     )
     err_ax.legend(fontsize=8)
@@ -189,6 +186,9 @@ def table(scores: dict, optimizers: list[str], targets: set[str], trials: list[i
             close = f", {c['close']:.0%}" if "close" in c else ""
             cells.append(f"{mass}, {c.get('lags_exact', 0):.0%}{close}")
         trap = f"{s['trapped_runs']:.0%} ({s['trapped_passes']:.0%})"
+        if "+" in name:  # another drive: also trapped as the paper's closed-loop fitness sees it
+            trap += f"; closed loop {s['trapped_runs_closed_loop']:.0%}"
+            trap += f" ({s['trapped_passes_closed_loop']:.0%})"
         lines.append(
             f"| {name} | {s['runs']} | "
             + " | ".join(cells)

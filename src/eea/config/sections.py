@@ -116,7 +116,7 @@ class EstimationSettings:
             own simulated sensors, the paper) or ``replay`` (the inputs the target's
             network recorded, so every candidate makes the target's commands and only the
             physics is compared; a noisy robot's sensor noise then cannot send the
-            simulated walk elsewhere; docs/spec.md §14). Replay runs on the NumPy engine.
+            simulated walk elsewhere; docs/spec.md §14). Both engines replay.
         metric: ``rolling_mean`` (the paper: the windowed mean of absolute differences) or
             ``smoothed`` (the absolute windowed mean difference: measurement noise is
             averaged over the window before it counts).

@@ -16,7 +16,7 @@ from eea.cycle.problem import Problem
 from eea.cycle.trial import Recording
 from eea.cycle.uncertainty import parameter_spreads
 from eea.robot.simparams import EstimationSpace
-from eea.rollout import Engine, NumpyEngine
+from eea.rollout import Engine
 from eea.search.alternating import alternating_search
 from eea.search.base import Evaluate, SearchResult, run_search
 from eea.search.cmaes_search import cmaes_budget, cmaes_search
@@ -188,18 +188,15 @@ def estimation_fitness(problem: Problem, engine: Engine, recordings: list[Record
     c = len(recordings)
     starts = start_poses(problem, recordings)
 
-    replay = NumpyEngine(engine.threads) if est.drive == "replay" else None
+    replay = est.drive == "replay"
 
     def evaluate(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         k = len(genomes)
         params = space.simulators(genomes).repeat(c)  # candidate-major: (k * c)
         tried = np.tile(controllers, (k, 1))
         q0 = None if starts is None else np.tile(starts, (k, 1))
-        if replay is not None:  # every candidate's network reads what the target's read
-            given = np.tile(actual, (k, 1, 1))
-            result = replay.rollout(robot, params, tried, est.header, start=q0, inputs=given)
-        else:
-            result = engine.rollout(robot, params, tried, est.header, start=q0)
+        given = np.tile(actual, (k, 1, 1)) if replay else None  # what the target's read
+        result = engine.rollout(robot, params, tried, est.header, start=q0, inputs=given)
         observed = result.sensors.reshape(k, c, est.header, -1)
         fitness = rolling_mean_fitness(
             actual, observed, est.header, est.window, est.metric == "smoothed"

@@ -70,6 +70,11 @@ typedef struct {
    * velocities kept), or NULL for the keyframe itself; nq_start must be the model's nq */
   int32_t nq_start;
   const double* start;
+  /* what each network reads instead of what its simulation delivers: (n, steps_inputs,
+   * n_in) with steps_inputs >= steps (a replay of recorded inputs), or NULL (the closed
+   * loop); sensors still receives what the simulation delivered */
+  int32_t steps_inputs;
+  const double* inputs;
 } eea_job;
 
 typedef struct {
@@ -188,6 +193,7 @@ static void run_one(mjModel* m, mjData* d, const eea_job* job, int i, const doub
   double* sensors = job->sensors + (size_t)i * T * NI;
   double* motors = job->motors + (size_t)i * T * NO;
   double* com = job->com + (size_t)i * (T + 1) * 3;
+  const double* given = job->inputs ? job->inputs + (size_t)i * job->steps_inputs * NI : NULL;
   const int root = job->root;
   memset(h, 0, sizeof(double) * (size_t)job->n_hidden);
 
@@ -209,6 +215,7 @@ static void run_one(mjModel* m, mjData* d, const eea_job* job, int i, const doub
       x[j] = src >= 0 ? raw[(size_t)src * NI + j] : 0.0;
     }
     memcpy(sensors + (size_t)t * NI, x, sizeof(double) * (size_t)NI);
+    if (given) memcpy(x, given + (size_t)t * NI, sizeof(double) * (size_t)NI);
     network(job, w, x, h, hn, out);
     memcpy(motors + (size_t)t * NO, out, sizeof(double) * (size_t)NO);
     for (int k = 0; k < NO; k++) {
@@ -332,6 +339,7 @@ static int job_fits_model(const mjModel* m, const eea_job* job) {
     for (size_t k = 0; k < (size_t)job->n * m->nq; k++)
       if (!isfinite(job->start[k])) return 0;
   }
+  if (job->inputs && job->steps_inputs < job->steps) return 0;
   return 1;
 }
 

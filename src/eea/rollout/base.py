@@ -93,11 +93,14 @@ class Engine(Protocol):
         controllers: np.ndarray,
         steps: int,
         start: np.ndarray | None = None,
+        inputs: np.ndarray | None = None,
     ) -> RolloutResult:
         """Run ``len(params)`` rollouts; ``controllers`` is (batch, robot.shape.weights).
 
         ``start`` (batch, nq), where given, holds the positions each rollout starts from
-        instead of the start keyframe's (the keyframe's velocities kept).
+        instead of the start keyframe's (the keyframe's velocities kept). ``inputs``
+        (batch, >= steps, inputs), where given, is what each network reads instead of
+        what its simulator delivers (a replay); the result still holds the delivered.
         """
         ...
 
@@ -157,3 +160,26 @@ def check_start(robot: Robot, batch: int, start: np.ndarray | None) -> np.ndarra
     if not np.isfinite(q0).all():
         raise ValueError("a start pose holds a NaN or infinite value")
     return q0
+
+
+def check_inputs(
+    robot: Robot, batch: int, steps: int, inputs: np.ndarray | None
+) -> np.ndarray | None:
+    """Replayed network inputs as a C-contiguous (batch, T >= steps, inputs) float64 array.
+
+    Raises:
+        ValueError: for another shape, fewer than ``steps`` steps or a value that is not
+            finite.
+    """
+    if inputs is None:
+        return None
+    x = np.ascontiguousarray(inputs, dtype=np.float64)
+    n_in = robot.shape.inputs
+    if x.ndim != 3 or x.shape[0] != batch or x.shape[2] != n_in or x.shape[1] < steps:
+        raise ValueError(
+            f"{batch} rollouts of {steps} steps need ({batch}, >= {steps}, {n_in}) replayed "
+            f"inputs, got {x.shape}"
+        )
+    if not np.isfinite(x).all():
+        raise ValueError("a replayed input holds a NaN or infinite value")
+    return x

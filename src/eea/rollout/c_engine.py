@@ -21,7 +21,13 @@ import numpy as np
 
 from eea.robot.model import Robot
 from eea.robot.simparams import SimParams
-from eea.rollout.base import RolloutResult, check_batch, check_start, default_threads
+from eea.rollout.base import (
+    RolloutResult,
+    check_batch,
+    check_inputs,
+    check_start,
+    default_threads,
+)
 
 _P = ctypes.POINTER
 _BADJOB = 2
@@ -73,6 +79,8 @@ class _Job(ctypes.Structure):
         ("unstable", _P(ctypes.c_int8)),
         ("nq_start", ctypes.c_int32),
         ("start", _F64),
+        ("steps_inputs", ctypes.c_int32),
+        ("inputs", _F64),
     ]
 
 
@@ -163,6 +171,7 @@ class CEngine:
         controllers: np.ndarray,
         steps: int,
         start: np.ndarray | None = None,
+        inputs: np.ndarray | None = None,
     ) -> RolloutResult:
         """Run one rollout per (simulator, controller) pair.
 
@@ -173,6 +182,10 @@ class CEngine:
             steps: control steps.
             start: (B, nq) the positions each rollout starts from instead of the start
                 keyframe's (its velocities kept; a recorded start pose), or None.
+            inputs: (B, >= steps, inputs) what each network reads instead of what its
+                simulator senses (a replay of recorded inputs: the estimation's ``drive =
+                "replay"``); the result still holds what the simulator sensed. None: the
+                closed loop.
 
         Returns:
             The rollouts' delivered sensors, centre-of-mass paths and instability flags.
@@ -180,6 +193,7 @@ class CEngine:
         weights = check_batch(robot, params, controllers)
         n = len(params)
         q0 = check_start(robot, n, start)
+        given = check_inputs(robot, n, steps, inputs)
         wiring, shape = robot.wiring, robot.shape
         writes = robot.writes(params.table(robot))
         values = np.ascontiguousarray(params.values, dtype=np.float64)
@@ -245,13 +259,15 @@ class CEngine:
             unstable=_ptr(unstable, ctypes.c_int8),
             nq_start=model.nq if q0 is not None else 0,
             start=_ptr(q0, f64) if q0 is not None else None,
+            steps_inputs=given.shape[1] if given is not None else 0,
+            inputs=_ptr(given, f64) if given is not None else None,
         )
         code = self._lib.eea_rollout(model._address, ctypes.byref(job), self.threads) if n else 0
         if code == _BADJOB:
             raise ValueError(
                 "the compiled engine refused a job that does not fit the robot's model "
                 "(network sizes, keyframe, root, input, actuator or field index, a "
-                "negative lag or a start pose that is not finite)"
+                "negative lag, a start pose that is not finite or fewer replayed inputs than steps)"
             )
         if code != 0:
             raise MemoryError("the compiled engine could not allocate its MuJoCo data")

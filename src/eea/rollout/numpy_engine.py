@@ -26,6 +26,7 @@ from eea.rollout.base import (
     Perturbation,
     RolloutResult,
     check_batch,
+    check_inputs,
     check_start,
     default_threads,
 )
@@ -78,6 +79,7 @@ class NumpyEngine:
         shape, wiring = robot.shape, robot.wiring
         weights = unpack(check_batch(robot, params, controllers), shape)
         q0 = check_start(robot, n, start)
+        inputs = check_inputs(robot, n, steps, inputs)
         substeps = robot.spec.substeps
         batch = Batch(robot.model, n, nthread=min(self.threads, n))
         write_fields(batch, robot, robot.writes(params.table(robot)), params.values)

@@ -105,18 +105,29 @@ def chain_scores(
     Args:
         run: a finished run directory with a truth (a simulated target).
         engine: the engine.
-        optimizer: the estimation's ``[estimation] optimizer``.
+        optimizer: the estimation's ``[estimation] optimizer``, or ``NAME+DRIVE`` for that
+            optimizer with ``[estimation] drive = DRIVE`` (``multistart+replay``).
         passes: passes to re-estimate (default: all the run has).
         config_path: a TOML file laid over the run's configuration.
 
     Returns:
         Plain values: ``passes`` (per pass: ``fitness``, ``truth_fitness``, ``errors``
         per parameter, ``mean_mass_error``, ``lags_exact``, ``max_relative_error`` of the
-        continuous unknowns as a share of their range), ``seconds`` (the searches only)
-        and ``evaluations`` (of the last pass).
+        continuous unknowns as a share of their range; with a drive other than the closed
+        loop also ``closed_loop_fitness`` and ``closed_loop_truth_fitness``, the estimate
+        and the truth scored by the paper's closed-loop fitness), ``seconds`` (the
+        searches only) and ``evaluations`` (of the last pass).
     """
     run_config, _, doc = read_run(run)
-    config = offline_config(run_config, config_path, optimizer)
+    name, _, drive = optimizer.partition("+")
+    config = offline_config(run_config, config_path, name)
+    if drive:
+        config = config.replace("estimation", drive=drive)
+    closed = (
+        Problem.build(config.replace("estimation", drive="closed_loop"))
+        if config.estimation.drive != "closed_loop"
+        else None
+    )
     problem = Problem.build(config)
     space = problem.space
     truth_spec = read_truth(run)
@@ -160,12 +171,22 @@ def chain_scores(
         cont = ~space.is_lag
         if cont.any():
             row["max_relative_error"] = float((err[cont] / span[cont]).max())
+        if closed is not None:
+            paper = estimation_fitness(closed, engine, recordings[: spent[q]])
+            both = paper(np.vstack([found.genome[None], true_genome]))[0]
+            row["closed_loop_fitness"], row["closed_loop_truth_fitness"] = map(float, both)
         rows.append(row)
     return {"passes": rows, "seconds": seconds, "evaluations": evaluations, "optimizer": optimizer}
 
 
-def trapped(row: dict[str, Any]) -> bool:
-    """Whether a pass's estimate scores more than `TRAP_TOLERANCE` below the truth's."""
+def trapped(row: dict[str, Any], closed_loop: bool = False) -> bool:
+    """Whether a pass's estimate scores more than `TRAP_TOLERANCE` below the truth's.
+
+    With ``closed_loop``, both as the paper's closed-loop fitness scores them (where the
+    search used another drive; otherwise its own fitness).
+    """
+    if closed_loop and "closed_loop_fitness" in row:
+        return row["closed_loop_fitness"] < row["closed_loop_truth_fitness"] - TRAP_TOLERANCE
     return row["fitness"] < row["truth_fitness"] - TRAP_TOLERANCE
 
 
@@ -188,7 +209,9 @@ def summary(
         ``p90`` and ``worst`` (kg) over runs, ``lags_exact`` (share of runs),
         ``close`` (share of runs with every continuous unknown within ``relative_share`` of
         its range); ``trapped_runs`` (share of runs with a trapped pass from ``trap_from``
-        on), ``trapped_passes`` (share of those passes) and ``seconds_per_pass``.
+        on), ``trapped_passes`` (share of those passes), the same two by the closed-loop
+        fitness (``trapped_runs_closed_loop``, ``trapped_passes_closed_loop``: where the
+        search's own fitness is another drive's) and ``seconds_per_pass``.
     """
     out: dict[str, Any] = {"runs": len(scores)}
     for t in trials:
@@ -209,10 +232,14 @@ def summary(
             rel = np.array([r["max_relative_error"] for r in rows])
             cell["close"] = float(np.mean(rel <= relative_share))
         out[str(t)] = cell
-    late = [[trapped(r) for r in s["passes"][trap_from - 1 :]] for s in scores]
-    late = [x for x in late if x]
-    out["trapped_runs"] = float(np.mean([any(x) for x in late])) if late else 0.0
-    out["trapped_passes"] = float(np.mean([v for x in late for v in x])) if late else 0.0
+    for suffix, closed_loop in (("", False), ("_closed_loop", True)):
+        late = [[trapped(r, closed_loop) for r in s["passes"][trap_from - 1 :]] for s in scores]
+        late = [x for x in late if x]
+        runs = float(np.mean([any(x) for x in late])) if late else 0.0
+        out[f"trapped_runs{suffix}"] = runs
+        out[f"trapped_passes{suffix}"] = (
+            float(np.mean([v for x in late for v in x])) if late else 0.0
+        )
     npass = sum(len(s["passes"]) for s in scores)
     out["seconds_per_pass"] = sum(s["seconds"] for s in scores) / max(npass, 1)
     return out
