@@ -67,3 +67,32 @@ def test_the_summary_counts_what_the_goals_ask_for():
     assert s["5"]["close"] == 2 / 3  # within 5% of the 3-kg range: 0.15 kg
     assert s["trapped_runs"] == 1 / 3 and s["trapped_passes"] == 2 / 6
     assert s["seconds_per_pass"] == 2.0
+
+
+def test_a_replay_variant_is_scored_by_its_own_and_the_closed_loop_fitness(tmp_path):
+    from eea.study.random_targets import chain_scores
+    from tests.helpers import tiny_run
+
+    run = tiny_run(
+        tmp_path,
+        "[run]\npasses = 2\nseed = 3\nthreads = 1\n[exploration]\npopulation = 12\n"
+        "generations = 2\nsteps = 60\n[estimation]\npopulation = 12\ngenerations = 3\n",
+    )
+    engine = make_engine("auto", 1)
+    closed = chain_scores(run, engine, "alternating", 2)
+    replay = chain_scores(run, engine, "alternating+replay", 2)
+    assert replay["optimizer"] == "alternating+replay"
+    assert all("closed_loop_fitness" not in p for p in closed["passes"])
+    for p in replay["passes"]:
+        assert p["truth_fitness"] == 1.0 and p["closed_loop_truth_fitness"] == 1.0
+        assert p["closed_loop_fitness"] <= 1.0
+    assert replay["passes"][0]["fitness"] != closed["passes"][0]["fitness"]  # another search
+
+
+def test_trapped_by_the_closed_loop_fitness_where_the_search_replayed():
+    row = {"fitness": 1.0, "truth_fitness": 1.0, "lags_exact": True}
+    assert not trapped(row, closed_loop=True)  # a closed-loop search: its own fitness
+    row |= {"closed_loop_fitness": 0.99, "closed_loop_truth_fitness": 1.0}
+    assert not trapped(row) and trapped(row, closed_loop=True)
+    s = summary([{"passes": [row] * 6, "seconds": 1.0}], trials=(3,))
+    assert s["trapped_runs"] == 0.0 and s["trapped_runs_closed_loop"] == 1.0
