@@ -79,7 +79,7 @@ def test_a_replay_variant_is_scored_by_its_own_and_the_closed_loop_fitness(tmp_p
         "generations = 2\nsteps = 60\n[estimation]\npopulation = 12\ngenerations = 3\n",
     )
     engine = make_engine("auto", 1)
-    closed = chain_scores(run, engine, "alternating", 2)
+    closed = chain_scores(run, engine, "alternating+closed_loop", 2)
     replay = chain_scores(run, engine, "alternating+replay", 2)
     assert replay["optimizer"] == "alternating+replay"
     assert all("closed_loop_fitness" not in p for p in closed["passes"])

@@ -14,6 +14,7 @@ from typing import Any
 from eea.config.sections import (
     AGGREGATES,
     DRIVES,
+    GUIDES,
     METRICS,
     OPTIMIZERS,
     SOURCES,
@@ -78,6 +79,7 @@ _CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
         "drive": DRIVES,
         "metric": METRICS,
         "start": STARTS,
+        "guide": GUIDES,
     },
     "robot": {"forward": FORWARDS},
 }

@@ -16,6 +16,8 @@ DRIVES = ("closed_loop", "replay")
 """``[estimation] drive``: what a candidate simulator's network reads (`eea.cycle.estimation`)."""
 METRICS = ("rolling_mean", "smoothed")
 """``[estimation] metric``: how two series are compared (`eea.cycle.metrics`)."""
+GUIDES = ("fitness", "continuous")
+"""``[estimation] guide``: what the CMA-ES moves climb (`eea.search.alternating`)."""
 STARTS = ("recorded", "keyframe")
 """``[estimation] start``: where a candidate's rollouts of a trial start (`eea.cycle`)."""
 SOURCES = ("noise", "estimation", "both", "uncertainty")
@@ -125,6 +127,12 @@ class EstimationSettings:
             else the start keyframe) or ``keyframe`` (always the start keyframe, the
             paper's assumption of a robot that starts every trial from the same pose;
             docs/spec.md §14).
+        guide: what the CMA-ES moves of ``alternating`` and ``multistart`` climb:
+            ``fitness`` (the fitness itself) or ``continuous`` (the same rolling mean
+            metric over the continuous-valued inputs alone, from the same rollouts: binary
+            touch readings make the fitness a staircase of plateaus, the angles a slope
+            that leads to the truth). The estimate is still the genome of best fitness,
+            and the lag sweeps still compare fitness (docs/spec.md §7).
         uncertainty_tolerance: how far below the best fitness a parameter value still
             counts as consistent with the recordings, for each parameter's spread
             (`eea.cycle.uncertainty`).
@@ -144,6 +152,7 @@ class EstimationSettings:
     drive: str = "closed_loop"
     metric: str = "rolling_mean"
     start: str = "recorded"
+    guide: str = "fitness"
     parameters: tuple[Parameter, ...] = ()
 
 

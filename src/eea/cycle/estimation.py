@@ -16,9 +16,10 @@ from eea.cycle.problem import Problem
 from eea.cycle.trial import Recording
 from eea.cycle.uncertainty import parameter_spreads
 from eea.robot.simparams import EstimationSpace
+from eea.robot.wiring import IN_TOUCH
 from eea.rollout import Engine
 from eea.search.alternating import alternating_search
-from eea.search.base import Evaluate, SearchResult, run_search
+from eea.search.base import Evaluate, GuidedEvaluate, SearchResult, run_search
 from eea.search.cmaes_search import cmaes_budget, cmaes_search
 from eea.search.ga import GeneticAlgorithm, evaluations_per_pass
 from eea.search.multistart import BASIN, BUDGET_FACTOR, multistart_search
@@ -182,15 +183,43 @@ def estimation_fitness(problem: Problem, engine: Engine, recordings: list[Record
     from the trial's recorded start pose (`start_poses`), and its delivered sensors are
     scored against the recordings by the rolling mean metric (SPEC §7).
     """
+    score = guided_fitness(problem, engine, recordings)
+
+    def evaluate(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        fitness, unstable, _ = score(genomes)
+        return fitness, unstable
+
+    return evaluate
+
+
+def continuous_inputs(problem: Problem) -> np.ndarray | None:
+    """The inputs the ``continuous`` guide scores: (n_in,) mask, or None for all of them.
+
+    Every input but the binary touch readings; None where the robot has no touch input or
+    nothing but touch inputs (the guide is then the fitness itself).
+    """
+    touch = problem.robot.wiring.in_kind == IN_TOUCH
+    return ~touch if touch.any() and not touch.all() else None
+
+
+def guided_fitness(problem: Problem, engine: Engine, recordings: list[Recording]) -> GuidedEvaluate:
+    """The estimation's fitness and its search guide, from the same rollouts.
+
+    Returns:
+        (k, p) genomes -> ((k,) fitness, (k,) unstable, (k,) guide): the guide is the
+        fitness itself with ``[estimation] guide = "fitness"``, and the rolling mean
+        metric over the `continuous_inputs` alone with ``"continuous"``.
+    """
     est, space, robot = problem.config.estimation, problem.space, problem.robot
     controllers = np.stack([r.controller for r in recordings])  # (c, weights)
     actual = np.stack([r.sensors[: est.header] for r in recordings])  # (c, h, inputs)
     c = len(recordings)
     starts = start_poses(problem, recordings)
-
     replay = est.drive == "replay"
+    smooth = continuous_inputs(problem) if est.guide == "continuous" else None
+    metric = (est.header, est.window, est.metric == "smoothed")
 
-    def evaluate(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def evaluate(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         k = len(genomes)
         params = space.simulators(genomes).repeat(c)  # candidate-major: (k * c)
         tried = np.tile(controllers, (k, 1))
@@ -198,10 +227,12 @@ def estimation_fitness(problem: Problem, engine: Engine, recordings: list[Record
         given = np.tile(actual, (k, 1, 1)) if replay else None  # what the target's read
         result = engine.rollout(robot, params, tried, est.header, start=q0, inputs=given)
         observed = result.sensors.reshape(k, c, est.header, -1)
-        fitness = rolling_mean_fitness(
-            actual, observed, est.header, est.window, est.metric == "smoothed"
-        )
-        return fitness, result.unstable.reshape(k, c).any(axis=1)
+        fitness = rolling_mean_fitness(actual, observed, *metric)
+        if smooth is None:
+            guide = fitness
+        else:
+            guide = rolling_mean_fitness(actual[..., smooth], observed[..., smooth], *metric)
+        return fitness, result.unstable.reshape(k, c).any(axis=1), guide
 
     return evaluate
 
@@ -216,6 +247,15 @@ def estimate_spreads(
         problem.space,
         problem.config.estimation.uncertainty_tolerance,
     )
+
+
+def _searched(
+    problem: Problem, engine: Engine, recordings: list[Recording], evaluate: Evaluate
+) -> Evaluate | GuidedEvaluate:
+    """What the alternating moves evaluate: the fitness, with its guide where one is set."""
+    if problem.config.estimation.guide == "fitness" or continuous_inputs(problem) is None:
+        return evaluate
+    return guided_fitness(problem, engine, recordings)
 
 
 def _as_rows(genome: np.ndarray | None) -> np.ndarray | None:
@@ -271,13 +311,27 @@ def estimate(
     elif est.optimizer == "alternating":
         budget = evaluations_per_pass(est.population, est.generations, config.ga)
         found = alternating_search(
-            evaluate, space, budget, est.population, rng, seed_genome, report
+            _searched(problem, engine, recordings, evaluate),
+            space,
+            budget,
+            est.population,
+            rng,
+            seed_genome,
+            report,
         )
     else:  # multistart: the hypotheses come from the last pass's final population
         paper = evaluations_per_pass(est.population, est.generations, config.ga)
         budget = int(paper * BUDGET_FACTOR)
         start = carried if carried is not None else _as_rows(seed_genome)
-        found = multistart_search(evaluate, space, budget, est.population, rng, start, report)
+        found = multistart_search(
+            _searched(problem, engine, recordings, evaluate),
+            space,
+            budget,
+            est.population,
+            rng,
+            start,
+            report,
+        )
     genomes, fitness, evaluations, unstable = found
     return SearchResult(
         genomes[0].copy(),

@@ -32,7 +32,7 @@ import numpy as np
 from cmaes import CMA
 
 from eea.robot.simparams import EstimationSpace
-from eea.search.base import Evaluate
+from eea.search.base import Evaluate, GuidedEvaluate
 from eea.search.cmaes_search import to_minimise
 from eea.search.ga import rank
 
@@ -94,9 +94,14 @@ def sweep_grids(space: EstimationSpace, x: np.ndarray, budget: int) -> list[tupl
 
 
 class PassSearch:
-    """One pass's bookkeeping: the estimate, the budget, everything evaluated."""
+    """One pass's bookkeeping: the estimate, the budget, everything evaluated.
 
-    def __init__(self, evaluate: Evaluate, x: np.ndarray, budget: int) -> None:
+    ``evaluate`` returns the fitness and the unstable flags, and may return a guide too
+    (`GuidedEvaluate`): CMA-ES then ranks genomes by the guide, while the estimate ``x``
+    is always the genome of best fitness.
+    """
+
+    def __init__(self, evaluate: Evaluate | GuidedEvaluate, x: np.ndarray, budget: int) -> None:
         self.evaluate = evaluate
         self.budget = budget
         self.spent = 0
@@ -110,9 +115,16 @@ class PassSearch:
         self.score(x[None])
 
     def score(self, genomes: np.ndarray) -> np.ndarray:
-        """Evaluate (k, n) genomes; unstable ones get -inf; ``x`` takes the best if better."""
-        f, bad = self.evaluate(genomes)
+        """Evaluate (k, n) genomes; ``x`` takes the best if better.
+
+        Returns:
+            (k,) what CMA-ES ranks them by: the guide where ``evaluate`` gives one, else
+            the fitness; -inf for unstable ones.
+        """
+        out = self.evaluate(genomes)
+        f, bad = out[0], np.asarray(out[1], dtype=bool)
         f = np.where(bad | ~np.isfinite(f), -np.inf, np.asarray(f, dtype=np.float64))
+        g = f if len(out) < 3 else np.where(np.isfinite(f), np.asarray(out[2], float), -np.inf)
         self.spent += len(genomes)
         self.unstable += int(np.asarray(bad).sum())
         self.genomes.append(genomes)
@@ -120,7 +132,7 @@ class PassSearch:
         i = int(np.argmax(f))
         if f[i] > self.fx:
             self.x, self.fx = genomes[i].copy(), float(f[i])
-        return f
+        return g
 
     @property
     def left(self) -> int:
@@ -179,7 +191,7 @@ class PassSearch:
 
 
 def alternating_search(
-    evaluate: Evaluate,
+    evaluate: Evaluate | GuidedEvaluate,
     space: EstimationSpace,
     budget: int,
     keep: int,
@@ -190,7 +202,8 @@ def alternating_search(
     """Maximise ``evaluate`` by sweeps of the whole-numbered genes and CMA-ES on the rest.
 
     Args:
-        evaluate: (k, n) genomes -> ((k,) fitness, (k,) unstable flags); higher is better.
+        evaluate: (k, n) genomes -> ((k,) fitness, (k,) unstable flags), higher is better,
+            and optionally (k,) a guide for CMA-ES (`PassSearch`).
         space: the parameters; whole-numbered ones (lags) are swept on their grid.
         budget: evaluations this pass may spend (at least 1).
         keep: how many of the best evaluated genomes to return.

@@ -22,6 +22,11 @@ EXPLORATION, ESTIMATION, ENSEMBLE, PREDICTION = 0, 1, 2, 3
 Evaluate = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 """(k, n_genes) genomes -> ((k,) fitness, (k,) unstable flags), one batched call."""
 
+GuidedEvaluate = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
+"""(k, n_genes) genomes -> ((k,) fitness, (k,) unstable flags, (k,) guide): the guide is
+what a local search climbs (another score of the same rollouts), the fitness what it
+keeps (`eea.search.alternating.PassSearch`)."""
+
 
 @dataclass(frozen=True)
 class SearchResult:

@@ -37,7 +37,7 @@ import numpy as np
 
 from eea.robot.simparams import EstimationSpace
 from eea.search.alternating import FIRST_STEP_SIZE, STEP_SIZE, PassSearch, alternate, snap
-from eea.search.base import Evaluate
+from eea.search.base import Evaluate, GuidedEvaluate
 from eea.search.ga import rank
 
 BUDGET_FACTOR = 1.5
@@ -116,7 +116,7 @@ def _shares(budget: int, n_carried: int, spent: int) -> list[int]:
 
 
 def multistart_search(
-    evaluate: Evaluate,
+    evaluate: Evaluate | GuidedEvaluate,
     space: EstimationSpace,
     budget: int,
     keep: int,
@@ -127,7 +127,8 @@ def multistart_search(
     """Maximise ``evaluate`` from several carried hypotheses and a fresh restart.
 
     Args:
-        evaluate: (k, n) genomes -> ((k,) fitness, (k,) unstable flags); higher is better.
+        evaluate: (k, n) genomes -> ((k,) fitness, (k,) unstable flags), higher is better,
+            and optionally (k,) a guide for CMA-ES (`eea.search.alternating.PassSearch`).
         space: the parameters; whole-numbered ones (lags) are swept on their grid.
         budget: evaluations this pass may spend (at least the number of candidates).
         keep: how many genomes to return at least (the hypotheses come first).

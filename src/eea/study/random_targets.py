@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from eea.config.sections import DRIVES, GUIDES
 from eea.cycle.estimation import estimate, estimation_fitness
 from eea.cycle.problem import Problem
 from eea.cycle.trial import Recording
@@ -105,8 +106,8 @@ def chain_scores(
     Args:
         run: a finished run directory with a truth (a simulated target).
         engine: the engine.
-        optimizer: the estimation's ``[estimation] optimizer``, or ``NAME+DRIVE`` for that
-            optimizer with ``[estimation] drive = DRIVE`` (``multistart+replay``).
+        optimizer: the estimation's ``[estimation] optimizer``, then ``+VALUE`` for each
+            ``drive`` or ``guide`` other than the run's (``multistart+replay+continuous``).
         passes: passes to re-estimate (default: all the run has).
         config_path: a TOML file laid over the run's configuration.
 
@@ -119,10 +120,15 @@ def chain_scores(
         searches only) and ``evaluations`` (of the last pass).
     """
     run_config, _, doc = read_run(run)
-    name, _, drive = optimizer.partition("+")
+    name, *settings = optimizer.split("+")
     config = offline_config(run_config, config_path, name)
-    if drive:
-        config = config.replace("estimation", drive=drive)
+    for value in settings:
+        if value in DRIVES:
+            config = config.replace("estimation", drive=value)
+        elif value in GUIDES:
+            config = config.replace("estimation", guide=value)
+        else:
+            raise ValueError(f"{optimizer}: {value!r} is neither a drive nor a guide")
     closed = (
         Problem.build(config.replace("estimation", drive="closed_loop"))
         if config.estimation.drive != "closed_loop"
