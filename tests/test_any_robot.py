@@ -179,8 +179,12 @@ def test_export_writes_every_kind_and_retraces_the_engine(robot):
     np.testing.assert_array_equal(com, expected.com[0])
 
 
-def test_a_hidden_friction_and_gain_are_recovered(robot):
-    """Known answer: friction 0.6 and servo gain x1.4, from 3 trials, CMA-ES, 210 evaluations."""
+@pytest.mark.parametrize(
+    "drive, optimizer, evaluations",
+    [("closed_loop", "cmaes", 210), ("replay", "multistart", 315)],  # the paper's loop; defaults
+)
+def test_a_hidden_friction_and_gain_are_recovered(robot, drive, optimizer, evaluations):
+    """Known answer: friction 0.6 and servo gain x1.4, from 3 trials, 210-315 evaluations."""
     config = from_dict(
         {
             "run": {"threads": 1},
@@ -188,7 +192,8 @@ def test_a_hidden_friction_and_gain_are_recovered(robot):
                 "population": 20,
                 "generations": 20,
                 "header": 40,
-                "optimizer": "cmaes",
+                "optimizer": optimizer,
+                "drive": drive,
                 "parameters": UNKNOWNS[1:3],
             },
             "robot": {"mjcf": str(CRAWLER), "sensors": ["tip", "swing", "wag", "gyro", "where"]},
@@ -207,7 +212,7 @@ def test_a_hidden_friction_and_gain_are_recovered(robot):
     recordings = [target.trial(rng.uniform(-1, 1, bot.shape.weights), 80) for _ in range(3)]
     found = estimate(Problem.build(config, bot), engine, recordings, np.random.default_rng(0))
     friction, gain = estimation_space(config, bot).decode(found.genome)[0]
-    assert found.evaluations == 210
+    assert found.evaluations == evaluations
     assert abs(friction - 0.6) < 0.05 and abs(gain - 1.4) < 0.05  # ranges 1.3 and 1.5 wide
 
 

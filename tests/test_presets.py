@@ -33,11 +33,13 @@ def test_eea_config_prints_the_preset(capsys):
 
 def test_a_file_from_before_eea_06_keeps_the_papers_ga():
     keyframe = {"start": "keyframe"}  # recorded start poses came with eea 0.7
+    keyframe |= {"drive": "closed_loop", "guide": "fitness"}  # replay and the guide with 0.8
     plain = {"exploration": {"ensemble": 1, "ensemble_source": "noise"}}  # and the ensemble
     assert legacy_defaults("0.2.0") == {**plain, "estimation": {"optimizer": "ga", **keyframe}}
     assert legacy_defaults("0.5.0") == {**plain, "estimation": {"optimizer": "ga", **keyframe}}
     assert legacy_defaults("0.6.0") == {**plain, "estimation": keyframe}
-    assert legacy_defaults("0.7.0") == {} and legacy_defaults(None) == {}
+    assert legacy_defaults("0.7.0") == {"estimation": {"drive": "closed_loop", "guide": "fitness"}}
+    assert legacy_defaults("0.8.0") == {} and legacy_defaults(None) == {}
     old = {"estimation": {"population": 100}}  # written by eea 0.2: no optimizer field
     assert from_dict(with_legacy(old, "0.2.0")).estimation.optimizer == "ga"
     named = {"estimation": {"optimizer": "alternating"}}  # a field it names stays

@@ -46,7 +46,8 @@ def test_cycle_tries_the_chosen_controller(robot, tiny_config, rule):
     for r in records:
         assert np.array_equal(r.controller, r.exploration.population[r.trial_rank])
         assert np.array_equal(r.recording.controller, r.controller)
-    assert any(r.trial_rank > 0 for r in records[1:])  # the models disagreed elsewhere
+    if rule == "disagreement":  # (best_informative may keep the best: `pick` is tested above)
+        assert any(r.trial_rank > 0 for r in records[1:])  # the models disagreed elsewhere
 
 
 def test_trial_rank_is_written(tmp_path):

@@ -23,7 +23,12 @@ from eea.errors import ConfigError
 
 PAPER: dict[str, dict[str, Any]] = {
     "exploration": {"ensemble": 1, "ensemble_source": "noise"},
-    "estimation": {"optimizer": "ga", "start": "keyframe"},
+    "estimation": {
+        "optimizer": "ga",
+        "start": "keyframe",
+        "drive": "closed_loop",
+        "guide": "fitness",
+    },
 }
 """The paper's algorithm: the fields whose eea defaults differ from it, set back."""
 
@@ -39,6 +44,7 @@ LEGACY: tuple[tuple[tuple[int, ...], dict[str, dict[str, Any]]], ...] = (
             "estimation": {"start": "keyframe"},
         },
     ),
+    ((0, 8, 0), {"estimation": {"drive": "closed_loop", "guide": "fitness"}}),
 )
 """(first version with a new default, the default a file from before it assumed)."""
 

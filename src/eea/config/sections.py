@@ -114,11 +114,11 @@ class EstimationSettings:
             every lag between CMA-ES runs on the continuous parameters,
             `eea.search.alternating`), these with the GA's evaluation budget (docs/spec.md
             §7).
-        drive: what each candidate's network reads over the header: ``closed_loop`` (its
-            own simulated sensors, the paper) or ``replay`` (the inputs the target's
-            network recorded, so every candidate makes the target's commands and only the
-            physics is compared; a noisy robot's sensor noise then cannot send the
-            simulated walk elsewhere; docs/spec.md §14). Both engines replay.
+        drive: what each candidate's network reads over the header: ``replay`` (the
+            default: the inputs the target's network recorded, so every candidate makes
+            the target's commands and only the physics is compared; a noisy robot's sensor
+            noise then cannot send the simulated walk elsewhere; docs/spec.md §7, §14) or
+            ``closed_loop`` (its own simulated sensors, the paper; ``--preset paper``).
         metric: ``rolling_mean`` (the paper: the windowed mean of absolute differences) or
             ``smoothed`` (the absolute windowed mean difference: measurement noise is
             averaged over the window before it counts).
@@ -128,11 +128,11 @@ class EstimationSettings:
             paper's assumption of a robot that starts every trial from the same pose;
             docs/spec.md §14).
         guide: what the CMA-ES moves of ``alternating`` and ``multistart`` climb:
-            ``fitness`` (the fitness itself) or ``continuous`` (the same rolling mean
-            metric over the continuous-valued inputs alone, from the same rollouts: binary
-            touch readings make the fitness a staircase of plateaus, the angles a slope
-            that leads to the truth). The estimate is still the genome of best fitness,
-            and the lag sweeps still compare fitness (docs/spec.md §7).
+            ``continuous`` (the default: the same rolling mean metric over the
+            continuous-valued inputs alone, from the same rollouts: binary touch readings
+            make the fitness a staircase of plateaus, the angles a slope that leads to the
+            truth) or ``fitness`` (the fitness itself). The estimate is still the genome
+            of best fitness, and the lag sweeps still compare fitness (docs/spec.md §7).
         uncertainty_tolerance: how far below the best fitness a parameter value still
             counts as consistent with the recordings, for each parameter's spread
             (`eea.cycle.uncertainty`).
@@ -149,10 +149,10 @@ class EstimationSettings:
     max_lag: int = 20
     optimizer: str = "multistart"
     uncertainty_tolerance: float = 1e-4
-    drive: str = "closed_loop"
+    drive: str = "replay"
     metric: str = "rolling_mean"
     start: str = "recorded"
-    guide: str = "fitness"
+    guide: str = "continuous"
     parameters: tuple[Parameter, ...] = ()
 
 
