@@ -310,28 +310,16 @@ def estimate(
         )
     elif est.optimizer == "alternating":
         budget = evaluations_per_pass(est.population, est.generations, config.ga)
+        searched = _searched(problem, engine, recordings, evaluate)
         found = alternating_search(
-            _searched(problem, engine, recordings, evaluate),
-            space,
-            budget,
-            est.population,
-            rng,
-            seed_genome,
-            report,
+            searched, space, budget, est.population, rng, seed_genome, report
         )
     else:  # multistart: the hypotheses come from the last pass's final population
         paper = evaluations_per_pass(est.population, est.generations, config.ga)
         budget = int(paper * BUDGET_FACTOR)
         start = carried if carried is not None else _as_rows(seed_genome)
-        found = multistart_search(
-            _searched(problem, engine, recordings, evaluate),
-            space,
-            budget,
-            est.population,
-            rng,
-            start,
-            report,
-        )
+        searched = _searched(problem, engine, recordings, evaluate)
+        found = multistart_search(searched, space, budget, est.population, rng, start, report)
     genomes, fitness, evaluations, unstable = found
     return SearchResult(
         genomes[0].copy(),
