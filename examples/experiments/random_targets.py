@@ -61,7 +61,8 @@ def main() -> None:
         "--optimizers",
         nargs="+",
         default=["ga", "alternating"],
-        help="[estimation] optimizers; NAME+DRIVE for one with another drive (multistart+replay)",
+        help="[estimation] optimizers; NAME+VALUE... for one with another drive or guide "
+        "(multistart+replay+continuous)",
     )
     parser.add_argument("--extra", nargs="*", default=[], help="named targets (extra rows)")
     parser.add_argument("--trials", type=int, nargs="+", default=[3, 5, 10])
@@ -186,7 +187,7 @@ def table(scores: dict, optimizers: list[str], targets: set[str], trials: list[i
             close = f", {c['close']:.0%}" if "close" in c else ""
             cells.append(f"{mass}, {c.get('lags_exact', 0):.0%}{close}")
         trap = f"{s['trapped_runs']:.0%} ({s['trapped_passes']:.0%})"
-        if "+" in name:  # another drive: also trapped as the paper's closed-loop fitness sees it
+        if "+" in name:  # a variant: also trapped as the paper's closed-loop fitness sees it
             trap += f"; closed loop {s['trapped_runs_closed_loop']:.0%}"
             trap += f" ({s['trapped_passes_closed_loop']:.0%})"
         lines.append(

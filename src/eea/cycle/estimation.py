@@ -183,7 +183,7 @@ def estimation_fitness(problem: Problem, engine: Engine, recordings: list[Record
     from the trial's recorded start pose (`start_poses`), and its delivered sensors are
     scored against the recordings by the rolling mean metric (SPEC §7).
     """
-    score = guided_fitness(problem, engine, recordings)
+    score = _scorer(problem, engine, recordings, None)  # no guide: nothing more computed
 
     def evaluate(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         fitness, unstable, _ = score(genomes)
@@ -210,13 +210,21 @@ def guided_fitness(problem: Problem, engine: Engine, recordings: list[Recording]
         fitness itself with ``[estimation] guide = "fitness"``, and the rolling mean
         metric over the `continuous_inputs` alone with ``"continuous"``.
     """
+    est = problem.config.estimation
+    smooth = continuous_inputs(problem) if est.guide == "continuous" else None
+    return _scorer(problem, engine, recordings, smooth)
+
+
+def _scorer(
+    problem: Problem, engine: Engine, recordings: list[Recording], smooth: np.ndarray | None
+) -> GuidedEvaluate:
+    """Fitness, unstable flags and the metric over the inputs ``smooth`` (None: the fitness)."""
     est, space, robot = problem.config.estimation, problem.space, problem.robot
     controllers = np.stack([r.controller for r in recordings])  # (c, weights)
     actual = np.stack([r.sensors[: est.header] for r in recordings])  # (c, h, inputs)
     c = len(recordings)
     starts = start_poses(problem, recordings)
     replay = est.drive == "replay"
-    smooth = continuous_inputs(problem) if est.guide == "continuous" else None
     metric = (est.header, est.window, est.metric == "smoothed")
 
     def evaluate(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

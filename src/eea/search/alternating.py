@@ -126,7 +126,7 @@ class PassSearch:
         f = np.where(bad | ~np.isfinite(f), -np.inf, np.asarray(f, dtype=np.float64))
         g = f if len(out) < 3 else np.where(np.isfinite(f), np.asarray(out[2], float), -np.inf)
         self.spent += len(genomes)
-        self.unstable += int(np.asarray(bad).sum())
+        self.unstable += int(bad.sum())
         self.genomes.append(genomes)
         self.fitness.append(f)
         i = int(np.argmax(f))
