@@ -19,6 +19,7 @@ from eea.config.sections import (
     OPTIMIZERS,
     SOURCES,
     STARTS,
+    TRIAL_FITS,
     TRIAL_RULES,
     BaselineSettings,
     ControllerSettings,
@@ -80,6 +81,7 @@ _CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
         "metric": METRICS,
         "start": STARTS,
         "guide": GUIDES,
+        "trial_fit": TRIAL_FITS,
     },
     "robot": {"forward": FORWARDS},
 }
@@ -113,6 +115,7 @@ _RANGES: dict[str, dict[str, tuple[float, float, bool]]] = {
         "max_mass_increase": (0, 1000, True),
         "max_lag": (0, 100_000, False),
         "uncertainty_tolerance": (0, 1, False),
+        "trial_levels": (2, 1001, False),
     },
     "ga": {
         "survivor_fraction": (0, 1, True),
@@ -192,6 +195,8 @@ def _section(name: str, raw: Any) -> Any:
         kind = hints[key]
         if (name, key) == ("estimation", "parameters"):
             values[key] = parse_parameters(where, value)
+        elif (name, key) == ("estimation", "trial_parameters"):
+            values[key] = parse_parameters(where, value, "estimation.trial_parameters")
         elif kind == tuple[str, ...]:
             if not isinstance(value, list) or not all(isinstance(v, str) and v for v in value):
                 raise ConfigError(f"{where} must be a list of names, got {value!r}")
@@ -261,7 +266,7 @@ def _check_consistency(config: Config) -> None:
 
 
 def _plain(key: str, value: Any) -> Any:
-    if key == "parameters":
+    if key in ("parameters", "trial_parameters"):
         return [{"kind": p.kind, ENTITY[p.kind]: p.name, "range": _range(p)} for p in value]
     return list(value) if isinstance(value, tuple) else value
 

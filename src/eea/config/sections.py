@@ -17,6 +17,7 @@ DRIVES = ("closed_loop", "replay")
 METRICS = ("rolling_mean", "smoothed")
 """``[estimation] metric``: how two series are compared (`eea.cycle.metrics`)."""
 GUIDES = ("fitness", "continuous")
+TRIAL_FITS = ("alternate", "profile")
 """``[estimation] guide``: what the CMA-ES moves climb (`eea.search.alternating`)."""
 STARTS = ("recorded", "keyframe")
 """``[estimation] start``: where a candidate's rollouts of a trial start (`eea.cycle`)."""
@@ -139,6 +140,18 @@ class EstimationSettings:
         parameters: the unknowns (``[[estimation.parameters]]``, `eea.robot.parameters`), in
             gene order; empty: every mass body's mass increase in [0, max_mass_increase]
             and every sensor's lag in [0, max_lag] (the paper's 17 for the quadruped).
+        trial_parameters: unknowns that take their own value in every trial
+            (``[[estimation.trial_parameters]]``, the same tables; not lags, and no field an
+            unknown of ``parameters`` also writes): a floor whose friction changes from
+            trial to trial. Each trial's value is fitted on a grid of ``trial_levels``
+            values over the range, alternating with the search (`eea.cycle.trial_values`,
+            docs/spec.md §14); empty (the default): every trial shares one simulator.
+        trial_levels: grid values of each trial parameter's range.
+        trial_fit: how the search treats the trial values: ``alternate`` (held at their
+            fit to the pass's starting estimate during the search, fitted again to its
+            best: one rollout per trial and candidate, as without them) or ``profile``
+            (every candidate scored at its own best values: ``trial_levels`` rollouts per
+            trial, parameter and candidate).
     """
 
     population: int = 100
@@ -154,6 +167,9 @@ class EstimationSettings:
     start: str = "recorded"
     guide: str = "continuous"
     parameters: tuple[Parameter, ...] = ()
+    trial_parameters: tuple[Parameter, ...] = ()
+    trial_levels: int = 13
+    trial_fit: str = "alternate"
 
 
 @dataclass(frozen=True)

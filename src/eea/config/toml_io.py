@@ -58,7 +58,7 @@ def dump_toml(tables: dict[str, dict[str, Any]], comments: dict[str, str] | None
         for k, v in table.items():
             if isinstance(v, list) and v and all(isinstance(t, dict) for t in v):
                 arrays[k] = v  # an array of tables, written after the plain keys
-            elif isinstance(v, list) and not v and k == "parameters":
+            elif isinstance(v, list) and not v and k in ("parameters", "trial_parameters"):
                 continue  # no declared tables: the defaults
             else:
                 out.append(f"{k} = {toml_value(v)}")

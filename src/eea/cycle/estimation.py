@@ -8,18 +8,38 @@ distinct estimates and each parameter's spread.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 
 from eea.cycle.metrics import rolling_mean_fitness
 from eea.cycle.problem import Problem
+from eea.cycle.scoring import (
+    continuous_inputs,
+    estimation_fitness,
+    fit_trial_values,
+    guided_fitness,
+    start_poses,
+)
 from eea.cycle.trial import Recording
 from eea.cycle.uncertainty import parameter_spreads
 from eea.robot.simparams import EstimationSpace
-from eea.robot.wiring import IN_TOUCH
 from eea.rollout import Engine
 from eea.search.alternating import alternating_search
 from eea.search.base import Evaluate, GuidedEvaluate, SearchResult, run_search
+
+__all__ = [
+    "continuous_inputs",
+    "estimate",
+    "estimate_spreads",
+    "estimate_status",
+    "estimation_fitness",
+    "fit_trial_values",
+    "guided_fitness",
+    "repeat_fitness",
+    "start_poses",
+    "top_estimates",
+]
 from eea.search.cmaes_search import cmaes_budget, cmaes_search
 from eea.search.ga import GeneticAlgorithm, evaluations_per_pass
 from eea.search.multistart import BASIN, BUDGET_FACTOR, multistart_search
@@ -149,102 +169,6 @@ def repeat_fitness(problem: Problem, trials: list[Recording]) -> float:
     return float(np.mean(scores)) if scores else float("nan")
 
 
-def start_poses(problem: Problem, recordings: list[Recording]) -> np.ndarray | None:
-    """Where each trial's candidate rollouts start: (c, nq) positions, or None (the keyframe).
-
-    With ``[estimation] start = "recorded"`` (the default) a trial whose recording carries
-    the pose its target measured at the start starts there, the others from the start
-    keyframe; None where no recording carries one (every rollout then starts from the
-    keyframe, exactly as before recorded starts existed) or with ``start = "keyframe"``.
-
-    Raises:
-        ValueError: for a recorded pose whose length is not the model's ``nq``.
-    """
-    if problem.config.estimation.start != "recorded":
-        return None
-    if all(r.start is None for r in recordings):
-        return None
-    model = problem.robot.model
-    key = problem.robot.start_qpos
-    poses = [key if r.start is None else np.asarray(r.start, dtype=np.float64) for r in recordings]
-    for i, q in enumerate(poses):
-        if q.shape != (model.nq,):
-            raise ValueError(
-                f"target trial {i + 1}'s start pose has {q.size} values; the robot's model "
-                f"has nq = {model.nq}"
-            )
-    return np.stack(poses)
-
-
-def estimation_fitness(problem: Problem, engine: Engine, recordings: list[Recording]) -> Evaluate:
-    """The estimation's fitness: (k, p) genomes -> ((k,) fitness, (k,) unstable).
-
-    Each candidate runs every tried controller for ``header`` steps in one batched call,
-    from the trial's recorded start pose (`start_poses`), and its delivered sensors are
-    scored against the recordings by the rolling mean metric (SPEC §7).
-    """
-    score = _scorer(problem, engine, recordings, None)  # no guide: nothing more computed
-
-    def evaluate(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        fitness, unstable, _ = score(genomes)
-        return fitness, unstable
-
-    return evaluate
-
-
-def continuous_inputs(problem: Problem) -> np.ndarray | None:
-    """The inputs the ``continuous`` guide scores: (n_in,) mask, or None for all of them.
-
-    Every input but the binary touch readings; None where the robot has no touch input or
-    nothing but touch inputs (the guide is then the fitness itself).
-    """
-    touch = problem.robot.wiring.in_kind == IN_TOUCH
-    return ~touch if touch.any() and not touch.all() else None
-
-
-def guided_fitness(problem: Problem, engine: Engine, recordings: list[Recording]) -> GuidedEvaluate:
-    """The estimation's fitness and its search guide, from the same rollouts.
-
-    Returns:
-        (k, p) genomes -> ((k,) fitness, (k,) unstable, (k,) guide): the guide is the
-        fitness itself with ``[estimation] guide = "fitness"``, and the rolling mean
-        metric over the `continuous_inputs` alone with ``"continuous"``.
-    """
-    est = problem.config.estimation
-    smooth = continuous_inputs(problem) if est.guide == "continuous" else None
-    return _scorer(problem, engine, recordings, smooth)
-
-
-def _scorer(
-    problem: Problem, engine: Engine, recordings: list[Recording], smooth: np.ndarray | None
-) -> GuidedEvaluate:
-    """Fitness, unstable flags and the metric over the inputs ``smooth`` (None: the fitness)."""
-    est, space, robot = problem.config.estimation, problem.space, problem.robot
-    controllers = np.stack([r.controller for r in recordings])  # (c, weights)
-    actual = np.stack([r.sensors[: est.header] for r in recordings])  # (c, h, inputs)
-    c = len(recordings)
-    starts = start_poses(problem, recordings)
-    replay = est.drive == "replay"
-    metric = (est.header, est.window, est.metric == "smoothed")
-
-    def evaluate(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        k = len(genomes)
-        params = space.simulators(genomes).repeat(c)  # candidate-major: (k * c)
-        tried = np.tile(controllers, (k, 1))
-        q0 = None if starts is None else np.tile(starts, (k, 1))
-        given = np.tile(actual, (k, 1, 1)) if replay else None  # what the target's read
-        result = engine.rollout(robot, params, tried, est.header, start=q0, inputs=given)
-        observed = result.sensors.reshape(k, c, est.header, -1)
-        fitness = rolling_mean_fitness(actual, observed, *metric)
-        if smooth is None:
-            guide = fitness
-        else:
-            guide = rolling_mean_fitness(actual[..., smooth], observed[..., smooth], *metric)
-        return fitness, result.unstable.reshape(k, c).any(axis=1), guide
-
-    return evaluate
-
-
 def estimate_spreads(
     problem: Problem, engine: Engine, recordings: list[Recording], genome: np.ndarray
 ) -> tuple[np.ndarray, int]:
@@ -258,12 +182,16 @@ def estimate_spreads(
 
 
 def _searched(
-    problem: Problem, engine: Engine, recordings: list[Recording], evaluate: Evaluate
+    problem: Problem,
+    engine: Engine,
+    recordings: list[Recording],
+    evaluate: Evaluate,
+    trial_values: np.ndarray | None = None,
 ) -> Evaluate | GuidedEvaluate:
     """What the alternating moves evaluate: the fitness, with its guide where one is set."""
     if problem.config.estimation.guide == "fitness" or continuous_inputs(problem) is None:
         return evaluate
-    return guided_fitness(problem, engine, recordings)
+    return guided_fitness(problem, engine, recordings, trial_values)
 
 
 def _as_rows(genome: np.ndarray | None) -> np.ndarray | None:
@@ -298,13 +226,65 @@ def estimate(
         report: called with (generation, best fitness) after each generation.
         carried: (pop, p) the previous pass's final population (``ga_carry``), or None.
 
+    With ``[[estimation.trial_parameters]]`` each trial's values are fitted to the
+    previous pass's best (`fit_trial_values`; the nominal values in pass 1) and held
+    during the search, then fitted again to the search's best, whose fitness is then the
+    profile (`estimation_fitness`); the fits' evaluations (``levels`` per trial
+    parameter each) come out of the budget of ``alternating`` and ``multistart`` and on
+    top of that of ``ga``, ``ga_carry`` and ``cmaes``.
+
     Returns:
-        The best estimation genome (p,) and its rolling mean fitness.
+        The best estimation genome (p,) and its rolling mean fitness (and each trial's
+        fitted values, ``trial_values``, with trial parameters).
+    """
+    trials, c = problem.trials, len(recordings)
+    if trials is None:
+        return _search(problem, engine, recordings, rng, seed_genome, report, carried)
+    per_fit = trials.levels * len(trials.parameters)  # evaluations of one fit of one genome
+    if problem.config.estimation.trial_fit == "profile":  # every candidate at its best values
+        found = _search(problem, engine, recordings, rng, seed_genome, report, carried)
+        values = fit_trial_values(problem, engine, recordings, found.genome[None])[0]
+        return replace(found, rollouts=found.rollouts * per_fit, trial_values=values[0])
+    if seed_genome is not None:
+        held = fit_trial_values(
+            problem,
+            engine,
+            recordings,
+            np.atleast_2d(seed_genome),
+        )[0][0]
+        cost = 2 * per_fit
+    else:
+        held, cost = trials.initial(c), per_fit
+    found = _search(problem, engine, recordings, rng, seed_genome, report, carried, held, cost)
+    values, per_trial, _, _ = fit_trial_values(problem, engine, recordings, found.genome[None])
+    return replace(
+        found,
+        fitness=float(per_trial[0].mean()),
+        evaluations=found.evaluations + cost,
+        rollouts=found.rollouts + cost * c,
+        trial_values=values[0],
+    )
+
+
+def _search(
+    problem: Problem,
+    engine: Engine,
+    recordings: list[Recording],
+    rng: np.random.Generator,
+    seed_genome: np.ndarray | None,
+    report: Callable[[int, float], None],
+    carried: np.ndarray | None,
+    held: np.ndarray | None = None,
+    reserved: int = 0,
+) -> SearchResult:
+    """`estimate`'s search with the trial values ``held`` (c, t) fixed.
+
+    ``reserved`` evaluations of the budgeted searches are left to the trial-value fits.
     """
     config, space = problem.config, problem.space
     est = config.estimation
     c = len(recordings)
-    evaluate = estimation_fitness(problem, engine, recordings)
+    evaluate = estimation_fitness(problem, engine, recordings, held)
     if est.optimizer in ("ga", "ga_carry"):
         seeds = carried if est.optimizer == "ga_carry" and carried is not None else seed_genome
         ga = GeneticAlgorithm(
@@ -317,16 +297,16 @@ def estimate(
             evaluate, space, lam, generations, est.population, rng, seed_genome, report
         )
     elif est.optimizer == "alternating":
-        budget = evaluations_per_pass(est.population, est.generations, config.ga)
-        searched = _searched(problem, engine, recordings, evaluate)
+        budget = evaluations_per_pass(est.population, est.generations, config.ga) - reserved
+        searched = _searched(problem, engine, recordings, evaluate, held)
         found = alternating_search(
             searched, space, budget, est.population, rng, seed_genome, report
         )
     else:  # multistart: the hypotheses come from the last pass's final population
         paper = evaluations_per_pass(est.population, est.generations, config.ga)
-        budget = int(paper * BUDGET_FACTOR)
+        budget = int(paper * BUDGET_FACTOR) - reserved
         start = carried if carried is not None else _as_rows(seed_genome)
-        searched = _searched(problem, engine, recordings, evaluate)
+        searched = _searched(problem, engine, recordings, evaluate, held)
         found = multistart_search(searched, space, budget, est.population, rng, start, report)
     genomes, fitness, evaluations, unstable = found
     return SearchResult(

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 from eea.config import Config
 from eea.cycle.ensemble import EnsembleSpec, ensemble_spec
+from eea.cycle.trial_values import TrialSpace, trial_space
 from eea.robot.build import robot_for
 from eea.robot.model import Robot
 from eea.robot.simparams import EstimationSpace, estimation_space
@@ -26,12 +27,15 @@ class Problem:
         space: the estimation's unknowns and their genome coding (the paper's 17 genes
             for the quadruped by default).
         ensemble: the exploration ensemble around each simulator (size 1: the paper).
+        trials: the unknowns that take their own value in every trial
+            (``[[estimation.trial_parameters]]``), or None (the default: none).
     """
 
     config: Config
     robot: Robot
     space: EstimationSpace
     ensemble: EnsembleSpec
+    trials: TrialSpace | None = None
 
     @classmethod
     def build(cls, config: Config, robot: Robot | None = None) -> Problem:
@@ -43,4 +47,6 @@ class Problem:
         """
         robot = robot_for(config) if robot is None else robot
         space = estimation_space(config, robot)
-        return cls(config, robot, space, ensemble_spec(config.exploration, space))
+        est = config.estimation
+        trials = trial_space(est.trial_parameters, est.trial_levels, robot, space.fields)
+        return cls(config, robot, space, ensemble_spec(config.exploration, space), trials)

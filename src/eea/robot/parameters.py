@@ -191,13 +191,18 @@ _PARAMETER_BOUNDS: dict[str, tuple[float, float]] = {
 """Where each kind's range must lie (kg added, steps, coefficient, factor, N or N m, N s/m)."""
 
 
-def parse_parameters(where: str, raw: Any) -> tuple[Parameter, ...]:
-    """``[[estimation.parameters]]``: one bounded unknown per table (`eea.robot.parameters`)."""
+def parse_parameters(
+    where: str, raw: Any, table_name: str = "estimation.parameters"
+) -> tuple[Parameter, ...]:
+    """``[[estimation.parameters]]``: one bounded unknown per table (`eea.robot.parameters`).
+
+    ``table_name`` names the array of tables in messages (``estimation.trial_parameters``).
+    """
     if not isinstance(raw, list) or not all(isinstance(t, dict) for t in raw):
-        raise ConfigError(f"{where} must be a list of tables ([[estimation.parameters]])")
+        raise ConfigError(f"{where} must be a list of tables ([[{table_name}]])")
     out: list[Parameter] = []
     for i, table in enumerate(raw):
-        at = f"config [[estimation.parameters]] {i + 1}"
+        at = f"config [[{table_name}]] {i + 1}"
         kind, name = parse_head(at, table, "range")
         lo_ok, hi_ok = _PARAMETER_BOUNDS[kind]
         allowed_range = f"[{lo_ok:g}, {hi_ok:g}]"

@@ -80,6 +80,8 @@ PASS_ARRAYS: dict[str, str] = {
     "sim_com": "(steps + 1, 3) centre of mass of C_i in its simulator",
     "top_estimates": "(m, p) the estimation's best distinct genomes, best first",
     "estimation_population": "(pop, p) the estimation's final population, best first",
+    "trial_values": "(c, t) each trial's fitted [[estimation.trial_parameters]] values, in"
+    " their units, trial 1 first (absent without them)",
 }
 """Arrays of pass_NNN.npz."""
 
@@ -241,6 +243,8 @@ def pass_arrays(record: PassRecord) -> dict[str, np.ndarray]:
     }
     if record.recording.com is not None:
         arrays["target_com"] = record.recording.com
+    if record.estimation.trial_values is not None:
+        arrays["trial_values"] = record.estimation.trial_values
     return {k: np.asarray(v) for k, v in arrays.items()}
 
 

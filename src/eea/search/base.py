@@ -40,6 +40,8 @@ class SearchResult:
         unstable: evaluations whose physics went unstable (given the worst fitness).
         population: (pop, n_genes) the final population, best first.
         population_fitness: (pop,) its fitness.
+        trial_values: (c, t) each trial's fitted trial parameters
+            (`eea.cycle.trial_values`), or None where none are declared.
     """
 
     genome: np.ndarray
@@ -49,6 +51,7 @@ class SearchResult:
     unstable: int
     population: np.ndarray
     population_fitness: np.ndarray
+    trial_values: np.ndarray | None = None
 
 
 def pass_rng(seed: int, pass_index: int, phase: int) -> np.random.Generator:

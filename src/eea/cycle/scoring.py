@@ -1,0 +1,238 @@
+"""The estimation's objective (SPEC §7): how well a candidate simulator reproduces the trials.
+
+Every candidate re-enacts every recorded trial for ``header`` steps, from the trial's
+recorded start pose, its network driven by its own simulated sensors (the paper's closed
+loop) or by the inputs the target's network recorded (replay); the series are compared by
+the rolling mean metric. Here too: the search guide over the continuous inputs, and the
+per-trial fit of ``[[estimation.trial_parameters]]`` (`eea.cycle.trial_values`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from eea.cycle.metrics import rolling_mean_fitness
+from eea.cycle.problem import Problem
+from eea.cycle.trial import Recording
+from eea.cycle.trial_values import with_trial_values
+from eea.robot.wiring import IN_TOUCH
+from eea.rollout import Engine
+from eea.search.base import Evaluate, GuidedEvaluate
+
+
+def start_poses(problem: Problem, recordings: list[Recording]) -> np.ndarray | None:
+    """Where each trial's candidate rollouts start: (c, nq) positions, or None (the keyframe).
+
+    With ``[estimation] start = "recorded"`` (the default) a trial whose recording carries
+    the pose its target measured at the start starts there, the others from the start
+    keyframe; None where no recording carries one (every rollout then starts from the
+    keyframe, exactly as before recorded starts existed) or with ``start = "keyframe"``.
+
+    Raises:
+        ValueError: for a recorded pose whose length is not the model's ``nq``.
+    """
+    if problem.config.estimation.start != "recorded":
+        return None
+    if all(r.start is None for r in recordings):
+        return None
+    model = problem.robot.model
+    key = problem.robot.start_qpos
+    poses = [key if r.start is None else np.asarray(r.start, dtype=np.float64) for r in recordings]
+    for i, q in enumerate(poses):
+        if q.shape != (model.nq,):
+            raise ValueError(
+                f"target trial {i + 1}'s start pose has {q.size} values; the robot's model "
+                f"has nq = {model.nq}"
+            )
+    return np.stack(poses)
+
+
+def estimation_fitness(
+    problem: Problem,
+    engine: Engine,
+    recordings: list[Recording],
+    trial_values: np.ndarray | None = None,
+) -> Evaluate:
+    """The estimation's fitness: (k, p) genomes -> ((k,) fitness, (k,) unstable).
+
+    Each candidate runs every tried controller for ``header`` steps in one batched call,
+    from the trial's recorded start pose (`start_poses`), and its delivered sensors are
+    scored against the recordings by the rolling mean metric (SPEC §7). With
+    ``[[estimation.trial_parameters]]`` each trial has its own values of those: the
+    given (c, t) ``trial_values``, or where None the best on their grid for each genome
+    and trial (the profile, `fit_trial_values`).
+    """
+    if problem.trials is not None and trial_values is None:
+
+        def profiled(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            _, per_trial, unstable, _ = fit_trial_values(problem, engine, recordings, genomes)
+            return per_trial.mean(axis=1), unstable
+
+        return profiled
+    score = _scorer(problem, engine, recordings, None, trial_values)  # no guide
+
+    def evaluate(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        fitness, unstable, _ = score(genomes)
+        return fitness, unstable
+
+    return evaluate
+
+
+def continuous_inputs(problem: Problem) -> np.ndarray | None:
+    """The inputs the ``continuous`` guide scores: (n_in,) mask, or None for all of them.
+
+    Every input but the binary touch readings; None where the robot has no touch input or
+    nothing but touch inputs (the guide is then the fitness itself).
+    """
+    touch = problem.robot.wiring.in_kind == IN_TOUCH
+    return ~touch if touch.any() and not touch.all() else None
+
+
+def guided_fitness(
+    problem: Problem,
+    engine: Engine,
+    recordings: list[Recording],
+    trial_values: np.ndarray | None = None,
+) -> GuidedEvaluate:
+    """The estimation's fitness and its search guide, from the same rollouts.
+
+    ``trial_values``: (c, t) each trial's trial parameters, held (`estimation_fitness`).
+
+    Returns:
+        (k, p) genomes -> ((k,) fitness, (k,) unstable, (k,) guide): the guide is the
+        fitness itself with ``[estimation] guide = "fitness"``, and the rolling mean
+        metric over the `continuous_inputs` alone with ``"continuous"``.
+    """
+    est = problem.config.estimation
+    smooth = continuous_inputs(problem) if est.guide == "continuous" else None
+    if problem.trials is not None and trial_values is None:
+
+        def profiled(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            _, fit, unstable, guide = fit_trial_values(problem, engine, recordings, genomes, smooth)
+            return fit.mean(axis=1), unstable, guide.mean(axis=1)
+
+        return profiled
+    return _scorer(problem, engine, recordings, smooth, trial_values)
+
+
+def _scorer(
+    problem: Problem,
+    engine: Engine,
+    recordings: list[Recording],
+    smooth: np.ndarray | None,
+    trial_values: np.ndarray | None = None,
+) -> GuidedEvaluate:
+    """Fitness, unstable flags and the metric over the inputs ``smooth`` (None: the fitness).
+
+    ``trial_values``: (c, t) held values of the trial parameters (problem.trials), which
+    take the nominal values where None.
+    """
+    est, space, robot = problem.config.estimation, problem.space, problem.robot
+    controllers = np.stack([r.controller for r in recordings])  # (c, weights)
+    actual = np.stack([r.sensors[: est.header] for r in recordings])  # (c, h, inputs)
+    c = len(recordings)
+    starts = start_poses(problem, recordings)
+    replay = est.drive == "replay"
+    metric = (est.header, est.window, est.metric == "smoothed")
+    trials = problem.trials
+    if trials is not None and trial_values is None:
+        trial_values = trials.initial(c)
+
+    def evaluate(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        k = len(genomes)
+        params = space.simulators(genomes).repeat(c)  # candidate-major: (k * c)
+        if trials is not None:
+            params = with_trial_values(params, trials, np.tile(trial_values, (k, 1)))
+        tried = np.tile(controllers, (k, 1))
+        q0 = None if starts is None else np.tile(starts, (k, 1))
+        given = np.tile(actual, (k, 1, 1)) if replay else None  # what the target's read
+        result = engine.rollout(robot, params, tried, est.header, start=q0, inputs=given)
+        observed = result.sensors.reshape(k, c, est.header, -1)
+        fitness = rolling_mean_fitness(actual, observed, *metric)
+        if smooth is None:
+            guide = fitness
+        else:
+            guide = rolling_mean_fitness(actual[..., smooth], observed[..., smooth], *metric)
+        return fitness, result.unstable.reshape(k, c).any(axis=1), guide
+
+    return evaluate
+
+
+def fit_trial_values(
+    problem: Problem,
+    engine: Engine,
+    recordings: list[Recording],
+    genomes: np.ndarray,
+    guide_inputs: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Each trial's best values of the trial parameters for each genome, on their grid.
+
+    One parameter after the other (declaration order, the others held), every grid value
+    for every trial in one batched call: ``levels`` rollouts per genome, trial and
+    parameter. A trial's value is the grid value of its best fit over its own series; an
+    unstable rollout is never chosen over a stable one.
+
+    Args:
+        problem: the configuration resolved on its robot (with ``trials``).
+        engine: the rollout engine.
+        recordings: the c trials.
+        genomes: (k, p) genomes of the shared unknowns.
+        guide_inputs: (inputs,) mask of the inputs the search guide scores
+            (`continuous_inputs`), or None: the guide is the fitness.
+
+    Returns:
+        ((k, c, t) trial values, (k, c) each trial's fitness at them, (k,) whether any
+        trial's chosen rollout went unstable, (k, c) each trial's guide at its own best
+        grid values: the profile of the guide).
+    """
+    trials, space, robot, est = (
+        problem.trials,
+        problem.space,
+        problem.robot,
+        problem.config.estimation,
+    )
+    if trials is None:
+        raise ValueError("fit_trial_values needs [[estimation.trial_parameters]]")
+    genomes = np.atleast_2d(genomes)
+    starts = start_poses(problem, recordings)
+    k, c, g = len(genomes), len(recordings), trials.levels
+    controllers = np.stack([r.controller for r in recordings])
+    actual = np.stack([r.sensors[: est.header] for r in recordings])  # (c, h, inputs)
+    replay = est.drive == "replay"
+    base = space.simulators(genomes).repeat(g * c)  # (k * g * c): genome, level, trial
+    values = np.tile(trials.initial(c), (k, 1, 1))  # (k, c, t)
+    fitness = np.full((k, c), -np.inf)
+    guide = fitness
+    unstable = np.zeros((k, c), bool)
+    metric = (est.header, est.window, est.metric == "smoothed")
+
+    def per_trial(a: np.ndarray, o: np.ndarray) -> np.ndarray:  # (k, g, c)
+        return np.stack(
+            [rolling_mean_fitness(a[i : i + 1], o[:, :, i : i + 1], *metric) for i in range(c)],
+            axis=-1,
+        )
+
+    for j in range(len(trials.parameters)):
+        table = np.repeat(values[:, None], g, axis=1)  # (k, g, c, t)
+        table[..., j] = trials.grid[j][None, :, None]
+        params = with_trial_values(base, trials, table.reshape(-1, table.shape[-1]))
+        q0 = None if starts is None else np.tile(starts, (k * g, 1))
+        given = np.tile(actual, (k * g, 1, 1)) if replay else None
+        result = engine.rollout(
+            robot, params, np.tile(controllers, (k * g, 1)), est.header, start=q0, inputs=given
+        )
+        observed = result.sensors.reshape(k, g, c, est.header, -1)
+        per = per_trial(actual, observed)
+        bad = result.unstable.reshape(k, g, c)
+        rank = np.where(bad, -np.inf, np.nan_to_num(per, nan=-np.inf))
+        best = rank.argmax(axis=1)  # (k, c)
+        values[..., j] = trials.grid[j][best]
+        fitness = np.take_along_axis(per, best[:, None], axis=1)[:, 0]
+        unstable = np.take_along_axis(bad, best[:, None], axis=1)[:, 0]
+        if guide_inputs is None:
+            guide = fitness
+        else:
+            by = per_trial(actual[..., guide_inputs], observed[..., guide_inputs])
+            ranked = np.where(bad, -np.inf, np.nan_to_num(by, nan=-np.inf))
+            guide = ranked.max(axis=1)
+    return values, fitness, unstable.any(axis=1), guide
