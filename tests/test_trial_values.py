@@ -63,7 +63,7 @@ def test_each_trials_own_friction_is_found_and_the_truth_then_fits_exactly(engin
 
 
 def test_the_estimate_fits_the_trials_values_within_the_budget_and_repeats_exactly(engine, rng):
-    problem = _problem([FRICTION])
+    problem = _problem([FRICTION], trial_fit="alternate")
     recordings, truth = _trials(problem, engine, rng)
     est = problem.config.estimation
     budget = int(
@@ -126,7 +126,7 @@ def test_trial_levels_out_of_range_is_refused():
 
 
 def test_the_profiled_search_scores_every_candidate_at_its_own_trial_values(engine, rng):
-    problem = _problem([FRICTION], trial_fit="profile")
+    problem = _problem([FRICTION])  # trial_fit = "profile", the default
     recordings, truth = _trials(problem, engine, rng)
     found = estimate(problem, engine, recordings, np.random.default_rng(3), truth[0])
     assert found.fitness == pytest.approx(1.0, abs=1e-9)  # the truth, at its own floors

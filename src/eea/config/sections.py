@@ -147,11 +147,12 @@ class EstimationSettings:
             values over the range, alternating with the search (`eea.cycle.trial_values`,
             docs/spec.md §14); empty (the default): every trial shares one simulator.
         trial_levels: grid values of each trial parameter's range.
-        trial_fit: how the search treats the trial values: ``alternate`` (held at their
-            fit to the pass's starting estimate during the search, fitted again to its
-            best: one rollout per trial and candidate, as without them) or ``profile``
-            (every candidate scored at its own best values: ``trial_levels`` rollouts per
-            trial, parameter and candidate).
+        trial_fit: how the search treats the trial values: ``profile`` (the default:
+            every candidate scored at its own best values, ``trial_levels`` rollouts per
+            trial, parameter and candidate) or ``alternate`` (held at their fit to the
+            pass's starting estimate during the search, fitted again to its best: one
+            rollout per trial and candidate, as without them; measured worse,
+            docs/results/measurements §7).
     """
 
     population: int = 100
@@ -168,8 +169,8 @@ class EstimationSettings:
     guide: str = "continuous"
     parameters: tuple[Parameter, ...] = ()
     trial_parameters: tuple[Parameter, ...] = ()
-    trial_levels: int = 13
-    trial_fit: str = "alternate"
+    trial_levels: int = 7
+    trial_fit: str = "profile"
 
 
 @dataclass(frozen=True)
