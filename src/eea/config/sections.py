@@ -17,8 +17,9 @@ DRIVES = ("closed_loop", "replay")
 METRICS = ("rolling_mean", "smoothed")
 """``[estimation] metric``: how two series are compared (`eea.cycle.metrics`)."""
 GUIDES = ("fitness", "continuous")
-TRIAL_FITS = ("alternate", "profile")
 """``[estimation] guide``: what the CMA-ES moves climb (`eea.search.alternating`)."""
+TRIAL_FITS = ("alternate", "profile")
+"""``[estimation] trial_fit``: how the search treats the trial values (`eea.cycle.estimation`)."""
 STARTS = ("recorded", "keyframe")
 """``[estimation] start``: where a candidate's rollouts of a trial start (`eea.cycle`)."""
 SOURCES = ("noise", "estimation", "both", "uncertainty")
@@ -144,8 +145,8 @@ class EstimationSettings:
             (``[[estimation.trial_parameters]]``, the same tables; not lags, and no field an
             unknown of ``parameters`` also writes): a floor whose friction changes from
             trial to trial. Each trial's value is fitted on a grid of ``trial_levels``
-            values over the range, alternating with the search (`eea.cycle.trial_values`,
-            docs/spec.md §14); empty (the default): every trial shares one simulator.
+            values over the range (`eea.cycle.trial_values`, docs/spec.md §14); empty (the
+            default): every trial shares one simulator.
         trial_levels: grid values of each trial parameter's range.
         trial_fit: how the search treats the trial values: ``profile`` (the default:
             every candidate scored at its own best values, ``trial_levels`` rollouts per

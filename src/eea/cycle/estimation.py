@@ -27,6 +27,9 @@ from eea.robot.simparams import EstimationSpace
 from eea.rollout import Engine
 from eea.search.alternating import alternating_search
 from eea.search.base import Evaluate, GuidedEvaluate, SearchResult, run_search
+from eea.search.cmaes_search import cmaes_budget, cmaes_search
+from eea.search.ga import GeneticAlgorithm, evaluations_per_pass
+from eea.search.multistart import BASIN, BUDGET_FACTOR, multistart_search
 
 __all__ = [
     "continuous_inputs",
@@ -40,9 +43,6 @@ __all__ = [
     "start_poses",
     "top_estimates",
 ]
-from eea.search.cmaes_search import cmaes_budget, cmaes_search
-from eea.search.ga import GeneticAlgorithm, evaluations_per_pass
-from eea.search.multistart import BASIN, BUDGET_FACTOR, multistart_search
 
 TOP_ESTIMATES = 10
 """Best distinct estimation genomes kept after each pass (at least K of an ensemble)."""
@@ -226,12 +226,14 @@ def estimate(
         report: called with (generation, best fitness) after each generation.
         carried: (pop, p) the previous pass's final population (``ga_carry``), or None.
 
-    With ``[[estimation.trial_parameters]]`` each trial's values are fitted to the
-    previous pass's best (`fit_trial_values`; the nominal values in pass 1) and held
-    during the search, then fitted again to the search's best, whose fitness is then the
-    profile (`estimation_fitness`); the fits' evaluations (``levels`` per trial
-    parameter each) come out of the budget of ``alternating`` and ``multistart`` and on
-    top of that of ``ga``, ``ga_carry`` and ``cmaes``.
+    With ``[[estimation.trial_parameters]]`` and ``trial_fit = "profile"`` (the default)
+    every candidate is scored by its profile over each trial's values (`estimation_fitness`)
+    and the search's best gets its fitted values. With ``"alternate"`` each trial's values
+    are fitted to the previous pass's best (`fit_trial_values`; the nominal values in pass
+    1) and held during the search, then fitted again to the search's best, whose fitness
+    is then the profile; the fits' evaluations (``levels`` per trial parameter each) come
+    out of the budget of ``alternating`` and ``multistart`` and on top of that of ``ga``,
+    ``ga_carry`` and ``cmaes``.
 
     Returns:
         The best estimation genome (p,) and its rolling mean fitness (and each trial's
@@ -246,12 +248,7 @@ def estimate(
         values = fit_trial_values(problem, engine, recordings, found.genome[None])[0]
         return replace(found, rollouts=found.rollouts * per_fit, trial_values=values[0])
     if seed_genome is not None:
-        held = fit_trial_values(
-            problem,
-            engine,
-            recordings,
-            np.atleast_2d(seed_genome),
-        )[0][0]
+        held = fit_trial_values(problem, engine, recordings, np.atleast_2d(seed_genome))[0][0]
         cost = 2 * per_fit
     else:
         held, cost = trials.initial(c), per_fit

@@ -9,14 +9,17 @@ per-trial fit of ``[[estimation.trial_parameters]]`` (`eea.cycle.trial_values`).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from eea.cycle.metrics import rolling_mean_fitness
 from eea.cycle.problem import Problem
 from eea.cycle.trial import Recording
 from eea.cycle.trial_values import with_trial_values
+from eea.robot.simparams import SimParams
 from eea.robot.wiring import IN_TOUCH
-from eea.rollout import Engine
+from eea.rollout import Engine, RolloutResult
 from eea.search.base import Evaluate, GuidedEvaluate
 
 
@@ -45,6 +48,36 @@ def start_poses(problem: Problem, recordings: list[Recording]) -> np.ndarray | N
                 f"has nq = {model.nq}"
             )
     return np.stack(poses)
+
+
+def _reenactment(
+    problem: Problem, engine: Engine, recordings: list[Recording]
+) -> tuple[np.ndarray, tuple[int, int, bool], Callable[[SimParams, int], RolloutResult]]:
+    """The trials as every scorer of candidates re-enacts them.
+
+    The recorded series, the metric's settings, and a function that re-enacts every trial
+    for ``header`` steps in each of n blocks of simulators.
+
+    Returns:
+        ((c, header, inputs) recorded series, (header, window, smoothed) for
+        `rolling_mean_fitness`, ``reenact(params, n)``: params holds n * c simulators,
+        trial-minor (block b, trial i at b * c + i); each block runs the c controllers
+        from their start poses (`start_poses`), their networks reading the recorded inputs
+        with ``drive = "replay"``).
+    """
+    est = problem.config.estimation
+    controllers = np.stack([r.controller for r in recordings])  # (c, weights)
+    actual = np.stack([r.sensors[: est.header] for r in recordings])  # (c, h, inputs)
+    starts = start_poses(problem, recordings)
+    replay = est.drive == "replay"
+
+    def reenact(params: SimParams, n: int) -> RolloutResult:
+        q0 = None if starts is None else np.tile(starts, (n, 1))
+        given = np.tile(actual, (n, 1, 1)) if replay else None  # what the target's read
+        tried = np.tile(controllers, (n, 1))
+        return engine.rollout(problem.robot, params, tried, est.header, start=q0, inputs=given)
+
+    return actual, (est.header, est.window, est.metric == "smoothed"), reenact
 
 
 def estimation_fitness(
@@ -124,30 +157,19 @@ def _scorer(
 ) -> GuidedEvaluate:
     """Fitness, unstable flags and the metric over the inputs ``smooth`` (None: the fitness).
 
-    ``trial_values``: (c, t) held values of the trial parameters (problem.trials), which
-    take the nominal values where None.
+    ``trial_values``: (c, t) held values of the trial parameters (``problem.trials``;
+    needed where it has any).
     """
-    est, space, robot = problem.config.estimation, problem.space, problem.robot
-    controllers = np.stack([r.controller for r in recordings])  # (c, weights)
-    actual = np.stack([r.sensors[: est.header] for r in recordings])  # (c, h, inputs)
-    c = len(recordings)
-    starts = start_poses(problem, recordings)
-    replay = est.drive == "replay"
-    metric = (est.header, est.window, est.metric == "smoothed")
-    trials = problem.trials
-    if trials is not None and trial_values is None:
-        trial_values = trials.initial(c)
+    space, trials, c = problem.space, problem.trials, len(recordings)
+    actual, metric, reenact = _reenactment(problem, engine, recordings)
 
     def evaluate(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         k = len(genomes)
         params = space.simulators(genomes).repeat(c)  # candidate-major: (k * c)
         if trials is not None:
             params = with_trial_values(params, trials, np.tile(trial_values, (k, 1)))
-        tried = np.tile(controllers, (k, 1))
-        q0 = None if starts is None else np.tile(starts, (k, 1))
-        given = np.tile(actual, (k, 1, 1)) if replay else None  # what the target's read
-        result = engine.rollout(robot, params, tried, est.header, start=q0, inputs=given)
-        observed = result.sensors.reshape(k, c, est.header, -1)
+        result = reenact(params, k)
+        observed = result.sensors.reshape(k, c, metric[0], -1)
         fitness = rolling_mean_fitness(actual, observed, *metric)
         if smooth is None:
             guide = fitness
@@ -185,26 +207,17 @@ def fit_trial_values(
         trial's chosen rollout went unstable, (k, c) each trial's guide at its own best
         grid values: the profile of the guide).
     """
-    trials, space, robot, est = (
-        problem.trials,
-        problem.space,
-        problem.robot,
-        problem.config.estimation,
-    )
+    trials, space = problem.trials, problem.space
     if trials is None:
         raise ValueError("fit_trial_values needs [[estimation.trial_parameters]]")
     genomes = np.atleast_2d(genomes)
-    starts = start_poses(problem, recordings)
     k, c, g = len(genomes), len(recordings), trials.levels
-    controllers = np.stack([r.controller for r in recordings])
-    actual = np.stack([r.sensors[: est.header] for r in recordings])  # (c, h, inputs)
-    replay = est.drive == "replay"
+    actual, metric, reenact = _reenactment(problem, engine, recordings)
     base = space.simulators(genomes).repeat(g * c)  # (k * g * c): genome, level, trial
     values = np.tile(trials.initial(c), (k, 1, 1))  # (k, c, t)
     fitness = np.full((k, c), -np.inf)
     guide = fitness
     unstable = np.zeros((k, c), bool)
-    metric = (est.header, est.window, est.metric == "smoothed")
 
     def per_trial(a: np.ndarray, o: np.ndarray) -> np.ndarray:  # (k, g, c)
         return np.stack(
@@ -216,12 +229,8 @@ def fit_trial_values(
         table = np.repeat(values[:, None], g, axis=1)  # (k, g, c, t)
         table[..., j] = trials.grid[j][None, :, None]
         params = with_trial_values(base, trials, table.reshape(-1, table.shape[-1]))
-        q0 = None if starts is None else np.tile(starts, (k * g, 1))
-        given = np.tile(actual, (k * g, 1, 1)) if replay else None
-        result = engine.rollout(
-            robot, params, np.tile(controllers, (k * g, 1)), est.header, start=q0, inputs=given
-        )
-        observed = result.sensors.reshape(k, g, c, est.header, -1)
+        result = reenact(params, k * g)
+        observed = result.sensors.reshape(k, g, c, metric[0], -1)
         per = per_trial(actual, observed)
         bad = result.unstable.reshape(k, g, c)
         rank = np.where(bad, -np.inf, np.nan_to_num(per, nan=-np.inf))

@@ -11,13 +11,14 @@ genome, a trial's value is the grid value at which that trial's own fitness (the
 mean metric over that controller alone) is best: the *profile* of the fitness over the
 trial values. Since a trial's value changes only that trial's rollout, the trials are
 fitted independently, at ``levels`` rollouts per trial and parameter, one parameter after
-the other in declaration order. The estimation's fitness of a genome is the mean over the
-trials of those best per-trial fits (`profile`), so the truth with the trials' own values
-(when they lie on the grid) scores exactly 1.
+the other in declaration order (`eea.cycle.scoring.fit_trial_values`). The estimation's
+fitness of a genome is the mean over the trials of those best per-trial fits, so the truth
+with the trials' own values (when they lie on the grid) scores exactly 1.
 
-The search itself keeps the trial values fixed (`eea.cycle.estimation.estimate`): they are
-fitted to the pass's starting estimate before the search and to its best genome after it,
-so the values and the unknowns are fitted in turn, pass after pass.
+With ``[estimation] trial_fit = "profile"`` (the default) the search scores every
+candidate so; with ``"alternate"`` it holds the values fixed, fitted to the pass's
+starting estimate before the search and to its best genome after it
+(`eea.cycle.estimation.estimate`).
 """
 
 from __future__ import annotations
