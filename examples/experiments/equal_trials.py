@@ -10,7 +10,8 @@ random (target, seed) pairs: mean distance, the share of pairs where the EEA is 
 paired t-test, and each method's distance as a share of the oracle's best of n.
 
     python examples/experiments/equal_trials.py --out OUT [--config FILE] [--targets 5] \
-        [--seeds 1 2] [--extra paper] [--workers 2] [--summary FILE.json]
+        [--seeds 1 2] [--extra paper] [--workers 2] [--summary FILE.json] [--plot FILE.png] \
+        [--robot NAME]
 """
 
 from __future__ import annotations
@@ -47,10 +48,14 @@ def _job(args: tuple) -> str:
 
 
 def curves(run: Path, n: int) -> dict[str, np.ndarray]:
-    """(n,) the best target distance after 1..n trials of the EEA and each baseline."""
+    """(n,) the best target distance after 1..n trials of the EEA and each baseline.
+
+    Also ``transfer``: (n,) each pass's target distance over its predicted distance.
+    """
     rows = read_passes(run)[:n]
     base = json.loads((run / "baselines.json").read_text())
     out = {"EEA": np.array([r["best_target_distance"] for r in rows])}
+    out["transfer"] = np.array([r["target_distance"] / r["predicted_distance"] for r in rows])
     for name in METHODS:
         out[name] = best_so_far(base[name]["target_distances"], n)
     return out
@@ -68,6 +73,7 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--summary")
     parser.add_argument("--plot", help="PNG: the random targets' curves, mean and 1 SD")
+    parser.add_argument("--robot", default="quadruped", help="the robot's name in the plot")
     args = parser.parse_args()
     out = Path(args.out)
     base = load_config(args.config)
@@ -86,14 +92,14 @@ def main() -> None:
         runs = [out / "runs" / f"{name}_s{seed}" for name in names for seed in args.seeds]
         doc[group] = figures([curves(r, n) for r in runs])
         if group == "random" and args.plot:
-            plot([curves(r, n) for r in runs], args.plot)
+            plot([curves(r, n) for r in runs], args.plot, args.robot)
         print(f"\n{group} ({len(runs)} runs)")
         print(table(doc[group]))
     if args.summary:
         Path(args.summary).write_text(json.dumps(doc, indent=1) + "\n")
 
 
-def plot(rows: list[dict[str, np.ndarray]], path: str) -> None:
+def plot(rows: list[dict[str, np.ndarray]], path: str, robot: str = "quadruped") -> None:
     """Each method's best distance against trials: mean over (target, seed) pairs, 1 SD."""
     from matplotlib.figure import Figure
 
@@ -114,7 +120,7 @@ def plot(rows: list[dict[str, np.ndarray]], path: str) -> None:
     ax.set(
         xlabel="target trials",
         ylabel="farthest walk on the target so far (m)",
-        title=f"Random quadruped targets at equal target trials ({len(rows)} pairs)",
+        title=f"Random {robot} targets at equal target trials ({len(rows)} pairs)",
     )
     ax.legend(fontsize=8, loc="upper left")
     fig.savefig(path, dpi=110)
@@ -136,6 +142,7 @@ def figures(rows: list[dict[str, np.ndarray]]) -> dict:
             cell[f"ahead_of_{m}"] = float(np.mean(diff > 0))
             p = stats.ttest_rel(stack["EEA"][:, t], stack[m][:, t]).pvalue if len(rows) > 1 else 1
             cell[f"p_{m}"] = float(p)
+        cell["transfer"] = float(np.mean([r["transfer"][t] for r in rows]))
         out["trials"].append(cell)
     return out
 
@@ -145,8 +152,8 @@ def table(f: dict) -> str:
     lines = [
         "| trials | EEA champion (m, of oracle) | domain randomisation best of n | "
         "no estimation best of n | oracle best of n (m) | EEA ahead of DR: pairs, paired p | "
-        "EEA ahead of no estimation: pairs, p |",
-        "|---|---|---|---|---|---|---|",
+        "EEA ahead of no estimation: pairs, p | EEA target / predicted |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for c in f["trials"]:
         cells = [
@@ -156,7 +163,8 @@ def table(f: dict) -> str:
         lines.append(
             f"| {c['n']} | " + " | ".join(cells) + f" | {c['oracle']:.2f} "
             f"| {c['ahead_of_domain_randomisation']:.0%}, {c['p_domain_randomisation']:.3f} "
-            f"| {c['ahead_of_no_estimation']:.0%}, {c['p_no_estimation']:.3f} |"
+            f"| {c['ahead_of_no_estimation']:.0%}, {c['p_no_estimation']:.3f} "
+            f"| {c['transfer']:.2f} |"
         )
     return "\n".join(lines)
 
