@@ -125,14 +125,29 @@ def test_trial_levels_out_of_range_is_refused():
         make_tiny_config(estimation={"trial_levels": 1})
 
 
+class _Counting:
+    """An engine that counts the rollouts it is asked to run."""
+
+    def __init__(self, engine):
+        self.inner, self.rollouts = engine, 0
+        self.name, self.threads = engine.name, engine.threads
+
+    def rollout(self, robot, params, controllers, steps, *args, **kwargs):
+        self.rollouts += len(params)
+        return self.inner.rollout(robot, params, controllers, steps, *args, **kwargs)
+
+
 def test_the_profiled_search_scores_every_candidate_at_its_own_trial_values(engine, rng):
     problem = _problem([FRICTION])  # trial_fit = "profile", the default
     recordings, truth = _trials(problem, engine, rng)
-    found = estimate(problem, engine, recordings, np.random.default_rng(3), truth[0])
+    counted = _Counting(engine)
+    found = estimate(problem, counted, recordings, np.random.default_rng(3), truth[0])
     assert found.fitness == pytest.approx(1.0, abs=1e-9)  # the truth, at its own floors
     np.testing.assert_array_equal(found.trial_values[:, 0], FRICTIONS)
     levels = problem.config.estimation.trial_levels
-    assert found.rollouts == found.evaluations * len(FRICTIONS) * levels
+    # every candidate at every level of every trial, then the best's own fit once more
+    assert found.rollouts == (found.evaluations + 1) * len(FRICTIONS) * levels
+    assert found.rollouts == counted.rollouts  # what the engine was asked to run
     guided = guided_fitness(problem, engine, recordings)(truth)
     assert guided[0][0] == pytest.approx(1.0, abs=1e-12) and guided[2][0] == pytest.approx(1.0)
 

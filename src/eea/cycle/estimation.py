@@ -246,7 +246,8 @@ def estimate(
     if problem.config.estimation.trial_fit == "profile":  # every candidate at its best values
         found = _search(problem, engine, recordings, rng, seed_genome, report, carried)
         values = fit_trial_values(problem, engine, recordings, found.genome[None])[0]
-        return replace(found, rollouts=found.rollouts * per_fit, trial_values=values[0])
+        rollouts = (found.rollouts + c) * per_fit  # the search's, then the best's own fit
+        return replace(found, rollouts=rollouts, trial_values=values[0])
     if seed_genome is not None:
         held = fit_trial_values(problem, engine, recordings, np.atleast_2d(seed_genome))[0][0]
         cost = 2 * per_fit
