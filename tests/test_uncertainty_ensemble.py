@@ -89,3 +89,27 @@ def test_a_run_with_it_resumes_bit_for_bit(tmp_path):
     killed_run("written:2", "--out", str(half), "--config", str(tmp_path / "c.toml"))
     assert main(["resume", str(half), "--quiet"]) == 0
     assert (half / "passes.csv").read_bytes() == (out / "passes.csv").read_bytes()
+
+
+def test_with_no_floor_a_pinned_estimate_gives_members_equal_to_it(ant):
+    space = ant.space
+    mid = (space.low + space.high) / 2
+    mid[space.is_lag] = np.round(mid[space.is_lag])
+    estimate = space.simulators_of(mid[None])
+    spreads = np.zeros(space.n_genes)
+    spreads[0] = 0.1 * (space.high[0] - space.low[0])  # the torso's mass alone is loose
+    rng = np.random.default_rng(2)
+    sims = uncertainty_members(space, 6, estimate, mid, spreads, rng, floor=0.0)
+    v = _values(space, sims)
+    np.testing.assert_allclose(v[:, 1:], np.tile(mid[1:], (6, 1)), rtol=0, atol=1e-12)
+    assert np.ptp(v[:, 0]) > 0  # the loose one is still drawn
+    np.testing.assert_array_equal(sims.lags, np.tile(estimate.lags, (6, 1)))
+
+
+@pytest.mark.parametrize("value", [-0.01, 1.5])
+def test_a_spread_floor_out_of_range_is_refused(tmp_path, value, capsys):
+    config = tmp_path / "c.toml"
+    config.write_text(f"[exploration]\nensemble_spread_floor = {value}\n")
+    assert main(["config", "--config", str(config)]) != 0
+    err = capsys.readouterr().err.strip()
+    assert "ensemble_spread_floor" in err and "[0, 1]" in err and "\n" not in err

@@ -72,6 +72,8 @@ class ExplorationSettings:
             ``both``.
         ensemble_mass_sd: SD of the Gaussian noise on every body's mass (kg).
         ensemble_lag_jitter: largest jitter of every lag (steps, uniform in -j..j).
+        ensemble_spread_floor: smallest SD of an ``uncertainty`` member's parameter, as a
+            share of its range (0: a parameter the trials pin exactly is not perturbed).
         aggregate: how K distances become one fitness: ``mean``, ``mean_minus_std``,
             ``cvar``.
         aggregate_weight: w in mean - w * SD.
@@ -90,6 +92,7 @@ class ExplorationSettings:
     ensemble_source: str = "uncertainty"
     ensemble_mass_sd: float = 0.0
     ensemble_lag_jitter: int = 0
+    ensemble_spread_floor: float = 0.02
     aggregate: str = "mean"
     aggregate_weight: float = 1.0
     cvar_fraction: float = 0.5

@@ -19,9 +19,10 @@ Members of the ensemble (member 0 is always the current estimate itself):
 * ``uncertainty``: what the estimation knows, for every parameter kind. Before the first
   estimation the members are drawn uniformly from the estimation prior (domain
   randomisation); afterwards each parameter is drawn N(estimate, its spread), the spread
-  the pass's estimation measured (`eea.cycle.uncertainty`, floored at `SPREAD_FLOOR` of
-  the parameter's range), clipped to its range, lags rounded: wide while few trials leave
-  the parameters loose, tight once they pin them. Drawn afresh for every generation.
+  the pass's estimation measured (`eea.cycle.uncertainty`, floored at ``[exploration]
+  ensemble_spread_floor`` of the parameter's range, `SPREAD_FLOOR` by default), clipped
+  to its range, lags rounded: wide while few trials leave the parameters loose, tight
+  once they pin them. Drawn afresh for every generation.
 
 Noisy masses are clipped to the estimation's range (default + [0, max increase]) and
 lags to each sensor's [0, max lag] (0 for a sensor whose lag is not estimated): the
@@ -50,8 +51,9 @@ from eea.config.sections import AGGREGATES, ExplorationSettings
 from eea.robot.simparams import EstimationSpace, SimParams
 
 SPREAD_FLOOR = 0.02
-"""Smallest SD of an ``uncertainty`` member's parameter, as a share of its range (a spread
-of 0 says "locally pinned", not "certain")."""
+"""The default smallest SD of an ``uncertainty`` member's parameter, as a share of its
+range (``[exploration] ensemble_spread_floor``: a spread of 0 says "locally pinned", not
+"certain")."""
 
 
 def aggregate(
@@ -96,6 +98,8 @@ class EnsembleSpec:
         low_masses: (b,) smallest mass a member may have in each of them (kg).
         high_masses: (b,) largest mass a member may have (kg).
         max_lag: (s,) largest lag a member may have, per sensor (steps).
+        spread_floor: smallest SD of an ``uncertainty`` member's parameter (share of its
+            range).
     """
 
     size: int
@@ -106,6 +110,7 @@ class EnsembleSpec:
     low_masses: np.ndarray
     high_masses: np.ndarray
     max_lag: np.ndarray
+    spread_floor: float = SPREAD_FLOOR
 
     @property
     def noisy(self) -> bool:
@@ -139,6 +144,7 @@ def ensemble_spec(exp: ExplorationSettings, space: EstimationSpace) -> EnsembleS
         low_masses=base + low,
         high_masses=base + high,
         max_lag=max_lag,
+        spread_floor=exp.ensemble_spread_floor,
     )
 
 
@@ -192,6 +198,7 @@ def uncertainty_members(
     values: np.ndarray | None,
     spreads: np.ndarray | None,
     rng: np.random.Generator,
+    floor: float = SPREAD_FLOOR,
 ) -> SimParams:
     """K members from what the estimation knows; member 0 is ``estimate`` itself.
 
@@ -202,6 +209,8 @@ def uncertainty_members(
         values: (p,) its decoded parameter values, or None before the first estimation.
         spreads: (p,) each parameter's spread (NaN or None: unknown).
         rng: the generator ((K - 1, p) uniforms before the first estimation, normals after).
+        floor: smallest SD of a parameter, as a share of its range (0: a spread of 0 leaves
+            the parameter at the estimate's value in every member).
 
     Returns:
         K simulators.
@@ -211,7 +220,7 @@ def uncertainty_members(
         others = space.simulators(rng.uniform(-1.0, 1.0, (n, space.n_genes)))
     else:
         span = space.high - space.low
-        sd = np.fmax(np.nan_to_num(np.asarray(spreads, float), nan=np.inf), SPREAD_FLOOR * span)
+        sd = np.fmax(np.nan_to_num(np.asarray(spreads, float), nan=np.inf), floor * span)
         sd = np.where(np.isfinite(sd), sd, span)  # unknown: as wide as the range
         drawn = np.clip(
             values + sd * rng.standard_normal((n, space.n_genes)), space.low, space.high
@@ -250,7 +259,9 @@ def member_source(
         if knowledge is None:
             raise ValueError("the uncertainty ensemble needs the estimation's space and spreads")
         space, values, spreads = knowledge
-        return lambda: uncertainty_members(space, spec.size, estimate, values, spreads, rng)
+        return lambda: uncertainty_members(
+            space, spec.size, estimate, values, spreads, rng, spec.spread_floor
+        )
     around = centres(spec, estimate, candidates)
     if not spec.noisy:
         return lambda: around
