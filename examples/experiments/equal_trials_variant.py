@@ -2,11 +2,13 @@
 
 Runs the EEA alone with ``--config`` on the random targets and seeds of a finished
 `equal_trials.py` benchmark (``--base``), in OUT/runs/NAME_sSEED (resumable), and prints,
-after n = 1..passes target trials, its champion against the base runs' EEA, domain
-randomisation and oracle on the same pairs (means; pairs ahead and a paired t-test).
+after n = 1..passes target trials, its champion against the base runs' EEA (or those of
+another variant's OUT, ``--reference``), domain randomisation and oracle on the same pairs
+(means; pairs ahead and a paired t-test).
 
     python examples/experiments/equal_trials_variant.py --out OUT --base BASE \
-        --config FILE [--targets 5] [--seeds 1 2] [--workers 2] [--summary FILE.json]
+        --config FILE [--reference OUT2] [--targets 5] [--seeds 1 2] [--workers 2] \
+        [--summary FILE.json]
 """
 
 from __future__ import annotations
@@ -42,6 +44,7 @@ def main() -> None:
     parser.add_argument("--out", required=True)
     parser.add_argument("--base", required=True, help="an equal_trials.py OUT")
     parser.add_argument("--config", required=True)
+    parser.add_argument("--reference", help="a variant's OUT to compare with, not BASE's EEA")
     parser.add_argument("--targets", type=int, default=5)
     parser.add_argument("--target-seed", type=int, default=2026)
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
@@ -61,7 +64,8 @@ def main() -> None:
     for name in names:
         mine, base = Path(args.out) / "runs" / name, Path(args.base) / "runs" / name
         found = json.loads((base / "baselines.json").read_text())
-        for key, run in (("variant", mine), ("EEA", base)):
+        reference = Path(args.reference) / "runs" / name if args.reference else base
+        for key, run in (("variant", mine), ("EEA", reference)):
             rows = read_passes(run)[:n]
             curves[key].append(np.array([r["best_target_distance"] for r in rows]))
             ratios[key].append([r["target_distance"] / r["predicted_distance"] for r in rows[4:]])
@@ -79,7 +83,10 @@ def main() -> None:
         v = c["variant"][:, t]
         p_base = float(stats.ttest_rel(v, c["EEA"][:, t]).pvalue)
         p_dr = float(stats.ttest_rel(v, c["dr"][:, t]).pvalue)
-        cell = {k: float(a[:, t].mean()) for k, a in c.items()} | {"p_base": p_base, "p_dr": p_dr}
+        ps = {"p_base": p_base, "p_dr": p_dr}  # NaN (no difference at all) is written null
+        cell = {k: float(a[:, t].mean()) for k, a in c.items()} | {
+            k: None if np.isnan(v) else v for k, v in ps.items()
+        }
         doc["trials"].append(cell)
         lines.append(
             f"| {t + 1} | {cell['variant']:.2f} | {cell['EEA']:.2f} | {cell['dr']:.2f} "
