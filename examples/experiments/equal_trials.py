@@ -90,9 +90,10 @@ def main() -> None:
     doc = {}
     for group, names in groups.items():
         runs = [out / "runs" / f"{name}_s{seed}" for name in names for seed in args.seeds]
-        doc[group] = figures([curves(r, n) for r in runs])
+        rows = [curves(r, n) for r in runs]
+        doc[group] = figures(rows)
         if group == "random" and args.plot:
-            plot([curves(r, n) for r in runs], args.plot, args.robot)
+            plot(rows, args.plot, args.robot)
         print(f"\n{group} ({len(runs)} runs)")
         print(table(doc[group]))
     if args.summary:

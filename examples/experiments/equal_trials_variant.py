@@ -85,7 +85,7 @@ def main() -> None:
         p_dr = float(stats.ttest_rel(v, c["dr"][:, t]).pvalue)
         ps = {"p_base": p_base, "p_dr": p_dr}  # NaN (no difference at all) is written null
         cell = {k: float(a[:, t].mean()) for k, a in c.items()} | {
-            k: None if np.isnan(v) else v for k, v in ps.items()
+            name: None if np.isnan(p) else p for name, p in ps.items()
         }
         doc["trials"].append(cell)
         lines.append(

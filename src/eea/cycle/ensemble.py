@@ -50,7 +50,7 @@ import numpy as np
 from eea.config.sections import AGGREGATES, ExplorationSettings
 from eea.robot.simparams import EstimationSpace, SimParams
 
-SPREAD_FLOOR = 0.02
+SPREAD_FLOOR = ExplorationSettings.ensemble_spread_floor
 """The default smallest SD of an ``uncertainty`` member's parameter, as a share of its
 range (``[exploration] ensemble_spread_floor``: a spread of 0 says "locally pinned", not
 "certain")."""
