@@ -150,7 +150,9 @@ class EstimationSettings:
             trial to trial. Each trial's value is fitted on a grid of ``trial_levels``
             values over the range (`eea.cycle.trial_values`, docs/spec.md §14); empty (the
             default): every trial shares one simulator.
-        trial_levels: grid values of each trial parameter's range.
+        trial_levels: grid values of each trial parameter's range (25 since eea 0.11: a
+            trial's fit is a step function of a friction, with plateaus ~1% of it wide,
+            that 7 values miss; docs/results/measurements §7).
         trial_fit: how the search treats the trial values: ``profile`` (the default:
             every candidate scored at its own best values, ``trial_levels`` rollouts per
             trial, parameter and candidate) or ``alternate`` (held at their fit to the
@@ -173,7 +175,7 @@ class EstimationSettings:
     guide: str = "continuous"
     parameters: tuple[Parameter, ...] = ()
     trial_parameters: tuple[Parameter, ...] = ()
-    trial_levels: int = 7
+    trial_levels: int = 25
     trial_fit: str = "profile"
 
 
