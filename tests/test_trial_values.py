@@ -11,7 +11,7 @@ from eea.config import from_dict
 from eea.config.files import config_toml
 from eea.cycle.estimation import estimate, estimation_fitness, guided_fitness
 from eea.cycle.problem import Problem
-from eea.cycle.scoring import fit_trial_values
+from eea.cycle.scoring import fit_trial_values, trial_profile
 from eea.cycle.trial import Recording
 from eea.cycle.trial_values import with_trial_values
 from eea.errors import ConfigError
@@ -60,6 +60,23 @@ def test_each_trials_own_friction_is_found_and_the_truth_then_fits_exactly(engin
     assert shared < 1.0 - 1e-4  # one floor for every trial cannot fit them: the bias
     held = estimation_fitness(problem, engine, recordings, values[0])(truth)[0][0]
     assert held == pytest.approx(1.0, abs=1e-12)  # held at the fitted values: the same fit
+
+
+def test_the_trial_profile_peaks_exactly_at_each_trials_own_value(engine, rng):
+    problem = _problem([FRICTION])
+    recordings, truth = _trials(problem, engine, rng)
+    fits = trial_profile(problem, engine, recordings, truth)  # (levels, trials)
+    grid = problem.trials.grid[0]
+    assert fits.shape == (len(grid), len(FRICTIONS))
+    own = np.searchsorted(grid, FRICTIONS)
+    np.testing.assert_allclose(fits[own, np.arange(len(FRICTIONS))], 1.0, atol=1e-12)
+    others = np.ones_like(fits, bool)
+    others[own, np.arange(len(FRICTIONS))] = False
+    assert (fits[others] < 1.0 - 1e-6).all()  # another floor does not reproduce the trial
+    _, per_trial, _, _ = fit_trial_values(problem, engine, recordings, truth)
+    np.testing.assert_array_equal(fits.max(axis=0), per_trial[0])  # what the fit maximises
+    with pytest.raises(ValueError, match=r"trial parameter 1 is not in \[0, 1\)"):
+        trial_profile(problem, engine, recordings, truth, parameter=1)
 
 
 def test_the_estimate_fits_the_trials_values_within_the_budget_and_repeats_exactly(engine, rng):

@@ -26,10 +26,8 @@ import numpy as np
 
 from eea.config import load_config
 from eea.cycle.estimation import estimate, estimation_fitness
-from eea.cycle.metrics import rolling_mean_fitness
 from eea.cycle.problem import Problem
-from eea.cycle.scoring import _reenactment
-from eea.cycle.trial_values import with_trial_values
+from eea.cycle.scoring import trial_profile
 from eea.rollout import Engine, make_engine
 from eea.runs.ledger import Ledger
 from eea.runs.store import read_passes
@@ -80,8 +78,6 @@ def profile(run: Path, q: int, n: int, engine: Engine) -> dict[str, list]:
     space, trials = problem.space, problem.trials
     assert trials is not None
     recordings = [Ledger(run).read(i)[0] for i in range(1, trials_through(run, q) + 1)]
-    c = len(recordings)
-    actual, metric, reenact = _reenactment(problem, engine, recordings)
     row = read_passes(run)[q - 1]
     genomes = {
         "truth": space.encode(read_truth(run).truth(problem.robot, space)),
@@ -89,17 +85,7 @@ def profile(run: Path, q: int, n: int, engine: Engine) -> dict[str, list]:
     }
     out: dict[str, list] = {"grid": trials.grid[0].tolist()}
     for name, genome in genomes.items():
-        table = np.tile(trials.initial(c), (n, 1, 1))  # (n, c, t)
-        table[..., 0] = trials.grid[0][:, None]
-        params = with_trial_values(
-            space.simulators(genome).repeat(n * c), trials, table.reshape(n * c, -1)
-        )
-        observed = reenact(params, n).sensors.reshape(n, c, metric[0], -1)
-        fits = [
-            rolling_mean_fitness(actual[i : i + 1], observed[:, i : i + 1], *metric)
-            for i in range(c)
-        ]
-        out[name] = np.stack(fits, axis=-1).tolist()
+        out[name] = trial_profile(problem, engine, recordings, genome).tolist()
     return out
 
 
@@ -109,7 +95,7 @@ def main() -> None:
     parser.add_argument("runs", nargs="+")
     parser.add_argument("--out", required=True, help="JSON file of the results (resumed)")
     parser.add_argument("--pass", dest="q", type=int, default=10)
-    parser.add_argument("--levels", type=int, nargs="+", default=[7, 25])
+    parser.add_argument("--levels", type=int, nargs="*", default=[7, 25])
     parser.add_argument("--profile", type=int, default=0, help="values of the profile grid")
     args = parser.parse_args()
     out = Path(args.out)

@@ -245,3 +245,46 @@ def fit_trial_values(
             ranked = np.where(bad, -np.inf, np.nan_to_num(by, nan=-np.inf))
             guide = ranked.max(axis=1)
     return values, fitness, unstable.any(axis=1), guide
+
+
+def trial_profile(
+    problem: Problem,
+    engine: Engine,
+    recordings: list[Recording],
+    genome: np.ndarray,
+    parameter: int = 0,
+) -> np.ndarray:
+    """Each trial's fit at every grid value of one trial parameter, for one genome.
+
+    What `fit_trial_values` maximises, laid out whole: a diagnostic of how fine
+    ``[estimation] trial_levels`` must be (a grid coarser than the fit's plateaus misses
+    the truth's, docs/results/measurements §7). The other trial parameters are held at
+    their nominal values.
+
+    Args:
+        problem: the configuration resolved on its robot (with ``trials``).
+        engine: the rollout engine.
+        recordings: the c trials.
+        genome: (p,) or (1, p) the shared unknowns.
+        parameter: which trial parameter (declaration order).
+
+    Returns:
+        (levels, c) trial i's rolling mean fit with the parameter at grid value l
+        (``problem.trials.grid[parameter]``); -inf where the rollout went unstable.
+    """
+    trials, space = problem.trials, problem.space
+    if trials is None:
+        raise ValueError("trial_profile needs [[estimation.trial_parameters]]")
+    if not 0 <= parameter < len(trials.parameters):
+        raise ValueError(f"trial parameter {parameter} is not in [0, {len(trials.parameters)})")
+    g, c = trials.levels, len(recordings)
+    actual, metric, reenact = _reenactment(problem, engine, recordings)
+    table = np.tile(trials.initial(c), (g, 1, 1))  # (g, c, t): level, trial
+    table[..., parameter] = trials.grid[parameter][:, None]
+    base = space.simulators(np.atleast_2d(genome)).repeat(g * c)
+    result = reenact(with_trial_values(base, trials, table.reshape(g * c, -1)), g)
+    observed = result.sensors.reshape(g, c, metric[0], -1)
+    seen = observed.transpose(1, 0, 2, 3)  # (c, g, header, inputs)
+    each = [rolling_mean_fitness(actual[i : i + 1], seen[i][:, None], *metric) for i in range(c)]
+    fits = np.stack(each, axis=-1)
+    return np.where(result.unstable.reshape(g, c), -np.inf, fits)
