@@ -180,6 +180,53 @@ def _scorer(
     return evaluate
 
 
+def _per_trial(
+    actual: np.ndarray, observed: np.ndarray, metric: tuple[int, int, bool]
+) -> np.ndarray:
+    """Each trial's rolling mean fit: (c, h, i) recorded, (k, g, c, h, i) -> (k, g, c)."""
+    c = len(actual)
+    each = [
+        rolling_mean_fitness(actual[i : i + 1], observed[:, :, i : i + 1], *metric)
+        for i in range(c)
+    ]
+    return np.stack(each, axis=-1)
+
+
+def _grid_fits(
+    problem: Problem,
+    reenact: Callable[[SimParams, int], RolloutResult],
+    actual: np.ndarray,
+    metric: tuple[int, int, bool],
+    base: SimParams,
+    values: np.ndarray,
+    j: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every trial re-enacted at every grid value of trial parameter ``j``.
+
+    Args:
+        problem: the configuration (with ``trials``).
+        reenact: `_reenactment`'s re-enactment of the trials.
+        actual: (c, header, inputs) the recorded series (`_reenactment`'s).
+        metric: `_reenactment`'s settings of the rolling mean metric.
+        base: k * g * c simulators of the k genomes (genome, level, trial).
+        values: (k, c, t) the trial values the other parameters are held at.
+        j: the trial parameter whose grid is laid out.
+
+    Returns:
+        (k, g, c) each trial's fit, (k, g, c) whether its rollout went unstable, and
+        (k, g, c, header, inputs) the re-enacted series.
+    """
+    trials = problem.trials
+    assert trials is not None
+    k, c, _ = values.shape
+    g = trials.levels
+    table = np.repeat(values[:, None], g, axis=1)  # (k, g, c, t)
+    table[..., j] = trials.grid[j][None, :, None]
+    result = reenact(with_trial_values(base, trials, table.reshape(-1, table.shape[-1])), k * g)
+    observed = result.sensors.reshape(k, g, c, metric[0], -1)
+    return _per_trial(actual, observed, metric), result.unstable.reshape(k, g, c), observed
+
+
 def fit_trial_values(
     problem: Problem,
     engine: Engine,
@@ -218,21 +265,8 @@ def fit_trial_values(
     fitness = np.full((k, c), -np.inf)
     guide = fitness
     unstable = np.zeros((k, c), bool)
-
-    def per_trial(a: np.ndarray, o: np.ndarray) -> np.ndarray:  # (k, g, c)
-        return np.stack(
-            [rolling_mean_fitness(a[i : i + 1], o[:, :, i : i + 1], *metric) for i in range(c)],
-            axis=-1,
-        )
-
     for j in range(len(trials.parameters)):
-        table = np.repeat(values[:, None], g, axis=1)  # (k, g, c, t)
-        table[..., j] = trials.grid[j][None, :, None]
-        params = with_trial_values(base, trials, table.reshape(-1, table.shape[-1]))
-        result = reenact(params, k * g)
-        observed = result.sensors.reshape(k, g, c, metric[0], -1)
-        per = per_trial(actual, observed)
-        bad = result.unstable.reshape(k, g, c)
+        per, bad, observed = _grid_fits(problem, reenact, actual, metric, base, values, j)
         rank = np.where(bad, -np.inf, np.nan_to_num(per, nan=-np.inf))
         best = rank.argmax(axis=1)  # (k, c)
         values[..., j] = trials.grid[j][best]
@@ -241,7 +275,7 @@ def fit_trial_values(
         if guide_inputs is None:
             guide = fitness
         else:
-            by = per_trial(actual[..., guide_inputs], observed[..., guide_inputs])
+            by = _per_trial(actual[..., guide_inputs], observed[..., guide_inputs], metric)
             ranked = np.where(bad, -np.inf, np.nan_to_num(by, nan=-np.inf))
             guide = ranked.max(axis=1)
     return values, fitness, unstable.any(axis=1), guide
@@ -277,14 +311,9 @@ def trial_profile(
         raise ValueError("trial_profile needs [[estimation.trial_parameters]]")
     if not 0 <= parameter < len(trials.parameters):
         raise ValueError(f"trial parameter {parameter} is not in [0, {len(trials.parameters)})")
-    g, c = trials.levels, len(recordings)
+    c = len(recordings)
     actual, metric, reenact = _reenactment(problem, engine, recordings)
-    table = np.tile(trials.initial(c), (g, 1, 1))  # (g, c, t): level, trial
-    table[..., parameter] = trials.grid[parameter][:, None]
-    base = space.simulators(np.atleast_2d(genome)).repeat(g * c)
-    result = reenact(with_trial_values(base, trials, table.reshape(g * c, -1)), g)
-    observed = result.sensors.reshape(g, c, metric[0], -1)
-    seen = observed.transpose(1, 0, 2, 3)  # (c, g, header, inputs)
-    each = [rolling_mean_fitness(actual[i : i + 1], seen[i][:, None], *metric) for i in range(c)]
-    fits = np.stack(each, axis=-1)
-    return np.where(result.unstable.reshape(g, c), -np.inf, fits)
+    base = space.simulators(np.atleast_2d(genome)).repeat(trials.levels * c)
+    held = trials.initial(c)[None]  # (1, c, t)
+    fits, bad, _ = _grid_fits(problem, reenact, actual, metric, base, held, parameter)
+    return np.where(bad[0], -np.inf, fits[0])
