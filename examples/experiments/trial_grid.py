@@ -36,16 +36,21 @@ from eea.search.base import ESTIMATION, pass_rng
 from eea.study.random_targets import trials_through
 
 
-def redo(run: Path, q: int, levels: int, engine: Engine) -> dict[str, float]:
-    """Pass ``q`` of ``run`` estimated again at ``levels`` grid values."""
+def _loaded(run: Path, q: int, levels: int) -> tuple[Problem, list, np.ndarray]:
+    """The run's problem at ``levels`` grid values, its trials 1..Q and its truth (p,)."""
     config = load_config(run / "config.toml").replace("estimation", trial_levels=levels)
     problem = Problem.build(config)
-    space = problem.space
     truth_spec = read_truth(run)
     if truth_spec is None or problem.trials is None:
         raise SystemExit(f"{run}: needs a truth.toml and [[estimation.trial_parameters]]")
-    truth = truth_spec.truth(problem.robot, space)
     recordings = [Ledger(run).read(i)[0] for i in range(1, trials_through(run, q) + 1)]
+    return problem, recordings, truth_spec.truth(problem.robot, problem.space)
+
+
+def redo(run: Path, q: int, levels: int, engine: Engine) -> dict[str, float]:
+    """Pass ``q`` of ``run`` estimated again at ``levels`` grid values."""
+    problem, recordings, truth = _loaded(run, q, levels)
+    config, space = problem.config, problem.space
     before = np.load(run / f"pass_{q - 1:03d}.npz")
     t0 = time.perf_counter()
     found = estimate(
@@ -73,14 +78,12 @@ def profile(run: Path, q: int, n: int, engine: Engine) -> dict[str, list]:
     Returns:
         ``grid`` (n,), and for ``truth`` and ``estimate`` the (n, c) fits as lists.
     """
-    config = load_config(run / "config.toml").replace("estimation", trial_levels=n)
-    problem = Problem.build(config)
+    problem, recordings, truth = _loaded(run, q, n)
     space, trials = problem.space, problem.trials
     assert trials is not None
-    recordings = [Ledger(run).read(i)[0] for i in range(1, trials_through(run, q) + 1)]
     row = read_passes(run)[q - 1]
     genomes = {
-        "truth": space.encode(read_truth(run).truth(problem.robot, space)),
+        "truth": space.encode(truth),
         "estimate": space.encode(np.array([row[k] for k in space.names])),
     }
     out: dict[str, list] = {"grid": trials.grid[0].tolist()}
