@@ -11,10 +11,16 @@ Resumable like the random-targets benchmark: runs are run directories under OUT/
 scores go to OUT/scores.json, and the same command started again does only what is
 missing.
 
+The noise's seed (``[target.noise] seed``) is ``--noise-seed`` (default 0) in every run,
+as in the published runs: trial k of every run then draws the same noise (the same floor
+friction, say), so the runs sample one realisation of it. With ``--independent-noise``
+each (target, run seed) draws its own, seeded by (``--noise-seed``, target index, run
+seed). OUT remembers which was used and refuses the other.
+
     python examples/experiments/noisy_targets.py --out OUT [--config FILE] [--targets 6] \
         [--seeds 1 2] [--passes 10] [--levels none realistic high] \
         [--unmodelled geom_friction:*:0.7 [--unmodelled-levels realistic]] [--workers 2] \
-        [--summary FILE.json]
+        [--noise-seed 0] [--independent-noise] [--summary FILE.json]
 """
 
 from __future__ import annotations
@@ -44,6 +50,35 @@ def _job(args: tuple) -> tuple[str, dict]:
     return key, score_run(run, problem, engine)
 
 
+def noise_seed(base: int, independent: bool, target: int, seed: int) -> int:
+    """The noise seed of one run: ``base``, or one drawn from (base, target index, seed)."""
+    if not independent:
+        return base
+    return int(np.random.SeedSequence((base, target, seed)).generate_state(1)[0])
+
+
+def _noise_mode(out: Path, base: int, independent: bool) -> None:
+    """Record how OUT's runs seed their noise; refuse a call that would mix two ways."""
+    mode = {"noise_seed": base, "independent_noise": independent}
+    path = out / "noise.json"
+    if path.exists():
+        had = json.loads(path.read_text())
+        if had != mode:
+            raise SystemExit(
+                f"error: {out} holds runs made with --noise-seed {had['noise_seed']}"
+                f"{' --independent-noise' if had['independent_noise'] else ''}; "
+                "use those or another --out"
+            )
+    elif mode != {"noise_seed": 0, "independent_noise": False}:
+        scores = out / "scores.json"
+        made = json.loads(scores.read_text()) if scores.exists() else {}
+        if any("/none/" not in key for key in made):  # noise-free runs have no noise seed
+            raise SystemExit(
+                f"error: {out} holds noisy runs with the shared noise seed 0; use another --out"
+            )
+        path.write_text(json.dumps(mode) + "\n")
+
+
 def main() -> None:
     """Run what is missing, score it, print the table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -61,14 +96,22 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--table-only", action="store_true")
     parser.add_argument("--summary", help="JSON: the table's figures")
+    parser.add_argument("--noise-seed", type=int, default=0, help="[target.noise] seed")
+    parser.add_argument(
+        "--independent-noise", action="store_true", help="a noise seed per target and seed"
+    )
     args = parser.parse_args()
+    if args.noise_seed < 0:
+        raise SystemExit(f"error: --noise-seed must be >= 0, got {args.noise_seed}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    _noise_mode(out, args.noise_seed, args.independent_noise)
     path = out / "scores.json"
     scores = json.loads(path.read_text()) if path.exists() else {}
     problem = Problem.build(load_config(args.config))
     targets = draw_targets(problem, args.targets, args.target_seed)
     groups: dict[str, list[tuple]] = {}
+    index = {t.name: i for i, t in enumerate(targets)}
     for level in args.levels:
         groups[level] = [(t, level) for t in targets]
     if args.unmodelled:
@@ -88,7 +131,9 @@ def main() -> None:
                 key = f"{spec.name}/{level}/s{seed}"
                 keys[group].append(key)
                 if key not in scores and key not in [j[-1] for j in jobs]:
-                    noisy = with_noise(spec, LEVELS[level])
+                    at = index[spec.name.split("+")[0]]
+                    drawn = noise_seed(args.noise_seed, args.independent_noise, at, seed)
+                    noisy = with_noise(spec, LEVELS[level], drawn)
                     jobs.append((str(out), args.config, noisy, seed, args.passes, key))
     if jobs and not args.table_only:
         with ProcessPoolExecutor(max_workers=args.workers) as pool:
