@@ -111,7 +111,6 @@ def main() -> None:
     problem = Problem.build(load_config(args.config))
     targets = draw_targets(problem, args.targets, args.target_seed)
     groups: dict[str, list[tuple]] = {}
-    index = {t.name: i for i, t in enumerate(targets)}
     for level in args.levels:
         groups[level] = [(t, level) for t in targets]
     if args.unmodelled:
@@ -126,12 +125,11 @@ def main() -> None:
     jobs, keys = [], {}
     for group, members in groups.items():
         keys[group] = []
-        for spec, level in members:
+        for at, (spec, level) in enumerate(members):  # in target order: at is its index
             for seed in args.seeds:
                 key = f"{spec.name}/{level}/s{seed}"
                 keys[group].append(key)
                 if key not in scores and key not in [j[-1] for j in jobs]:
-                    at = index[spec.name.split("+")[0]]
                     drawn = noise_seed(args.noise_seed, args.independent_noise, at, seed)
                     noisy = with_noise(spec, LEVELS[level], drawn)
                     jobs.append((str(out), args.config, noisy, seed, args.passes, key))

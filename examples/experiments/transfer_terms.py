@@ -67,14 +67,17 @@ def variants(noise: NoiseSpec) -> dict[str, NoiseSpec | None]:
     }
 
 
-def _targets(run: Path, problem: Problem, engine: Engine) -> dict[str, SimulatedTarget]:
-    """The run's target clean, with its whole noise and with each term alone."""
+def _targets(
+    run: Path, problem: Problem, engine: Engine, names: tuple[str, ...] = VARIANTS
+) -> dict[str, SimulatedTarget]:
+    """The run's target in the variants ``names`` (clean, whole noise, each term alone)."""
     spec = read_truth(run)
     if spec is None or spec.noise is None or not spec.noise.active:
         raise SystemExit(f"{run}: needs a truth.toml with [target.noise]")
     return {
         name: SimulatedTarget(problem.robot, dataclasses.replace(spec, noise=noise), engine)
         for name, noise in variants(spec.noise).items()
+        if name in names
     }
 
 
@@ -124,7 +127,7 @@ def explored_again(
     )
     problem = Problem.build(config)
     space, robot, spec = problem.space, problem.robot, problem.ensemble
-    targets = {k: v for k, v in _targets(run, problem, engine).items() if k in ("clean", "full")}
+    targets = _targets(run, problem, engine, ("clean", "full"))
     steps, seed = config.exploration.steps, config.run.seed
     rows = read_passes(run)
     out = {}
@@ -159,9 +162,8 @@ def ratios(doc: dict) -> dict[str, np.ndarray]:
     for passes in doc.values():
         for entry in passes.values():
             for k in out:
-                if k in entry:
-                    out[k].append(float(np.mean(entry[k])) / entry["predicted"])
-    return {k: np.array(v) for k, v in out.items() if v}
+                out[k].append(float(np.mean(entry[k])) / entry["predicted"])
+    return {k: np.array(v) for k, v in out.items()}
 
 
 def compare(again: dict, plain: dict) -> None:
