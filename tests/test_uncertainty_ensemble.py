@@ -8,9 +8,12 @@ import pytest
 from eea.cli import main
 from eea.config import load_config
 from eea.cycle.ensemble import SPREAD_FLOOR, uncertainty_members
+from eea.cycle.exploration import explore_pass
 from eea.cycle.problem import Problem
 from eea.robot.simparams import SimParams
-from eea.runs.store import read_passes
+from eea.rollout import make_engine
+from eea.runs.checkpoint import row_spreads
+from eea.runs.store import load_pass, read_passes
 from tests.helpers import killed_run, tiny_run
 
 ANT = "examples/robots/ant/ant.toml"
@@ -89,6 +92,25 @@ def test_a_run_with_it_resumes_bit_for_bit(tmp_path):
     killed_run("written:2", "--out", str(half), "--config", str(tmp_path / "c.toml"))
     assert main(["resume", str(half), "--quiet"]) == 0
     assert (half / "passes.csv").read_bytes() == (out / "passes.csv").read_bytes()
+
+
+def test_a_finished_runs_pass_is_explored_again_exactly_from_what_it_stored(tmp_path):
+    out = tiny_run(tmp_path, CONFIG)
+    problem = Problem.build(load_config(out / "config.toml"))
+    rows, engine = read_passes(out), make_engine("auto", 1)
+    first = explore_pass(problem, engine, 1, None, None, None)  # the prior, no estimate yet
+    np.testing.assert_array_equal(first.controller, load_pass(out, 1)["controller"])
+    for p in (2, 3):
+        before = load_pass(out, p - 1)
+        estimate, top = before["estimate"], before["top_estimates"]
+        spreads = row_spreads(rows[p - 2])
+        assert spreads is not None and (spreads > 0).any()
+        again = explore_pass(problem, engine, p, estimate, top, spreads)
+        np.testing.assert_array_equal(again.controller, load_pass(out, p)["controller"])
+        assert again.predicted == rows[p - 1]["predicted_distance"]
+        assert again.predicted_sd == rows[p - 1]["predicted_sd"] > 0
+        loose = explore_pass(problem, engine, p, estimate, top, spreads * 3)
+        assert loose.predicted_sd != again.predicted_sd  # the spreads are what it draws from
 
 
 def test_with_no_floor_a_pinned_estimate_gives_members_equal_to_it(ant):

@@ -37,15 +37,14 @@ from pathlib import Path
 import numpy as np
 
 from eea.config import load_config
-from eea.cycle.ensemble import member_source
-from eea.cycle.exploration import ensemble_members, explore, predict
+from eea.cycle.exploration import explore_pass
 from eea.cycle.metrics import forward_distance
 from eea.cycle.problem import Problem
 from eea.rollout import Engine, make_engine
+from eea.runs.checkpoint import row_spreads
 from eea.runs.store import load_pass, read_passes
 from eea.runs.target_noise import NoiseSpec
 from eea.runs.targets import SimulatedTarget, read_truth
-from eea.search.base import ENSEMBLE, EXPLORATION, PREDICTION, pass_rng
 
 VARIANTS = ("clean", "full", "parameters", "sensors", "start")
 """What each controller is tried with: no noise, all of it, and each term alone."""
@@ -126,30 +125,21 @@ def explored_again(
         "exploration", ensemble=k, ensemble_source="uncertainty"
     )
     problem = Problem.build(config)
-    space, robot, spec = problem.space, problem.robot, problem.ensemble
+    robot = problem.robot
     targets = _targets(run, problem, engine, ("clean", "full"))
-    steps, seed = config.exploration.steps, config.run.seed
+    steps = config.exploration.steps
     rows = read_passes(run)
     out = {}
     for q in passes:
         if not 2 <= q <= len(rows):
             raise SystemExit(f"error: --passes must lie in 2..{len(rows)} for {run}, got {q}")
         before = load_pass(run, q - 1)
-        best = np.asarray(before["estimate"])
-        simulator = space.simulators(best)
-        candidates = space.simulators(np.asarray(before["top_estimates"]))
-        spreads = np.array([rows[q - 2][f"{name}_sd"] for name in space.names])
-        knowledge = (space, space.decode(best)[0], spreads)
-        members = ensemble_members(
-            spec, simulator, candidates, pass_rng(seed, q, ENSEMBLE), knowledge
-        )
-        found = explore(problem, engine, simulator, pass_rng(seed, q, EXPLORATION), members=members)
-        controller = found.population[0]
-        alone = engine.rollout(robot, simulator, controller[None], steps)
-        draw = member_source(spec, simulator, candidates, pass_rng(seed, q, PREDICTION), knowledge)
+        estimate, top = np.asarray(before["estimate"]), np.asarray(before["top_estimates"])
+        found = explore_pass(problem, engine, q, estimate, top, row_spreads(rows[q - 2]))
+        controller = found.controller
         entry = {
-            "predicted": predict(problem, engine, controller, draw)[0],
-            "predicted_plain": float(forward_distance(alone.com[0], robot.forward)),
+            "predicted": found.predicted,
+            "predicted_plain": float(forward_distance(found.sim.com[0], robot.forward)),
         }
         entry.update(_tried_on(targets, controller, steps, draws, first_trial))
         out[str(q)] = entry

@@ -16,7 +16,7 @@ import numpy as np
 
 from eea.config import Config
 from eea.cycle.champion import champion, spread, worth_retesting
-from eea.cycle.ensemble import ensemble_spec, member_source
+from eea.cycle.ensemble import ensemble_spec
 from eea.cycle.estimation import (
     TOP_ESTIMATES,
     distinct_best,
@@ -27,7 +27,15 @@ from eea.cycle.estimation import (
     repeat_fitness,
     top_estimates,
 )
-from eea.cycle.exploration import Members, choose_trial, ensemble_members, explore, predict
+from eea.cycle.exploration import (
+    Members,
+    PassExploration,
+    choose_trial,
+    ensemble_members,
+    explore,
+    explore_pass,
+    predict,
+)
 from eea.cycle.metrics import forward_distance
 from eea.cycle.problem import Problem
 from eea.cycle.trial import Recording, Target
@@ -43,6 +51,7 @@ __all__ = [
     "TOP_ESTIMATES",
     "CycleState",
     "Members",
+    "PassExploration",
     "PassRecord",
     "Problem",
     "Progress",
@@ -55,6 +64,7 @@ __all__ = [
     "estimate_spreads",
     "estimation_fitness",
     "explore",
+    "explore_pass",
     "pass_rng",
     "predict",
     "run_cycle",
@@ -282,7 +292,7 @@ def run_cycle(
         progress: called after every generation of either phase.
         start: the state to continue from (a resumed run); None starts afresh.
     """
-    config, robot, space, spec = problem.config, problem.robot, problem.space, problem.ensemble
+    config, space = problem.config, problem.space
     seed = config.run.seed
     state = start or CycleState()
 
@@ -296,34 +306,16 @@ def run_cycle(
     for p in range(state.passes_done + 1, config.run.passes + 1):
         if state.finished:
             return
-        if state.best_estimate is None:
-            simulator = SimParams.default(robot, fields=space.fields)
-        else:
-            simulator = space.simulators(state.best_estimate)
-        candidates = None
-        if state.top_estimates is not None:
-            candidates = space.simulators(state.top_estimates)
-        values = None if state.best_estimate is None else space.decode(state.best_estimate)[0]
-        knowledge = (space, values, state.spreads)
-
-        explored = explore(
+        explored = explore_pass(
             problem,
             engine,
-            simulator,
-            pass_rng(seed, p, EXPLORATION),
+            p,
+            state.best_estimate,
+            state.top_estimates,
+            state.spreads,
             reporter(p, "exploration", config.exploration.generations),
-            ensemble_members(spec, simulator, candidates, pass_rng(seed, p, ENSEMBLE), knowledge),
         )
-        rank = choose_trial(problem, engine, explored, candidates)
-        controller = explored.population[rank]
-        twin = engine.rollout(robot, simulator, controller[None], config.exploration.steps)
-        if spec.size == 1:
-            predicted = float(forward_distance(twin.com[0], robot.forward)), 0.0
-        else:
-            draw = member_source(
-                spec, simulator, candidates, pass_rng(seed, p, PREDICTION), knowledge
-            )
-            predicted = predict(problem, engine, controller, draw)
+        controller = explored.controller
         recording = target.trial(controller, config.exploration.steps)
         retests: tuple[Recording, ...] = ()
         far, far_pass = state.best_target_distance, state.best_pass
@@ -361,19 +353,19 @@ def run_cycle(
         record = PassRecord(
             index=p,
             controller=controller,
-            exploration=explored,
-            simulator=simulator,
-            sim=twin,
+            exploration=explored.search,
+            simulator=explored.simulator,
+            sim=explored.sim,
             recording=recording,
             estimation=estimated,
             parameters=decoded,
             names=space.names,
             integer=space.is_lag,
             target_trials=target.trials,
-            predicted_distance=predicted[0],
-            predicted_sd=predicted[1],
+            predicted_distance=explored.predicted,
+            predicted_sd=explored.predicted_sd,
             top_estimates=top_estimates(problem, estimated),
-            trial_rank=rank,
+            trial_rank=explored.rank,
             spreads=spreads,
             spread_evaluations=spread_evaluations,
             best_target_distance=best,

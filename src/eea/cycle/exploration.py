@@ -1,11 +1,13 @@
 """Exploration (SPEC §5, §12): a controller that walks far in a simulator or an ensemble.
 
-Also its predicted distance, and which controller of the final population is tried.
+Also its predicted distance, which controller of the final population is tried, and one
+pass's exploration wired from what the estimation knows (`explore_pass`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -14,8 +16,8 @@ from eea.cycle.metrics import forward_distance
 from eea.cycle.problem import Problem
 from eea.cycle.trial_choice import disagreement, pick
 from eea.robot.simparams import SimParams
-from eea.rollout import Engine
-from eea.search.base import SearchResult, run_search
+from eea.rollout import Engine, RolloutResult
+from eea.search.base import ENSEMBLE, EXPLORATION, PREDICTION, SearchResult, pass_rng, run_search
 from eea.search.ga import GeneticAlgorithm
 
 Members = Callable[[], SimParams]
@@ -131,3 +133,81 @@ def ensemble_members(
     if spec.size == 1:
         return None
     return member_source(spec, simulator, candidates, rng, knowledge)
+
+
+@dataclass(frozen=True)
+class PassExploration:
+    """One pass's exploration, up to the controller tried on the target.
+
+    Attributes:
+        simulator: the simulator explored in (batch 1): the default in pass 1, else the
+            last estimate.
+        candidates: the last estimation's best distinct simulators, None in pass 1.
+        search: the exploration's outcome (population best first).
+        rank: the tried controller's rank in the final population (`choose_trial`).
+        sim: the tried controller's rollout in ``simulator`` alone (batch 1).
+        predicted: its predicted distance (m): in ``simulator`` for an ensemble of 1,
+            else the ensemble's mean over a fresh draw (`predict`).
+        predicted_sd: the SD of that prediction over the members (m); 0 for 1 member.
+    """
+
+    simulator: SimParams
+    candidates: SimParams | None
+    search: SearchResult
+    rank: int
+    sim: RolloutResult
+    predicted: float
+    predicted_sd: float
+
+    @property
+    def controller(self) -> np.ndarray:
+        """(weights,) the controller to try on the target."""
+        return self.search.population[self.rank]
+
+
+def explore_pass(
+    problem: Problem,
+    engine: Engine,
+    p: int,
+    estimate: np.ndarray | None,
+    top: np.ndarray | None,
+    spreads: np.ndarray | None,
+    report: Callable[[int, float], None] = lambda g, f: None,
+) -> PassExploration:
+    """Pass ``p``'s exploration from what the estimation knew after pass ``p - 1``.
+
+    The cycle's own wiring (`eea.cycle.algorithm.run_cycle`): the simulator, the
+    ensemble's members (``[exploration] ensemble``, ``ensemble_source``), the search, the
+    controller to try and its prediction, each from the pass's own generator of
+    ``[run] seed``; so a finished run's pass can be explored again exactly as it was, or
+    with other exploration settings.
+
+    Args:
+        problem: the configuration resolved on its robot.
+        engine: the rollout engine.
+        p: the pass, from 1.
+        estimate: (genes,) the last estimate's genome; None before the first estimation.
+        top: (k, genes) the last estimation's best distinct genomes, or None.
+        spreads: (genes,) the last estimate's per-gene spreads, or None.
+        report: called with (generation, best fitness) after each generation.
+    """
+    config, robot, space, spec = problem.config, problem.robot, problem.space, problem.ensemble
+    seed = config.run.seed
+    if estimate is None:
+        simulator = SimParams.default(robot, fields=space.fields)
+    else:
+        simulator = space.simulators(estimate)
+    candidates = None if top is None else space.simulators(top)
+    values = None if estimate is None else space.decode(estimate)[0]
+    knowledge = (space, values, spreads)
+    members = ensemble_members(spec, simulator, candidates, pass_rng(seed, p, ENSEMBLE), knowledge)
+    search = explore(problem, engine, simulator, pass_rng(seed, p, EXPLORATION), report, members)
+    rank = choose_trial(problem, engine, search, candidates)
+    controller = search.population[rank]
+    twin = engine.rollout(robot, simulator, controller[None], config.exploration.steps)
+    if spec.size == 1:
+        predicted = float(forward_distance(twin.com[0], robot.forward)), 0.0
+    else:
+        draw = member_source(spec, simulator, candidates, pass_rng(seed, p, PREDICTION), knowledge)
+        predicted = predict(problem, engine, controller, draw)
+    return PassExploration(simulator, candidates, search, rank, twin, *predicted)

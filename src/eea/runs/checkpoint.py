@@ -153,7 +153,7 @@ def resume_state(out: Path, doc: dict[str, Any]) -> CycleState:
         best_pass=far_pass,
         best_target_sd=far_sd,
         best_target_trials=far_trials,
-        spreads=_spreads(rows[-1]) if rows else None,
+        spreads=row_spreads(rows[-1]) if rows else None,
         **_repeat(rows),
     )
 
@@ -164,7 +164,7 @@ def _repeat(rows: list[dict[str, Any]]) -> dict[str, float | int]:
     return {"repeat_sum": sum(values, 0.0), "repeat_passes": len(values)}
 
 
-def _spreads(row: dict[str, Any]) -> np.ndarray | None:
+def row_spreads(row: dict[str, Any]) -> np.ndarray | None:
     """The estimate's spreads in a passes.csv row (gene order), or None without them."""
     keys = list(row)
     if "spread_evaluations" not in keys:
