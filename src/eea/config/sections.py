@@ -74,6 +74,10 @@ class ExplorationSettings:
         ensemble_lag_jitter: largest jitter of every lag (steps, uniform in -j..j).
         ensemble_spread_floor: smallest SD of an ``uncertainty`` member's parameter, as a
             share of its range (0: a parameter the trials pin exactly is not perturbed).
+        trust_tolerance: explore in the estimate alone (no ensemble) in a pass after one
+            whose trial walked on the target within this share of its distance in the
+            simulator it was explored in: |target - sim| <= tolerance * |sim| (0: never;
+            `eea.cycle.exploration.explore_pass`).
         aggregate: how K distances become one fitness: ``mean``, ``mean_minus_std``,
             ``cvar``.
         aggregate_weight: w in mean - w * SD.
@@ -93,6 +97,7 @@ class ExplorationSettings:
     ensemble_mass_sd: float = 0.0
     ensemble_lag_jitter: int = 0
     ensemble_spread_floor: float = 0.02
+    trust_tolerance: float = 0.0
     aggregate: str = "mean"
     aggregate_weight: float = 1.0
     cvar_fraction: float = 0.5

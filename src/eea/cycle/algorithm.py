@@ -65,6 +65,7 @@ __all__ = [
     "estimation_fitness",
     "explore",
     "explore_pass",
+    "miss",
     "pass_rng",
     "predict",
     "run_cycle",
@@ -209,6 +210,9 @@ class CycleState:
         best_target_trials: its trials.
         spreads: (p,) the last estimate's spreads, or None before pass 1 (the
             ``uncertainty`` ensemble draws from them).
+        last_gap: |target - sim| / |sim| of the last pass's trial (its miss as a share of
+            what the simulator it was explored in predicted; inf before pass 1 or for a
+            prediction of 0): ``[exploration] trust_tolerance`` compares it.
         repeat_sum: the sum of the repeat fitness of the passes with retests so far, in
             pass order, and ``repeat_passes`` their number: their mean is the target's
             repeat fitness (`estimate_status` on a noisy target).
@@ -227,6 +231,7 @@ class CycleState:
     best_target_sd: float = float("nan")
     best_target_trials: int = 0
     spreads: np.ndarray | None = None
+    last_gap: float = math.inf
     repeat_sum: float = 0.0
     repeat_passes: int = 0
 
@@ -242,6 +247,7 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
     tol = config.run.transfer_tolerance
     gap = abs(record.target_distance - record.sim_distance)
     transferred = tol > 0 and gap <= tol * abs(record.sim_distance)
+    last_gap = miss(record.target_distance, record.sim_distance)
     stall = config.run.stall_passes
     return CycleState(
         passes_done=record.index,
@@ -257,8 +263,14 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
         best_target_sd=record.best_target_sd,
         best_target_trials=record.best_target_trials,
         spreads=record.spreads,
+        last_gap=last_gap,
         **_repeat(state, record.repeat_fitness),
     )
+
+
+def miss(target: float, sim: float) -> float:
+    """|target - sim| / |sim|: a trial's miss as a share of its prediction (inf for sim 0)."""
+    return abs(target - sim) / abs(sim) if sim != 0 else math.inf
 
 
 def _mean(total: float, n: int) -> float:
@@ -293,7 +305,7 @@ def run_cycle(
         start: the state to continue from (a resumed run); None starts afresh.
     """
     config, space = problem.config, problem.space
-    seed = config.run.seed
+    seed, trust = config.run.seed, config.exploration.trust_tolerance
     state = start or CycleState()
 
     def reporter(p: int, phase: str, generations: int) -> Callable[[int, float], None]:
@@ -314,6 +326,7 @@ def run_cycle(
             state.top_estimates,
             state.spreads,
             reporter(p, "exploration", config.exploration.generations),
+            plain=0 < trust and state.last_gap <= trust,
         )
         controller = explored.controller
         recording = target.trial(controller, config.exploration.steps)

@@ -173,6 +173,7 @@ def explore_pass(
     top: np.ndarray | None,
     spreads: np.ndarray | None,
     report: Callable[[int, float], None] = lambda g, f: None,
+    plain: bool = False,
 ) -> PassExploration:
     """Pass ``p``'s exploration from what the estimation knew after pass ``p - 1``.
 
@@ -190,6 +191,9 @@ def explore_pass(
         top: (k, genes) the last estimation's best distinct genomes, or None.
         spreads: (genes,) the last estimate's per-gene spreads, or None.
         report: called with (generation, best fitness) after each generation.
+        plain: explore in ``simulator`` alone whatever ``[exploration] ensemble`` says
+            (the estimate is trusted: ``trust_tolerance``); the prediction is then the
+            controller's distance there.
     """
     config, robot, space, spec = problem.config, problem.robot, problem.space, problem.ensemble
     seed = config.run.seed
@@ -200,12 +204,16 @@ def explore_pass(
     candidates = None if top is None else space.simulators(top)
     values = None if estimate is None else space.decode(estimate)[0]
     knowledge = (space, values, spreads)
-    members = ensemble_members(spec, simulator, candidates, pass_rng(seed, p, ENSEMBLE), knowledge)
+    members = None
+    if not plain:
+        members = ensemble_members(
+            spec, simulator, candidates, pass_rng(seed, p, ENSEMBLE), knowledge
+        )
     search = explore(problem, engine, simulator, pass_rng(seed, p, EXPLORATION), report, members)
     rank = choose_trial(problem, engine, search, candidates)
     controller = search.population[rank]
     twin = engine.rollout(robot, simulator, controller[None], config.exploration.steps)
-    if spec.size == 1:
+    if members is None:
         predicted = float(forward_distance(twin.com[0], robot.forward)), 0.0
     else:
         draw = member_source(spec, simulator, candidates, pass_rng(seed, p, PREDICTION), knowledge)

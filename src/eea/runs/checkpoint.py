@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from eea.cycle.algorithm import CycleState
+from eea.cycle.algorithm import CycleState, miss
 from eea.cycle.champion import champion
 from eea.errors import EeaError
 from eea.runs.store import atomic_write, fault, load_pass, read_passes
@@ -154,6 +154,7 @@ def resume_state(out: Path, doc: dict[str, Any]) -> CycleState:
         best_target_sd=far_sd,
         best_target_trials=far_trials,
         spreads=row_spreads(rows[-1]) if rows else None,
+        last_gap=miss(rows[-1]["target_distance"], rows[-1]["sim_distance"]) if rows else math.inf,
         **_repeat(rows),
     )
 
