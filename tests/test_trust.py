@@ -32,6 +32,7 @@ def test_a_trial_the_simulator_predicted_makes_the_next_pass_explore_in_the_esti
     problem, engine, cycle = _cycle(robot, tiny_config, 1e-9, same)
     (first, after_first), (second, after_second), (third, _) = cycle
     assert first.predicted_sd > 0  # pass 1: the ensemble (the prior)
+    assert [r.trusted for r, _ in cycle] == [False, True, False]
     assert first.target_distance == first.sim_distance  # the default predicts its own walk
     assert after_first.last_gap == 0.0
     # pass 2 explores in the estimate alone: what plain exploration from that state gives
@@ -98,3 +99,12 @@ def test_a_tolerance_out_of_range_is_refused(tmp_path, capsys):
     assert main(["config", "--config", str(config)]) != 0
     err = capsys.readouterr().err.strip()
     assert "trust_tolerance" in err and "[0, 1]" in err and "\n" not in err
+
+
+def test_the_pass_line_says_which_passes_trusted_the_estimate(tmp_path, capsys):
+    (tmp_path / "c.toml").write_text(CONFIG)
+    out = tmp_path / "run"
+    assert main(["run", "--out", str(out), "--config", str(tmp_path / "c.toml")]) == 0
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.lstrip().startswith("pass ")]
+    flagged = ["the estimate alone: trusted" in ln for ln in lines if "/3  sim" in ln]
+    assert flagged == [r["predicted_sd"] == 0 for r in read_passes(out)] == [False, True, True]

@@ -34,7 +34,8 @@ class Display:
             return
         lags = " ".join(f"{n}={int(v)}" for n, v in zip(SENSOR_NAMES, r.lags))
         line = (
-            f"pass {r.index:>3}/{self.passes}  sim {r.sim_distance:7.3f} m  target "
+            f"pass {r.index:>3}/{self.passes}  sim {r.sim_distance:7.3f} m"
+            f"{' (the estimate alone: trusted)' if r.trusted else ''}  target "
             f"{r.target_distance:7.3f} m  best {r.best_target_distance:7.3f} m (pass "
             f"{r.best_pass}{_retested(r)})  "
             f"estimation {r.estimation.fitness:.5f} {r.estimate_status}  "

@@ -133,6 +133,8 @@ class PassRecord:
         best_target_trials: the champion's trials.
         repeat_fitness: how well this pass's trials of C_i fit each other
             (`eea.cycle.estimation.repeat_fitness`; NaN without retests).
+        trusted: whether the pass explored in the estimate alone because the last trial
+            walked what its simulator predicted (``[exploration] trust_tolerance``).
     """
 
     index: int
@@ -159,6 +161,7 @@ class PassRecord:
     best_target_sd: float = float("nan")
     best_target_trials: int = 0
     repeat_fitness: float = float("nan")
+    trusted: bool = False
 
     @property
     def increases(self) -> np.ndarray:
@@ -318,6 +321,7 @@ def run_cycle(
     for p in range(state.passes_done + 1, config.run.passes + 1):
         if state.finished:
             return
+        trusted = 0 < trust and state.last_gap <= trust
         explored = explore_pass(
             problem,
             engine,
@@ -326,7 +330,7 @@ def run_cycle(
             state.top_estimates,
             state.spreads,
             reporter(p, "exploration", config.exploration.generations),
-            plain=0 < trust and state.last_gap <= trust,
+            plain=trusted,
         )
         controller = explored.controller
         recording = target.trial(controller, config.exploration.steps)
@@ -388,6 +392,7 @@ def run_cycle(
             best_target_sd=best_sd,
             best_target_trials=best_trials,
             repeat_fitness=repeat,
+            trusted=trusted,
         )
         state = _next_state(config, state, record)
         yield record, state
