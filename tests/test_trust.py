@@ -69,7 +69,8 @@ def test_off_by_default_and_below_the_miss_it_changes_nothing(robot, tiny_config
 def test_miss_is_the_share_of_the_prediction():
     assert miss(2.2, 2.0) == abs(2.2 - 2.0) / 2.0
     assert miss(-1.0, -2.0) == 0.5
-    assert miss(0.0, 0.0) == math.inf and miss(1.0, 0.0) == math.inf
+    assert miss(0.0, 0.0) == 0.0 and miss(1.0, 0.0) == math.inf  # 0 m predicted, 0 m walked
+    assert miss(3.0, 3.0) == 0.0
 
 
 CONFIG = (

@@ -215,7 +215,8 @@ class CycleState:
             ``uncertainty`` ensemble draws from them).
         last_gap: |target - sim| / |sim| of the last pass's trial (its miss as a share of
             what the simulator it was explored in predicted; inf before pass 1 or for a
-            prediction of 0): ``[exploration] trust_tolerance`` compares it.
+            prediction of 0 missed; see `miss`): ``[run] transfer_tolerance`` and
+            ``[exploration] trust_tolerance`` compare it.
         repeat_sum: the sum of the repeat fitness of the passes with retests so far, in
             pass order, and ``repeat_passes`` their number: their mean is the target's
             repeat fitness (`estimate_status` on a noisy target).
@@ -248,9 +249,8 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
     fitness = record.estimation.fitness
     stalled = state.stalled + 1 if fitness <= state.best_fitness else 0
     tol = config.run.transfer_tolerance
-    gap = abs(record.target_distance - record.sim_distance)
-    transferred = tol > 0 and gap <= tol * abs(record.sim_distance)
     last_gap = miss(record.target_distance, record.sim_distance)
+    transferred = tol > 0 and last_gap <= tol
     stall = config.run.stall_passes
     return CycleState(
         passes_done=record.index,
@@ -272,7 +272,14 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
 
 
 def miss(target: float, sim: float) -> float:
-    """|target - sim| / |sim|: a trial's miss as a share of its prediction (inf for sim 0)."""
+    """|target - sim| / |sim|: a trial's miss as a share of its prediction.
+
+    A prediction of 0 is missed by nothing if the target walked 0 too, else by inf. The early
+    stop (``[run] transfer_tolerance``) and the trust rule (``[exploration] trust_tolerance``)
+    both compare this one number.
+    """
+    if target == sim:
+        return 0.0
     return abs(target - sim) / abs(sim) if sim != 0 else math.inf
 
 
