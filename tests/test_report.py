@@ -11,7 +11,7 @@ import pytest
 
 from eea.cli import main
 from eea.config import config_toml, from_dict
-from eea.outputs.report import claims, load_replication, write_report
+from eea.outputs.report import claims, inside_band, load_replication, write_report
 from eea.runs.store import PASS_COLUMNS, write_pass_npz, write_passes_csv
 from eea.runs.targets import load_target
 from eea.study.stats import welch
@@ -90,6 +90,18 @@ def test_pass_one_claim_holds_inside_its_band(tmp_path):
         synthetic_run(tmp_path / f"run_{r:03d}", sim, [sim[0] * 0.5, 9.0], 0, 0.0)
     rows = {c[0]: c for c in claims(load_replication(tmp_path))}
     assert rows["Pass 1: the target travels about 50% less than in simulation"][3] == "yes"
+
+
+def test_the_band_share_leaves_out_passes_without_a_spread():
+    target = np.array([[1.0, 5.0, 3.0], [2.0, 5.0, 3.0], [3.0, 9.0, 3.0]])
+    predicted = np.array([[1.1, 5.0, 3.0], [2.5, 4.0, 3.0], [3.0, 5.0, 3.0]])
+    # pass 1: two runs with a spread, one inside (0.1 <= 0.2) and one outside (0.5 > 0.2);
+    # the third run was explored in one simulator (trusted) and walked exactly as predicted
+    sd = np.array([[0.1, 1.0, 0.0], [0.1, 1.0, 0.0], [0.0, 1.0, 0.0]])
+    share = inside_band(target, predicted, sd)
+    assert share[0] == 0.5  # not 2/3: the exact trusted pass is not evidence for the band
+    assert share[1] == 2 / 3  # 0, 1 inside; 4 > 2 outside
+    assert np.isnan(share[2])  # no spread anywhere: nothing to say
 
 
 def test_report_of_a_single_run_directory(tmp_path):

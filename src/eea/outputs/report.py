@@ -75,9 +75,24 @@ def sensitivity_arrays(
     return out
 
 
-def _inside(rep: Replication) -> np.ndarray:
-    """(passes,) share of runs whose target distance lies within the prediction +-2 SD."""
-    return (np.abs(rep.target - rep.predicted) <= 2 * rep.predicted_sd).mean(axis=0)
+def inside_band(target: np.ndarray, predicted: np.ndarray, sd: np.ndarray) -> np.ndarray:
+    """Share of the runs with a spread whose target distance lies within predicted +-2 SD.
+
+    A pass explored in one simulator (no ensemble, or trusted: ``trust_tolerance``) has no
+    spread (SD 0) and says nothing about the band, so it is left out of its pass's share.
+
+    Args:
+        target: (runs, passes) target distances.
+        predicted: (runs, passes) predicted distances.
+        sd: (runs, passes) the predictions' SDs.
+
+    Returns:
+        (passes,) the share; NaN for a pass that no run explored with a spread.
+    """
+    spread = sd > 0
+    hit = (np.abs(target - predicted) <= 2 * sd) & spread
+    n = spread.sum(axis=0)
+    return np.where(n > 0, hit.sum(axis=0) / np.maximum(n, 1), np.nan)
 
 
 def _videos(rep: Replication, path: Path) -> list[str]:
@@ -151,7 +166,7 @@ def _write_report(path: Path, title: str, engine: Engine | None, video: bool) ->
     tgt_m, tgt_sd = mean_sd(rep.target)
     pred_m, _ = mean_sd(rep.predicted)
     ensemble = bool((rep.predicted_sd > 0).any())
-    inside = _inside(rep)
+    inside = inside_band(rep.target, rep.predicted, rep.predicted_sd)
     sens = None if engine is None else sensitivity_arrays(rep, engine)
     if sens is not None:
         plots.sensitivity_figure(sens, path / "sensitivity.png")
@@ -165,7 +180,7 @@ def _write_report(path: Path, title: str, engine: Engine | None, video: bool) ->
             _p(p[i]),
             f"{pred_m[i]:.2f}",
             _ratio(tgt_m[i], pred_m[i]),
-            f"{inside[i]:.0%}" if ensemble else "n/a",
+            f"{inside[i]:.0%}" if ensemble and not math.isnan(inside[i]) else "n/a",
             "n/a" if sens is None else f"{sens[SENSITIVITY_COLUMN][:, i].mean():.1%}",
             "n/a" if math.isnan(recovered[i]) else f"{recovered[i]:.0%}",
             f"{errors[i].mean():.2f}" if errors.shape[1] else "n/a",
@@ -180,7 +195,8 @@ def _write_report(path: Path, title: str, engine: Engine | None, video: bool) ->
         f"{runs} runs x {passes} passes, from `{path}`. Distances in metres (mean ± 1 SD over "
         "runs); Welch's t-test between simulated and target distances of the same controllers. "
         "Predicted: the exploration ensemble's mean distance of C_i over a fresh draw of its "
-        "members (the simulated distance without an ensemble).",
+        "members (the simulated distance without an ensemble). The ± 2 SD share counts the "
+        "runs whose pass had a spread (a pass explored in one simulator has none).",
         "",
         "## Claims of the paper",
         "",
