@@ -51,6 +51,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--threads", type=int, help="threads for the rest of the run")
     p.add_argument("--engine", choices=ENGINES[1:], help="continue on another engine")
     p.add_argument("--target-cmd", metavar="COMMAND", help="a new command line for the target")
+    p.add_argument(
+        "--passes",
+        type=int,
+        metavar="N",
+        help="the run's passes from now on: more extends a finished run (its passes so far "
+        "stay as they are)",
+    )
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
 
     p = sub.add_parser(

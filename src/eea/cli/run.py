@@ -90,6 +90,7 @@ def cmd_resume(args: argparse.Namespace) -> int:
             display.progress,
             display.finished,
             found,
+            args.passes,
         )
     except TrialError as err:
         raise trial_failed(err, out) from None

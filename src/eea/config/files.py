@@ -69,3 +69,21 @@ _COMMENTS = {
 def config_toml(config: Config) -> str:
     """The configuration as a complete TOML document (what ``eea config`` prints)."""
     return dump_toml(to_dict(config), _COMMENTS)
+
+
+def recorded_with(path: str | Path, section: str, **values: Any) -> str:
+    """A recorded configuration file's text with some fields of one section changed.
+
+    Everything else stays as the file has it, byte for byte (a run's config.toml is written
+    by `config_toml`, which this reads back exactly): the fields a file of an older eea
+    lacks stay absent, so they keep the defaults of the eea that wrote it.
+
+    Raises:
+        ConfigError: if the file cannot be read or the section is not a table.
+    """
+    raw = read_toml(path, "config")
+    table = raw.setdefault(section, {})
+    if not isinstance(table, dict):
+        raise ConfigError(f"config [{section}] must be a table, got {table!r}")
+    table.update(values)
+    return dump_toml(raw, _COMMENTS)

@@ -19,11 +19,12 @@ from pathlib import Path
 from typing import Any
 
 from eea.config import Config, config_toml, load_recorded
+from eea.config.files import recorded_with
 from eea.config.toml_io import read_toml
 from eea.cycle.algorithm import CycleState, PassRecord, Progress, run_cycle
 from eea.cycle.problem import Problem
 from eea.cycle.trial import Target
-from eea.errors import EeaError, RunDirError
+from eea.errors import ConfigError, EeaError, RunDirError
 from eea.rollout import Engine
 from eea.runs.checkpoint import read_checkpoint, resume_state, write_checkpoint
 from eea.runs.ledger import Ledger, LedgeredTarget
@@ -228,6 +229,7 @@ def resume_run(
     progress: Callable[[Progress], None] | None = None,
     on_pass: PassFn | None = None,
     on_resume: Callable[[ResumeInfo], None] | None = None,
+    passes: int | None = None,
 ) -> CycleState:
     """Continue a stopped run where its checkpoint says it stands.
 
@@ -240,6 +242,10 @@ def resume_run(
         progress: called after every generation.
         on_pass: called after every pass written.
         on_resume: told what was found before the run goes on.
+        passes: the run's passes from now on (None: as recorded): more extends a finished
+            run, whose first passes stay as they are (every pass draws from its own
+            generators, so the result is the run that had asked for this many from the
+            start); config.toml is rewritten to say so.
 
     Raises:
         RunDirError, CheckpointError, LedgerError: for a directory that cannot be resumed.
@@ -251,8 +257,33 @@ def resume_run(
         raise RunDirError(f"run directory {str(out)!r} does not exist")
     with locked(out, "run directory"):
         return _resume(
-            out, make_engine, threads, engine_name, target_cmd, progress, on_pass, on_resume
+            out, make_engine, threads, engine_name, target_cmd, progress, on_pass, on_resume, passes
         )
+
+
+def _extended(out: Path, config: Config, doc: dict[str, Any], passes: int) -> Config:
+    """The run's configuration with ``passes`` passes, recorded in its config.toml.
+
+    Raises:
+        ConfigError: for fewer passes than are done, an early-stopped run, or a bad count.
+    """
+    if passes == config.run.passes:
+        return config
+    done = int(doc["passes_done"])
+    if passes < done:
+        raise ConfigError(f"--passes must be >= {done}, the passes this run has done; got {passes}")
+    if doc.get("finished"):
+        raise ConfigError(
+            f"--passes: this run stopped early after pass {done} ([run] transfer_tolerance or "
+            "stall_passes), so it cannot be extended"
+        )
+    try:
+        extended = config.replace("run", passes=passes)
+    except ConfigError:
+        raise ConfigError(f"--passes must be an integer in [1, 9999], got {passes!r}") from None
+    text = recorded_with(out / "config.toml", "run", passes=passes)
+    atomic_write(out / "config.toml", text.encode())
+    return extended
 
 
 def _resume(
@@ -264,6 +295,7 @@ def _resume(
     progress: Callable[[Progress], None] | None,
     on_pass: PassFn | None,
     on_resume: Callable[[ResumeInfo], None] | None,
+    passes: int | None = None,
 ) -> CycleState:
     config, meta, doc = read_run(out)
     if target_cmd is not None and meta["target"].get("kind") != "command":
@@ -273,6 +305,8 @@ def _resume(
         )
     if target_cmd is not None:
         check_command(target_cmd)
+    if passes is not None:
+        config = _extended(out, config, doc, passes)
     cleaned = remove_partial_writes(out)
     if threads is not None:
         config = config.replace("run", threads=threads)

@@ -64,11 +64,32 @@ def prior_simulators(space: EstimationSpace, rng: np.random.Generator, n: int) -
     return space.simulators(rng.uniform(-1.0, 1.0, (n, space.n_genes)))
 
 
-def no_estimation(problem: Problem, engine: Engine, target: Target) -> dict[str, Any]:
-    """Evolve in the default simulator, transfer each controller."""
+def _so_far(
+    have: dict[str, Any] | None, target: Target, reused: int = 0
+) -> tuple[list[float], list[float]]:
+    """A best-of-N baseline's distances so far, the target moved past their trials.
+
+    Controller k of a best-of-N baseline depends on the seed and k alone, and is its
+    target's next trial, so a baseline extended from n to N controllers is the one that
+    asked for N from the start (on a noisy target too: its noise is drawn per trial index).
+    ``reused``: the first controllers whose trial was made elsewhere (not on ``target``).
+    """
+    if have is None:
+        return [], []
+    target.trials += have["trials"] - reused
+    return list(have["sim_distances"]), list(have["target_distances"])
+
+
+def no_estimation(
+    problem: Problem, engine: Engine, target: Target, have: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """Evolve in the default simulator, transfer each controller.
+
+    ``have``: this baseline's result with fewer controllers, extended (None: from none).
+    """
     config, robot, settings = problem.config, problem.robot, problem.config.baselines
-    sim, real = [], []
-    for k in range(settings.no_estimation_trials):
+    sim, real = _so_far(have, target)
+    for k in range(len(real), settings.no_estimation_trials):
         rng = pass_rng(config.run.seed, _NO_ESTIMATION + k, 0)
         default = SimParams.default(robot, fields=problem.space.fields)
         found = explore(problem, engine, default, rng)
@@ -151,7 +172,11 @@ def noise_injection(problem: Problem, engine: Engine, target: Target) -> dict[st
 
 
 def domain_randomisation(
-    problem: Problem, engine: Engine, target: Target, first: dict[str, Any] | None = None
+    problem: Problem,
+    engine: Engine,
+    target: Target,
+    first: dict[str, Any] | None = None,
+    have: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Best of N: N controllers each evolved over K prior simulators, each tried once.
 
@@ -160,14 +185,15 @@ def domain_randomisation(
         engine: the engine.
         target: a fresh target.
         first: noise injection's result, which is controller 0 (None: run it here).
+        have: this baseline's result with fewer controllers, extended (None: from none).
 
     Returns:
         ``trials`` (N), ``sim_distances`` and ``target_distances`` (N,) in order,
         ``simulators`` (K).
     """
     settings, steps = problem.config.baselines, problem.config.exploration.steps
-    sim, real = [], []
-    for k in range(settings.best_of):
+    sim, real = _so_far(have, target, int(first is not None))
+    for k in range(len(real), settings.best_of):
         if k == 0 and first is not None:
             sim.append(first["sim_distance"])
             real.append(first["target_distance"])
@@ -183,11 +209,20 @@ def domain_randomisation(
     }
 
 
-def oracle(problem: Problem, engine: Engine, truth: SimParams, target: Target) -> dict[str, Any]:
-    """Best of N explorations in the hidden truth itself, each tried once on the target."""
+def oracle(
+    problem: Problem,
+    engine: Engine,
+    truth: SimParams,
+    target: Target,
+    have: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Best of N explorations in the hidden truth itself, each tried once on the target.
+
+    ``have``: this baseline's result with fewer explorations, extended (None: from none).
+    """
     config = problem.config
-    sim, real = [], []
-    for k in range(config.baselines.best_of):
+    sim, real = _so_far(have, target)
+    for k in range(len(real), config.baselines.best_of):
         found = explore(problem, engine, truth, pass_rng(config.run.seed, _ORACLE + k, 0))
         sim.append(found.fitness)
         real.append(target.trial(found.genome, config.exploration.steps).distance)
@@ -218,6 +253,30 @@ def random_prior(problem: Problem, engine: Engine, target: Target) -> dict[str, 
     }
 
 
+def best_of_sizes(problem: Problem) -> dict[str, int]:
+    """The controllers the configuration asks of each best-of-N baseline."""
+    settings = problem.config.baselines
+    return {
+        "no_estimation": settings.no_estimation_trials,
+        "domain_randomisation": settings.best_of,
+        "oracle": settings.best_of,
+    }
+
+
+def baselines_complete(done: dict[str, Any] | None, problem: Problem, truth: bool) -> bool:
+    """Whether ``done`` holds every baseline with as many controllers as ``problem`` asks.
+
+    ``truth``: whether the target is simulated (only then is there an oracle).
+    """
+    if done is None:
+        return False
+    names = [n for n in BASELINE_NAMES if truth or n != "oracle"]
+    sizes = best_of_sizes(problem)
+    return all(n in done for n in names) and all(
+        done[n].get("trials", k) >= k for n, k in sizes.items() if n in names
+    )
+
+
 def run_baselines(
     problem: Problem,
     engine: Engine,
@@ -237,14 +296,20 @@ def run_baselines(
         truth: the hidden target as a simulator (batch 1), for the oracle; None (a real
             robot) leaves the oracle out.
         done: baselines already computed for this run (a baselines.json written by an
-            earlier eea): kept as they are, only the missing ones are run.
+            earlier eea, or with fewer trials): kept as they are, only the missing ones are
+            run, and a best-of-N baseline with fewer controllers than the configuration asks
+            for is extended (its first ones stay as they are).
 
     Returns:
         ``{name: result}``, plain JSON-ready values.
     """
     out = dict(done or {})
+    sizes = best_of_sizes(problem)
+    short = {k: out.pop(k) for k, n in sizes.items() if k in out and out[k].get("trials", n) < n}
     if "no_estimation" not in out:
-        out["no_estimation"] = no_estimation(problem, engine, make_target())
+        out["no_estimation"] = no_estimation(
+            problem, engine, make_target(), short.get("no_estimation")
+        )
     if "target_evolution" not in out:
         out["target_evolution"] = target_evolution(problem, make_target(), goal)
     if "noise_injection" not in out:
@@ -253,8 +318,12 @@ def run_baselines(
         out["random_prior"] = random_prior(problem, engine, make_target())
     if "domain_randomisation" not in out:
         out["domain_randomisation"] = domain_randomisation(
-            problem, engine, make_target(), out["noise_injection"]
+            problem,
+            engine,
+            make_target(),
+            out["noise_injection"],
+            short.get("domain_randomisation"),
         )
     if truth is not None and "oracle" not in out:
-        out["oracle"] = oracle(problem, engine, truth, make_target())
+        out["oracle"] = oracle(problem, engine, truth, make_target(), short.get("oracle"))
     return out

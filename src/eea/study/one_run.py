@@ -24,7 +24,7 @@ from eea.runs.lock import LOCK_NAME, locked
 from eea.runs.runner import TargetChoice, resume_run, start_run
 from eea.runs.store import atomic_write, read_passes
 from eea.runs.targets import SimulatedTarget, TargetSpec, parse_target
-from eea.study.baselines import BASELINE_NAMES, run_baselines
+from eea.study.baselines import baselines_complete, run_baselines
 
 BASELINES = "baselines.json"
 TIMING = "timing.json"
@@ -98,9 +98,9 @@ def ensure_baselines(run: Path, config: Config, spec: TargetSpec, engine: Engine
         Whether anything was computed.
     """
     done = read_baselines(run)
-    if done is not None and set(BASELINE_NAMES) <= set(done):
-        return False
     problem = Problem.build(config)
+    if baselines_complete(done, problem, truth=True):
+        return False
     goal = read_passes(run)[-1]["target_distance"]
     results = run_baselines(
         problem,

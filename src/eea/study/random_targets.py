@@ -77,11 +77,14 @@ def draw_targets(problem: Problem, n: int, seed: int) -> list[TargetSpec]:
 def record_run(out: Path, problem: Problem, spec: TargetSpec, engine: Engine) -> Path:
     """The cycle against ``spec`` in run directory ``out``: run, resumed, or left as done.
 
+    A finished run with fewer passes than ``problem`` asks for is extended
+    (`eea.runs.runner.resume_run`'s ``passes``).
+
     Returns:
         ``out``, holding ``problem.config.run.passes`` finished passes.
     """
     if (out / "checkpoint.json").exists():
-        resume_run(out, lambda name, threads: engine)
+        resume_run(out, lambda name, threads: engine, passes=problem.config.run.passes)
     else:
         if out.exists():  # stopped before its first checkpoint: nothing was made
             for p in sorted(out.rglob("*"), reverse=True):

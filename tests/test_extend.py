@@ -1,0 +1,90 @@
+"""Extending a finished run and its baselines: more passes and more controllers later give
+what asking for them from the start gives, bit for bit; what cannot be extended is refused."""
+
+from __future__ import annotations
+
+from eea.cli import main
+from eea.config import from_dict
+from eea.cycle.problem import Problem
+from eea.runs.targets import SimulatedTarget, load_target
+from eea.study.baselines import baselines_complete, run_baselines
+from eea.study.noisy_targets import with_noise
+from tests.helpers import eea, tiny_run
+
+RUN = (
+    "[run]\npasses = {passes}\nseed = 6\nthreads = 1\n{extra}\n[exploration]\npopulation = 8\n"
+    "generations = 2\nsteps = 60\n[estimation]\npopulation = 8\ngenerations = 2\n"
+)
+
+
+def _files(run) -> dict[str, bytes]:
+    return {
+        p.relative_to(run).as_posix(): p.read_bytes()
+        for p in sorted(run.rglob("*"))
+        if p.is_file() and p.name not in (".eea.lock", "checkpoint.json")
+    }
+
+
+def test_a_finished_run_extended_is_the_run_that_asked_for_more(tmp_path):
+    whole = tiny_run(tmp_path, RUN.format(passes=3, extra=""), "whole")
+    short = tiny_run(tmp_path, RUN.format(passes=2, extra=""), "short")
+    assert (short / "passes.csv").read_bytes() != (whole / "passes.csv").read_bytes()
+    assert main(["resume", str(short), "--passes", "3", "--quiet"]) == 0
+    assert _files(short) == _files(whole)  # passes, trials, ledger and config.toml alike
+    assert main(["resume", str(short), "--quiet"]) == 0  # now finished at 3: nothing to do
+    assert _files(short) == _files(whole)
+
+
+def test_fewer_passes_than_done_or_an_early_stop_is_refused_and_nothing_changes(tmp_path):
+    run = tiny_run(tmp_path, RUN.format(passes=2, extra=""), "run")
+    before = _files(run)
+    for bad, words in (
+        ("1", "--passes must be >= 2, the passes this run has done; got 1"),
+        ("10000", "--passes must be an integer in [1, 9999], got 10000"),
+    ):
+        done = eea("resume", str(run), "--passes", bad)
+        assert done.returncode != 0 and "Traceback" not in done.stderr
+        assert done.stderr.strip().splitlines() == [f"eea: error: {words}"]
+        assert _files(run) == before
+    # the estimation stalls within 4 passes here, so the run stops early
+    stopped = tiny_run(tmp_path, RUN.format(passes=4, extra="stall_passes = 1"), "stopped")
+    n = len((stopped / "passes.csv").read_text().splitlines()) - 1
+    assert n < 4
+    kept = _files(stopped)
+    done = eea("resume", str(stopped), "--passes", "5")
+    assert done.returncode != 0 and f"stopped early after pass {n} " in done.stderr
+    assert _files(stopped) == kept
+
+
+TINY = {
+    "run": {"passes": 2, "seed": 4, "threads": 1},
+    "exploration": {"population": 8, "generations": 2, "steps": 60},
+    "estimation": {"population": 8, "generations": 2},
+    "baselines": {"no_estimation_trials": 3, "target_generations": 2, "noise_simulators": 2,
+                  "best_of": 3},
+}  # fmt: skip
+
+
+def test_best_of_n_baselines_extended_are_the_ones_that_asked_for_more(engine):
+    # a noisy target draws each trial's noise from its index, so an extension that tried
+    # its new controllers as trials 1, 2, ... again (or one too far) would differ
+    spec = with_noise(load_target("paper"), 1.0)  # the realistic level
+    whole_problem = Problem.build(from_dict(TINY))
+    fewer = {**TINY, "baselines": {**TINY["baselines"], "no_estimation_trials": 1, "best_of": 2}}
+    few_problem = Problem.build(from_dict(fewer))
+    truth = spec.simulator(whole_problem.robot)
+
+    def baselines(problem, done=None):
+        target = lambda: SimulatedTarget(problem.robot, spec, engine)  # noqa: E731
+        return run_baselines(problem, engine, target, 1.0, truth=truth, done=done)
+
+    whole = baselines(whole_problem)
+    few = baselines(few_problem)
+    assert few["domain_randomisation"]["trials"] == few["oracle"]["trials"] == 2
+    assert not baselines_complete(few, whole_problem, truth=True)
+    assert baselines_complete(few, few_problem, truth=True)
+    extended = baselines(whole_problem, done=few)
+    assert extended == whole
+    for name, n in (("no_estimation", 3), ("domain_randomisation", 3), ("oracle", 3)):
+        assert extended[name]["trials"] == len(extended[name]["target_distances"]) == n
+    assert baselines_complete(extended, whole_problem, truth=True)
