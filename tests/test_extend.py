@@ -6,9 +6,12 @@ from __future__ import annotations
 from eea.cli import main
 from eea.config import from_dict
 from eea.cycle.problem import Problem
+from eea.rollout import make_engine
 from eea.runs.targets import SimulatedTarget, load_target
 from eea.study.baselines import baselines_complete, run_baselines
 from eea.study.noisy_targets import with_noise
+from eea.study.one_run import ensure_baselines
+from eea.study.random_targets import draw_targets, record_run
 from tests.helpers import eea, tiny_run
 
 RUN = (
@@ -84,7 +87,26 @@ def test_best_of_n_baselines_extended_are_the_ones_that_asked_for_more(engine):
     assert not baselines_complete(few, whole_problem, truth=True)
     assert baselines_complete(few, few_problem, truth=True)
     extended = baselines(whole_problem, done=few)
-    assert extended == whole
+    assert extended == whole and list(extended) == list(whole)  # in the same order too
     for name, n in (("no_estimation", 3), ("domain_randomisation", 3), ("oracle", 3)):
         assert extended[name]["trials"] == len(extended[name]["target_distances"]) == n
     assert baselines_complete(extended, whole_problem, truth=True)
+
+
+def test_a_run_and_its_baselines_extended_equal_the_pair_that_asked_for_more(tmp_path):
+    # the equal-trials benchmark's path (examples/experiments/equal_trials.py --trials)
+    def pair(out, trials):
+        config = from_dict({**TINY, "run": {**TINY["run"], "passes": trials}}).replace(
+            "baselines", best_of=trials, no_estimation_trials=trials
+        )
+        problem, engine = Problem.build(config), make_engine("numpy", 1)
+        spec = draw_targets(problem, 1, 2026)[0]
+        ensure_baselines(record_run(out, problem, spec, engine), config, spec, engine)
+
+    pair(tmp_path / "whole", 3)
+    pair(tmp_path / "extended", 2)
+    before = _files(tmp_path / "extended")
+    pair(tmp_path / "extended", 3)
+    after = _files(tmp_path / "extended")
+    assert before["baselines.json"] != after["baselines.json"]
+    assert after == _files(tmp_path / "whole")

@@ -11,7 +11,11 @@ paired t-test, and each method's distance as a share of the oracle's best of n.
 
     python examples/experiments/equal_trials.py --out OUT [--config FILE] [--targets 5] \
         [--seeds 1 2] [--extra paper] [--workers 2] [--summary FILE.json] [--plot FILE.png] \
-        [--robot NAME]
+        [--robot NAME] [--trials N]
+
+``--trials N`` asks N target trials of every method; runs made with fewer are extended
+(`eea resume --passes`, and the best-of-N baselines' further controllers), so the first
+trials stay as they were.
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from eea.config import load_config
+from eea.config import Config, load_config
 from eea.cycle.problem import Problem
 from eea.rollout import make_engine
 from eea.runs.store import read_passes
@@ -37,9 +41,17 @@ from eea.study.random_targets import draw_targets, record_run
 METHODS = ("domain_randomisation", "no_estimation", "oracle")
 
 
+def with_trials(config: Config, trials: int | None) -> Config:
+    """``trials`` target trials for every method: the EEA's passes and each best of N."""
+    if trials is None:
+        return config
+    config = config.replace("run", passes=trials)
+    return config.replace("baselines", best_of=trials, no_estimation_trials=trials)
+
+
 def _job(args: tuple) -> str:
-    out, config_path, spec, seed = args
-    config = load_config(config_path).replace("run", seed=seed, threads=1)
+    out, config_path, trials, spec, seed = args
+    config = with_trials(load_config(config_path), trials).replace("run", seed=seed, threads=1)
     engine = make_engine(config.run.engine, 1)
     problem = Problem.build(config)
     run = record_run(Path(out) / "runs" / f"{spec.name}_s{seed}", problem, spec, engine)
@@ -74,14 +86,23 @@ def main() -> None:
     parser.add_argument("--summary")
     parser.add_argument("--plot", help="PNG: the random targets' curves, mean and 1 SD")
     parser.add_argument("--robot", default="quadruped", help="the robot's name in the plot")
+    parser.add_argument(
+        "--trials",
+        type=int,
+        help="target trials for every method ([run] passes, [baselines] best_of and "
+        "no_estimation_trials; default: the config's). More than the runs have extends them",
+    )
     args = parser.parse_args()
     out = Path(args.out)
-    base = load_config(args.config)
+    if args.trials is not None and not 1 <= args.trials <= 1000:
+        raise SystemExit(f"error: --trials must be an integer in [1, 1000], got {args.trials}")
+    base = with_trials(load_config(args.config), args.trials)
     problem = Problem.build(base)
     randoms = draw_targets(problem, args.targets, args.target_seed)
     named = [load_target(t, base.estimation.max_lag) for t in args.extra]
     named = [s.__class__(Path(s.name).stem, s.masses, s.lags, s.parameters) for s in named]
-    jobs = [(str(out), args.config, s, seed) for s in randoms + named for seed in args.seeds]
+    pairs = [(s, seed) for s in randoms + named for seed in args.seeds]
+    jobs = [(str(out), args.config, args.trials, s, seed) for s, seed in pairs]
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
         for run in pool.map(_job, jobs):
             print(f"{run}: done", flush=True)

@@ -10,7 +10,13 @@ simulation.
 
 from __future__ import annotations
 
-from eea.config.files import config_toml, load_config, overlay_file, resolve_paths
+from eea.config.files import (
+    config_toml,
+    load_config,
+    overlay_file,
+    recorded_with,
+    resolve_paths,
+)
 from eea.config.presets import (
     PAPER,
     PRESETS,
@@ -39,6 +45,7 @@ __all__ = [
     "PRESETS",
     "legacy_defaults",
     "load_recorded",
+    "recorded_with",
     "preset_config",
     "with_legacy",
     "OPTIMIZERS",

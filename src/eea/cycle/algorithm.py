@@ -36,7 +36,7 @@ from eea.cycle.exploration import (
     explore_pass,
     predict,
 )
-from eea.cycle.metrics import forward_distance
+from eea.cycle.metrics import forward_distance, miss
 from eea.cycle.problem import Problem
 from eea.cycle.trial import Recording, Target
 from eea.robot.simparams import SimParams
@@ -269,18 +269,6 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
         last_gap=last_gap,
         **_repeat(state, record.repeat_fitness),
     )
-
-
-def miss(target: float, sim: float) -> float:
-    """|target - sim| / |sim|: a trial's miss as a share of its prediction.
-
-    A prediction of 0 is missed by nothing if the target walked 0 too, else by inf. The early
-    stop (``[run] transfer_tolerance``) and the trust rule (``[exploration] trust_tolerance``)
-    both compare this one number.
-    """
-    if target == sim:
-        return 0.0
-    return abs(target - sim) / abs(sim) if sim != 0 else math.inf
 
 
 def _mean(total: float, n: int) -> float:

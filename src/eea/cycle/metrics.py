@@ -1,6 +1,11 @@
-"""Fitness measures: forward distance (SPEC §5) and the rolling mean metric (SPEC §7)."""
+"""Fitness measures: forward distance (SPEC §5), the rolling mean metric (SPEC §7), a miss.
+
+A trial's miss (`miss`, docs/spec.md §8) is what the early stop and the trust compare.
+"""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -79,3 +84,15 @@ def rolling_mean_fitness(
     if smoothed:
         d = np.abs(d)
     return 1.0 - d.mean(axis=(-3, -2, -1))
+
+
+def miss(target: float, sim: float) -> float:
+    """|target - sim| / |sim|: a trial's miss as a share of its prediction.
+
+    A prediction of 0 is missed by nothing if the target walked 0 too, else by inf. The early
+    stop (``[run] transfer_tolerance``) and the trust rule (``[exploration] trust_tolerance``)
+    both compare this one number.
+    """
+    if target == sim:
+        return 0.0
+    return abs(target - sim) / abs(sim) if sim != 0 else math.inf

@@ -18,8 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from eea.config import Config, config_toml, load_recorded
-from eea.config.files import recorded_with
+from eea.config import Config, config_toml, load_recorded, recorded_with
 from eea.config.toml_io import read_toml
 from eea.cycle.algorithm import CycleState, PassRecord, Progress, run_cycle
 from eea.cycle.problem import Problem

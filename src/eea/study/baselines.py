@@ -263,18 +263,35 @@ def best_of_sizes(problem: Problem) -> dict[str, int]:
     }
 
 
-def baselines_complete(done: dict[str, Any] | None, problem: Problem, truth: bool) -> bool:
-    """Whether ``done`` holds every baseline with as many controllers as ``problem`` asks.
+def _stale(done: dict[str, Any], problem: Problem, goal: float | None) -> set[str]:
+    """The baselines in ``done`` that ``problem`` and ``goal`` ask to be run again.
 
-    ``truth``: whether the target is simulated (only then is there an oracle).
+    A best-of-N baseline with fewer controllers than asked (it is extended), and evolution
+    on the target made for another goal (the EEA's final distance, which an extended run
+    changes). A result without the count or goal (an earlier eea's) is kept.
+    """
+    stale = {k for k, n in best_of_sizes(problem).items() if done.get(k, {}).get("trials", n) < n}
+    made_for = done.get("target_evolution", {}).get("goal", goal)
+    if goal is not None and made_for != goal:
+        stale.add("target_evolution")
+    return stale
+
+
+def baselines_complete(
+    done: dict[str, Any] | None, problem: Problem, truth: bool, goal: float | None = None
+) -> bool:
+    """Whether ``done`` holds every baseline as ``problem`` asks for it.
+
+    Args:
+        done: a run's baselines (None: none yet).
+        problem: the configuration its baselines are wanted with.
+        truth: whether the target is simulated (only then is there an oracle).
+        goal: the run's final target distance (None: not checked).
     """
     if done is None:
         return False
     names = [n for n in BASELINE_NAMES if truth or n != "oracle"]
-    sizes = best_of_sizes(problem)
-    return all(n in done for n in names) and all(
-        done[n].get("trials", k) >= k for n, k in sizes.items() if n in names
-    )
+    return all(n in done for n in names) and not _stale(done, problem, goal)
 
 
 def run_baselines(
@@ -297,15 +314,15 @@ def run_baselines(
             robot) leaves the oracle out.
         done: baselines already computed for this run (a baselines.json written by an
             earlier eea, or with fewer trials): kept as they are, only the missing ones are
-            run, and a best-of-N baseline with fewer controllers than the configuration asks
-            for is extended (its first ones stay as they are).
+            run, a best-of-N baseline with fewer controllers than the configuration asks
+            for is extended (its first ones stay as they are), and evolution on the target
+            made for another goal is run again.
 
     Returns:
         ``{name: result}``, plain JSON-ready values.
     """
     out = dict(done or {})
-    sizes = best_of_sizes(problem)
-    short = {k: out.pop(k) for k, n in sizes.items() if k in out and out[k].get("trials", n) < n}
+    short = {k: out.pop(k) for k in _stale(out, problem, goal) if k in out}
     if "no_estimation" not in out:
         out["no_estimation"] = no_estimation(
             problem, engine, make_target(), short.get("no_estimation")
@@ -326,4 +343,5 @@ def run_baselines(
         )
     if truth is not None and "oracle" not in out:
         out["oracle"] = oracle(problem, engine, truth, make_target(), short.get("oracle"))
-    return out
+    ordered = {k: out[k] for k in BASELINE_NAMES if k in out}  # as a whole run writes them
+    return ordered | {k: v for k, v in out.items() if k not in ordered}

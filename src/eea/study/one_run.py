@@ -16,7 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from eea.config import Config, from_dict
+from eea.config import Config, from_dict, recorded_with, to_dict
+from eea.config.toml_io import read_toml
 from eea.cycle.problem import Problem
 from eea.errors import EeaError
 from eea.rollout import Engine, make_engine
@@ -92,16 +93,19 @@ def _run_and_baselines(run: Path, config: Config, spec: TargetSpec, baselines: b
 
 
 def ensure_baselines(run: Path, config: Config, spec: TargetSpec, engine: Engine) -> bool:
-    """Compute what ``run/baselines.json`` lacks (all of it, or the baselines added since).
+    """Compute what ``run/baselines.json`` lacks, or what ``config`` asks for anew.
+
+    That is all of it, the baselines added since, or those with more controllers or another
+    goal (an extended run). The run's config.toml then records ``config``'s ``[baselines]``.
 
     Returns:
         Whether anything was computed.
     """
     done = read_baselines(run)
     problem = Problem.build(config)
-    if baselines_complete(done, problem, truth=True):
-        return False
     goal = read_passes(run)[-1]["target_distance"]
+    if baselines_complete(done, problem, truth=True, goal=goal):
+        return False
     results = run_baselines(
         problem,
         engine,
@@ -111,6 +115,12 @@ def ensure_baselines(run: Path, config: Config, spec: TargetSpec, engine: Engine
         done=done,  # baselines.json of an earlier eea: only the new baselines are run
     )
     results["seed"] = config.run.seed
+    wanted = to_dict(config)["baselines"]
+    recorded = run / "config.toml"
+    if read_toml(recorded, "config").get("baselines") != wanted:  # first: a crash between
+        # the two writes leaves baselines.json short of what config.toml says, so the next
+        # call extends it again
+        atomic_write(recorded, recorded_with(recorded, "baselines", **wanted).encode())
     atomic_write(run / BASELINES, json.dumps(results, indent=1).encode())
     return True
 
