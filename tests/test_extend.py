@@ -110,3 +110,5 @@ def test_a_run_and_its_baselines_extended_equal_the_pair_that_asked_for_more(tmp
     after = _files(tmp_path / "extended")
     assert before["baselines.json"] != after["baselines.json"]
     assert after == _files(tmp_path / "whole")
+    pair(tmp_path / "extended", 2)  # asked for fewer than it has: left as it is
+    assert _files(tmp_path / "extended") == after

@@ -8,7 +8,7 @@ another variant's OUT, ``--reference``), domain randomisation and oracle on the 
 
     python examples/experiments/equal_trials_variant.py --out OUT --base BASE \
         --config FILE [--reference OUT2] [--targets 5] [--seeds 1 2] [--workers 2] \
-        [--summary FILE.json]
+        [--summary FILE.json] [--trials N]
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from eea.config import load_config
+from eea.config import Config, load_config
 from eea.cycle.problem import Problem
 from eea.rollout import make_engine
 from eea.runs.store import read_passes
@@ -30,9 +30,14 @@ from eea.study.baselines import best_so_far
 from eea.study.random_targets import draw_targets, record_run
 
 
+def _config(path: str, trials: int | None) -> Config:
+    config = load_config(path)
+    return config if trials is None else config.replace("run", passes=trials)
+
+
 def _job(args: tuple) -> str:
-    out, config_path, spec, seed = args
-    config = load_config(config_path).replace("run", seed=seed, threads=1)
+    out, config_path, trials, spec, seed = args
+    config = _config(config_path, trials).replace("run", seed=seed, threads=1)
     problem = Problem.build(config)
     run = Path(out) / "runs" / f"{spec.name}_s{seed}"
     return str(record_run(run, problem, spec, make_engine(config.run.engine, 1)))
@@ -50,10 +55,18 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--summary")
+    parser.add_argument(
+        "--trials",
+        type=int,
+        help="target trials ([run] passes; default: the config's); more than the runs have "
+        "extends them, and BASE's baselines must have as many (equal_trials.py --trials)",
+    )
     args = parser.parse_args()
-    config = load_config(args.config)
+    if args.trials is not None and not 1 <= args.trials <= 1000:
+        raise SystemExit(f"error: --trials must be an integer in [1, 1000], got {args.trials}")
+    config = _config(args.config, args.trials)
     targets = draw_targets(Problem.build(config), args.targets, args.target_seed)
-    jobs = [(args.out, args.config, t, s) for t in targets for s in args.seeds]
+    jobs = [(args.out, args.config, args.trials, t, s) for t in targets for s in args.seeds]
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
         for run in pool.map(_job, jobs):
             print(f"{run}: done", flush=True)

@@ -25,6 +25,7 @@ from eea.cycle.estimation import estimate, estimation_fitness
 from eea.cycle.problem import Problem
 from eea.cycle.trial import Recording
 from eea.rollout import Engine
+from eea.runs.checkpoint import read_checkpoint
 from eea.runs.ledger import Ledger
 from eea.runs.runner import TargetChoice, read_run, resume_run, start_run
 from eea.runs.store import trials_through
@@ -78,13 +79,15 @@ def record_run(out: Path, problem: Problem, spec: TargetSpec, engine: Engine) ->
     """The cycle against ``spec`` in run directory ``out``: run, resumed, or left as done.
 
     A finished run with fewer passes than ``problem`` asks for is extended
-    (`eea.runs.runner.resume_run`'s ``passes``).
+    (`eea.runs.runner.resume_run`'s ``passes``); one with more is left as it is.
 
     Returns:
-        ``out``, holding ``problem.config.run.passes`` finished passes.
+        ``out``, holding at least ``problem.config.run.passes`` finished passes.
     """
+    passes = problem.config.run.passes
     if (out / "checkpoint.json").exists():
-        resume_run(out, lambda name, threads: engine, passes=problem.config.run.passes)
+        if read_checkpoint(out)["passes_done"] < passes:
+            resume_run(out, lambda name, threads: engine, passes=passes)
     else:
         if out.exists():  # stopped before its first checkpoint: nothing was made
             for p in sorted(out.rglob("*"), reverse=True):
