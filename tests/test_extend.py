@@ -13,6 +13,7 @@ from eea.study.noisy_targets import with_noise
 from eea.study.one_run import ensure_baselines
 from eea.study.random_targets import draw_targets, record_run
 from tests.helpers import eea, tiny_run
+from tests.test_equal_trials import TINY as EQUAL
 
 RUN = (
     "[run]\npasses = {passes}\nseed = 6\nthreads = 1\n{extra}\n[exploration]\npopulation = 8\n"
@@ -59,13 +60,8 @@ def test_fewer_passes_than_done_or_an_early_stop_is_refused_and_nothing_changes(
     assert _files(stopped) == kept
 
 
-TINY = {
-    "run": {"passes": 2, "seed": 4, "threads": 1},
-    "exploration": {"population": 8, "generations": 2, "steps": 60},
-    "estimation": {"population": 8, "generations": 2},
-    "baselines": {"no_estimation_trials": 3, "target_generations": 2, "noise_simulators": 2,
-                  "best_of": 3},
-}  # fmt: skip
+TINY = {**EQUAL, "baselines": {**EQUAL["baselines"], "no_estimation_trials": 3}}
+"""test_equal_trials.py's tiny configuration, with best of 3 in every best-of-N baseline."""
 
 
 def test_best_of_n_baselines_extended_are_the_ones_that_asked_for_more(engine):
