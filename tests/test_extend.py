@@ -80,13 +80,13 @@ def test_best_of_n_baselines_extended_are_the_ones_that_asked_for_more(engine):
     whole = baselines(whole_problem)
     few = baselines(few_problem)
     assert few["domain_randomisation"]["trials"] == few["oracle"]["trials"] == 2
-    assert not baselines_complete(few, whole_problem, truth=True)
-    assert baselines_complete(few, few_problem, truth=True)
+    assert not baselines_complete(few, whole_problem.config.baselines, truth=True)
+    assert baselines_complete(few, few_problem.config.baselines, truth=True)
     extended = baselines(whole_problem, done=few)
     assert extended == whole and list(extended) == list(whole)  # in the same order too
     for name, n in (("no_estimation", 3), ("domain_randomisation", 3), ("oracle", 3)):
         assert extended[name]["trials"] == len(extended[name]["target_distances"]) == n
-    assert baselines_complete(extended, whole_problem, truth=True)
+    assert baselines_complete(extended, whole_problem.config.baselines, truth=True)
 
 
 def test_a_run_and_its_baselines_extended_equal_the_pair_that_asked_for_more(tmp_path):
@@ -108,3 +108,36 @@ def test_a_run_and_its_baselines_extended_equal_the_pair_that_asked_for_more(tmp
     assert after == _files(tmp_path / "whole")
     pair(tmp_path / "extended", 2)  # asked for fewer than it has: left as it is
     assert _files(tmp_path / "extended") == after
+
+
+REPLICATION = (
+    "[run]\npasses = {n}\nthreads = 1\n[exploration]\npopulation = 8\ngenerations = 2\n"
+    "steps = 60\n[estimation]\npopulation = 8\ngenerations = 2\n[baselines]\nbest_of = {n}\n"
+    "no_estimation_trials = {n}\ntarget_generations = 1\nnoise_simulators = 2\n"
+)
+
+
+def _replication(root, name: str, n: int) -> int:
+    (root / f"{name}_{n}.toml").write_text(REPLICATION.format(n=n))
+    args = ["replicate", "--out", str(root / name), "--config", str(root / f"{name}_{n}.toml")]
+    return main([*args, "--runs", "2", "--workers", "1", "--quiet"])
+
+
+def test_a_replication_extended_is_the_one_that_asked_for_more(tmp_path, capsys):
+    assert _replication(tmp_path, "whole", 3) == 0
+    assert _replication(tmp_path, "extended", 2) == 0
+    assert _replication(tmp_path, "extended", 3) == 0
+    for name in ("config.toml", "replication.json"):
+        got, want = (tmp_path / "extended" / name), (tmp_path / "whole" / name)
+        assert got.read_bytes() == want.read_bytes()
+    for run in ("run_000", "run_001"):
+        got, want = _files(tmp_path / "extended" / run), _files(tmp_path / "whole" / run)
+        assert got.pop("timing.json") and want.pop("timing.json")  # wall times
+        assert got == want
+    capsys.readouterr()
+    assert _replication(tmp_path, "extended", 2) == 2  # shortened: refused, in one line
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [
+        "eea: error: [run] passes = 2 is fewer than this replication's 3; a replication can "
+        "be extended, not shortened (choose a new directory)"
+    ]

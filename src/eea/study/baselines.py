@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from eea.config import BaselineSettings
 from eea.cycle.exploration import explore
 from eea.cycle.metrics import forward_distance
 from eea.cycle.problem import Problem
@@ -253,9 +254,8 @@ def random_prior(problem: Problem, engine: Engine, target: Target) -> dict[str, 
     }
 
 
-def best_of_sizes(problem: Problem) -> dict[str, int]:
-    """The controllers the configuration asks of each best-of-N baseline."""
-    settings = problem.config.baselines
+def best_of_sizes(settings: BaselineSettings) -> dict[str, int]:
+    """The controllers ``[baselines]`` asks of each best-of-N baseline."""
     return {
         "no_estimation": settings.no_estimation_trials,
         "domain_randomisation": settings.best_of,
@@ -263,14 +263,14 @@ def best_of_sizes(problem: Problem) -> dict[str, int]:
     }
 
 
-def _stale(done: dict[str, Any], problem: Problem, goal: float | None) -> set[str]:
-    """The baselines in ``done`` that ``problem`` and ``goal`` ask to be run again.
+def _stale(done: dict[str, Any], settings: BaselineSettings, goal: float | None) -> set[str]:
+    """The baselines in ``done`` that ``settings`` and ``goal`` ask to be run again.
 
     A best-of-N baseline with fewer controllers than asked (it is extended), and evolution
     on the target made for another goal (the EEA's final distance, which an extended run
     changes). A result without the count or goal (an earlier eea's) is kept.
     """
-    stale = {k for k, n in best_of_sizes(problem).items() if done.get(k, {}).get("trials", n) < n}
+    stale = {k for k, n in best_of_sizes(settings).items() if done.get(k, {}).get("trials", n) < n}
     made_for = done.get("target_evolution", {}).get("goal", goal)
     if goal is not None and made_for != goal:
         stale.add("target_evolution")
@@ -278,20 +278,23 @@ def _stale(done: dict[str, Any], problem: Problem, goal: float | None) -> set[st
 
 
 def baselines_complete(
-    done: dict[str, Any] | None, problem: Problem, truth: bool, goal: float | None = None
+    done: dict[str, Any] | None,
+    settings: BaselineSettings,
+    truth: bool,
+    goal: float | None = None,
 ) -> bool:
-    """Whether ``done`` holds every baseline as ``problem`` asks for it.
+    """Whether ``done`` holds every baseline as ``settings`` asks for it.
 
     Args:
         done: a run's baselines (None: none yet).
-        problem: the configuration its baselines are wanted with.
+        settings: the ``[baselines]`` they are wanted with.
         truth: whether the target is simulated (only then is there an oracle).
         goal: the run's final target distance (None: not checked).
     """
     if done is None:
         return False
     names = [n for n in BASELINE_NAMES if truth or n != "oracle"]
-    return all(n in done for n in names) and not _stale(done, problem, goal)
+    return all(n in done for n in names) and not _stale(done, settings, goal)
 
 
 def run_baselines(
@@ -322,7 +325,7 @@ def run_baselines(
         ``{name: result}``, plain JSON-ready values.
     """
     out = dict(done or {})
-    short = {k: out.pop(k) for k in _stale(out, problem, goal) if k in out}
+    short = {k: out.pop(k) for k in _stale(out, problem.config.baselines, goal) if k in out}
     if "no_estimation" not in out:
         out["no_estimation"] = no_estimation(
             problem, engine, make_target(), short.get("no_estimation")

@@ -83,7 +83,9 @@ def _run_and_baselines(run: Path, config: Config, spec: TargetSpec, baselines: b
     engine = make_engine(config.run.engine, 1)
     started = time.monotonic()
     if (run / "checkpoint.json").exists():
-        resume_run(run, make_engine, threads=1)
+        stopped = json.loads((run / "checkpoint.json").read_text()).get("finished")
+        # a replication extended to more passes extends its runs (an early-stopped one stays)
+        resume_run(run, make_engine, threads=1, passes=None if stopped else config.run.passes)
     else:
         start_run(str(run), config, TargetChoice(spec=spec), engine)
     _add_time(run, "eea_s", time.monotonic() - started)
@@ -104,7 +106,7 @@ def ensure_baselines(run: Path, config: Config, spec: TargetSpec, engine: Engine
     done = read_baselines(run)
     problem = Problem.build(config)
     goal = read_passes(run)[-1]["target_distance"]
-    if baselines_complete(done, problem, truth=True, goal=goal):
+    if baselines_complete(done, config.baselines, truth=True, goal=goal):
         return False
     results = run_baselines(
         problem,

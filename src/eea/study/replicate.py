@@ -6,7 +6,8 @@ an ordinary run directory (seed `run_seed(S, N)`) plus ``baselines.json`` and
 ``timing.json`` (wall seconds of the run and of its baselines, on one worker). A replication
 that is stopped and started again skips finished runs, resumes interrupted ones from
 their checkpoints, and computes missing baselines; asked for more runs, it adds them
-(run N's seed depends on N only).
+(run N's seed depends on N only); asked for more passes or a larger best of N, it extends
+every run and its baselines to them (`eea.runs.runner.resume_run`'s ``passes``).
 """
 
 from __future__ import annotations
@@ -36,9 +37,10 @@ from eea.config import (
 from eea.errors import ConfigError, RunDirError, Stopped
 from eea.runs.lock import LOCK_NAME, locked
 from eea.runs.runner import TargetChoice, checked_problem
-from eea.runs.store import atomic_write
+from eea.runs.store import atomic_write, read_passes
 from eea.runs.targets import TargetSpec
-from eea.study.one_run import BASELINES, one_run, run_dir, run_failed
+from eea.study.baselines import baselines_complete
+from eea.study.one_run import one_run, read_baselines, run_dir, run_failed
 from eea.version import __version__
 
 PRESETS: dict[str, tuple[int, dict[str, dict[str, Any]]]] = {
@@ -155,9 +157,44 @@ def _same_config(found: Any, config: Config, version: str | None = None) -> bool
     behaviour).
     """
     try:
-        return from_dict(with_legacy(found, version)) == config
-    except (ConfigError, TypeError, AttributeError):
+        return _extension(found, config, version) == []
+    except RunDirError:  # fewer passes or controllers
         return False
+
+
+_SIZES = (("run", "passes"), ("baselines", "best_of"), ("baselines", "no_estimation_trials"))
+"""The fields a replication can be extended in: its runs' passes and the best of N."""
+
+
+def _extension(found: Any, config: Config, version: str | None) -> list[str] | None:
+    """How ``config`` extends a recorded configuration, or None if it is another one.
+
+    Returns:
+        The extended fields (empty: the same configuration).
+
+    Raises:
+        RunDirError: if ``config`` asks fewer passes or controllers than were recorded.
+    """
+    try:
+        old = from_dict(with_legacy(found, version))
+    except (ConfigError, TypeError, AttributeError):
+        return None
+    grown = old
+    for section, field in _SIZES:
+        grown = grown.replace(section, **{field: getattr(getattr(config, section), field)})
+    if grown != config:
+        return None
+    changed = []
+    for section, field in _SIZES:
+        was, now = getattr(getattr(old, section), field), getattr(getattr(config, section), field)
+        if now < was:
+            raise RunDirError(
+                f"[{section}] {field} = {now} is fewer than this replication's {was}; a "
+                "replication can be extended, not shortened (choose a new directory)"
+            )
+        if now > was:
+            changed.append(f"[{section}] {field} {was} -> {now}")
+    return changed
 
 
 def _checkpoint(run: Path) -> dict[str, Any]:
@@ -172,11 +209,15 @@ def _passes_done(run: Path) -> int:
     return int(_checkpoint(run).get("passes_done", 0))
 
 
-def _finished(run: Path, passes: int, baselines: bool = True) -> bool:
-    if baselines and not (run / BASELINES).exists():
-        return False
+def _finished(run: Path, config: Config, baselines: bool = True) -> bool:
+    """Whether a run has its passes (or stopped early) and, if asked, its baselines."""
     doc = _checkpoint(run)
-    return bool(doc.get("finished")) or doc.get("passes_done") == passes
+    if not (doc.get("finished") or doc.get("passes_done") == config.run.passes):
+        return False
+    if not baselines:
+        return True
+    goal = read_passes(run)[-1]["target_distance"]  # as the baselines were made for
+    return baselines_complete(read_baselines(run), config.baselines, truth=True, goal=goal)
 
 
 @dataclass(frozen=True)
@@ -263,14 +304,18 @@ def _replicate(
         except (OSError, ValueError) as err:
             raise RunDirError(f"{str(out / META)!r} is damaged ({err})") from None
         mismatch = [k for k in ("seed", "target") if found.get(k) != asked[k]]
-        if not _same_config(found.get("config"), config, found.get("eea")):
+        extended = _extension(found.get("config"), config, found.get("eea"))
+        if extended is None:
             mismatch.append("config")
         if mismatch:
             raise RunDirError(
                 f"{str(out)!r} holds a replication with other {', '.join(mismatch)}; "
                 "continue it with the same arguments or choose a new directory"
             )
-        if found.get("runs") != runs:  # more (or fewer) runs: run i keeps its seed
+        if extended:  # more passes or controllers: each run is extended to them
+            atomic_write(out / "config.toml", config_toml(config).encode())
+            found["config"] = asked["config"]
+        if found.get("runs") != runs or extended:  # more (or fewer) runs: run i keeps its seed
             found["runs"] = runs
             atomic_write(out / META, json.dumps(found, indent=1).encode())
     else:
@@ -280,7 +325,7 @@ def _replicate(
         atomic_write(out / "config.toml", config_toml(config).encode())
         atomic_write(out / "truth.toml", spec.to_toml().encode())
     dirs = [run_dir(out, i) for i in range(runs)]
-    todo = [i for i, d in enumerate(dirs) if not _finished(d, config.run.passes, baselines)]
+    todo = [i for i, d in enumerate(dirs) if not _finished(d, config, baselines)]
     total = runs * config.run.passes
     start_passes = sum(_passes_done(d) for d in dirs)
     started = time.monotonic()
@@ -295,7 +340,7 @@ def _replicate(
         gained = passes - start_passes
         elapsed = time.monotonic() - started
         eta = elapsed / gained * (total - passes) if gained > 0 else None
-        done = sum(_finished(d, config.run.passes, baselines) for d in dirs)
+        done = sum(_finished(d, config, baselines) for d in dirs)
         status(Status(done, min(pending, max(1, parallel)), runs, passes, total, eta))
 
     if ray_address is not None:
