@@ -21,6 +21,7 @@ from eea.config.toml_io import read_toml
 from eea.cycle.problem import Problem
 from eea.errors import EeaError
 from eea.rollout import Engine, make_engine
+from eea.runs.checkpoint import read_checkpoint
 from eea.runs.lock import LOCK_NAME, locked
 from eea.runs.runner import TargetChoice, resume_run, start_run
 from eea.runs.store import atomic_write, read_passes
@@ -83,7 +84,7 @@ def _run_and_baselines(run: Path, config: Config, spec: TargetSpec, baselines: b
     engine = make_engine(config.run.engine, 1)
     started = time.monotonic()
     if (run / "checkpoint.json").exists():
-        stopped = json.loads((run / "checkpoint.json").read_text()).get("finished")
+        stopped = read_checkpoint(run)["finished"]
         # a replication extended to more passes extends its runs (an early-stopped one stays)
         resume_run(run, make_engine, threads=1, passes=None if stopped else config.run.passes)
     else:
@@ -104,10 +105,10 @@ def ensure_baselines(run: Path, config: Config, spec: TargetSpec, engine: Engine
         Whether anything was computed.
     """
     done = read_baselines(run)
-    problem = Problem.build(config)
     goal = read_passes(run)[-1]["target_distance"]
     if baselines_complete(done, config.baselines, truth=True, goal=goal):
         return False
+    problem = Problem.build(config)
     results = run_baselines(
         problem,
         engine,

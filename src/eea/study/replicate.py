@@ -157,7 +157,7 @@ def _same_config(found: Any, config: Config, version: str | None = None) -> bool
     behaviour).
     """
     try:
-        return _extension(found, config, version) == []
+        return _extension(found, config, version) is False
     except RunDirError:  # fewer passes or controllers
         return False
 
@@ -166,11 +166,11 @@ _SIZES = (("run", "passes"), ("baselines", "best_of"), ("baselines", "no_estimat
 """The fields a replication can be extended in: its runs' passes and the best of N."""
 
 
-def _extension(found: Any, config: Config, version: str | None) -> list[str] | None:
-    """How ``config`` extends a recorded configuration, or None if it is another one.
+def _extension(found: Any, config: Config, version: str | None) -> bool | None:
+    """Whether ``config`` extends a recorded configuration, or None if it is another one.
 
     Returns:
-        The extended fields (empty: the same configuration).
+        True where it asks more in some field of `_SIZES`, False for the same configuration.
 
     Raises:
         RunDirError: if ``config`` asks fewer passes or controllers than were recorded.
@@ -184,7 +184,6 @@ def _extension(found: Any, config: Config, version: str | None) -> list[str] | N
         grown = grown.replace(section, **{field: getattr(getattr(config, section), field)})
     if grown != config:
         return None
-    changed = []
     for section, field in _SIZES:
         was, now = getattr(getattr(old, section), field), getattr(getattr(config, section), field)
         if now < was:
@@ -192,9 +191,7 @@ def _extension(found: Any, config: Config, version: str | None) -> list[str] | N
                 f"[{section}] {field} = {now} is fewer than this replication's {was}; a "
                 "replication can be extended, not shortened (choose a new directory)"
             )
-        if now > was:
-            changed.append(f"[{section}] {field} {was} -> {now}")
-    return changed
+    return grown != old
 
 
 def _checkpoint(run: Path) -> dict[str, Any]:
