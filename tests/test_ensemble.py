@@ -164,6 +164,7 @@ def test_robust_preset_resolves_to_a_valid_ensemble():
     assert config.exploration.ensemble > 1
     assert config.exploration.population == 100 and config.exploration.generations == 30
     assert config.exploration.aggregate in ("mean", "mean_minus_std", "cvar")
+    assert config.exploration.trust_tolerance == 0.0  # as published: eea 0.14's default is not
 
 
 @pytest.mark.parametrize(

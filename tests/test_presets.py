@@ -34,12 +34,15 @@ def test_eea_config_prints_the_preset(capsys):
 def test_a_file_from_before_eea_06_keeps_the_papers_ga():
     keyframe = {"start": "keyframe"}  # recorded start poses came with eea 0.7
     keyframe |= {"drive": "closed_loop", "guide": "fitness"}  # replay and the guide with 0.8
-    plain = {"exploration": {"ensemble": 1, "ensemble_source": "noise"}}  # and the ensemble
+    untrusting = {"trust_tolerance": 0.0}  # the estimate alone once verified came with 0.14
+    plain = {"exploration": {"ensemble": 1, "ensemble_source": "noise", **untrusting}}
     assert legacy_defaults("0.2.0") == {**plain, "estimation": {"optimizer": "ga", **keyframe}}
     assert legacy_defaults("0.5.0") == {**plain, "estimation": {"optimizer": "ga", **keyframe}}
     assert legacy_defaults("0.6.0") == {**plain, "estimation": keyframe}
-    assert legacy_defaults("0.7.0") == {"estimation": {"drive": "closed_loop", "guide": "fitness"}}
-    assert legacy_defaults("0.8.0") == {} and legacy_defaults(None) == {}
+    replay = {"estimation": {"drive": "closed_loop", "guide": "fitness"}}
+    assert legacy_defaults("0.7.0") == {"exploration": untrusting, **replay}
+    assert legacy_defaults("0.13.0") == {"exploration": untrusting}
+    assert legacy_defaults("0.14.0") == {} and legacy_defaults(None) == {}
     old = {"estimation": {"population": 100}}  # written by eea 0.2: no optimizer field
     assert from_dict(with_legacy(old, "0.2.0")).estimation.optimizer == "ga"
     named = {"estimation": {"optimizer": "alternating"}}  # a field it names stays
@@ -55,3 +58,9 @@ def test_a_run_recorded_by_an_older_eea_is_read_with_its_defaults(tmp_path):
     assert run_config(tmp_path).estimation.optimizer == "ga"
     (tmp_path / "run.json").write_text(json.dumps({"format": 1, "eea": "0.6.0"}))
     assert run_config(tmp_path).estimation.optimizer == Config().estimation.optimizer
+    (tmp_path / "run.json").write_text(json.dumps({"format": 1, "eea": "0.11.0"}))
+    assert run_config(tmp_path).exploration.trust_tolerance == 0.0  # before the field: never
+    (tmp_path / "run.json").write_text(json.dumps({"format": 1, "eea": "0.14.0"}))
+    assert run_config(tmp_path).exploration.trust_tolerance == Config().exploration.trust_tolerance
+    assert Config().exploration.trust_tolerance > 0
+    assert preset_config("paper").exploration.trust_tolerance == 0.0

@@ -22,7 +22,7 @@ from eea.config.toml_io import read_toml
 from eea.errors import ConfigError
 
 PAPER: dict[str, dict[str, Any]] = {
-    "exploration": {"ensemble": 1, "ensemble_source": "noise"},
+    "exploration": {"ensemble": 1, "ensemble_source": "noise", "trust_tolerance": 0.0},
     "estimation": {
         "optimizer": "ga",
         "start": "keyframe",
@@ -45,6 +45,7 @@ LEGACY: tuple[tuple[tuple[int, ...], dict[str, dict[str, Any]]], ...] = (
         },
     ),
     ((0, 8, 0), {"estimation": {"drive": "closed_loop", "guide": "fitness"}}),
+    ((0, 14, 0), {"exploration": {"trust_tolerance": 0.0}}),
 )
 """(first version with a new default, the default a file from before it assumed)."""
 

@@ -76,8 +76,9 @@ class ExplorationSettings:
             share of its range (0: a parameter the trials pin exactly is not perturbed).
         trust_tolerance: explore in the estimate alone (no ensemble) in a pass after one
             whose trial walked on the target within this share of its distance in the
-            simulator it was explored in: |target - sim| <= tolerance * |sim| (0: never;
-            `eea.cycle.exploration.explore_pass`).
+            simulator it was explored in: |target - sim| <= tolerance * |sim| (0: never,
+            as before eea 0.14 and in ``--preset paper``; the default 0.001 since eea
+            0.14; `eea.cycle.exploration.explore_pass`).
         aggregate: how K distances become one fitness: ``mean``, ``mean_minus_std``,
             ``cvar``.
         aggregate_weight: w in mean - w * SD.
@@ -97,7 +98,7 @@ class ExplorationSettings:
     ensemble_mass_sd: float = 0.0
     ensemble_lag_jitter: int = 0
     ensemble_spread_floor: float = 0.02
-    trust_tolerance: float = 0.0
+    trust_tolerance: float = 0.001
     aggregate: str = "mean"
     aggregate_weight: float = 1.0
     cvar_fraction: float = 0.5

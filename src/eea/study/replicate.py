@@ -62,6 +62,7 @@ PRESETS: dict[str, tuple[int, dict[str, dict[str, Any]]]] = {
                 "ensemble_lag_jitter": 1,
                 "aggregate": "cvar",
                 "cvar_fraction": 0.5,
+                "trust_tolerance": 0.0,  # the paper's preset's, as measured
             },
         },
     ),
