@@ -27,7 +27,7 @@ steps = 40
 population = 8
 generations = 2
 [trial]
-timeout_s = 5.0
+timeout_s = {timeout}
 retries = {retries}
 """
 
@@ -70,7 +70,9 @@ print(json.dumps(doc))
 def setup(tmp_path):
     def make(mode: str, fail_at: int = 2, retries: int = 0) -> tuple[Path, str]:
         config = tmp_path / f"tiny-{mode}-{retries}.toml"
-        config.write_text(TINY.format(retries=retries))
+        # 5 s where the robot hangs; elsewhere room for a loaded machine to start the robot
+        # program (a Python process importing MuJoCo), whose trial 1 must not time out
+        config.write_text(TINY.format(retries=retries, timeout=5.0 if mode == "hang" else 60.0))
         script = tmp_path / "robot.py"
         script.write_text(ROBOT)
         counter = tmp_path / f"count-{mode}-{retries}"
