@@ -55,14 +55,13 @@ PRESETS: dict[str, tuple[int, dict[str, dict[str, Any]]]] = {
         50,
         {
             **PAPER,
-            "exploration": {
+            "exploration": {  # over the paper's (its noise source, no trust), as measured
+                **PAPER["exploration"],
                 "ensemble": 4,
-                "ensemble_source": "noise",
                 "ensemble_mass_sd": 0.3,
                 "ensemble_lag_jitter": 1,
                 "aggregate": "cvar",
                 "cvar_fraction": 0.5,
-                "trust_tolerance": 0.0,  # the paper's preset's, as measured
             },
         },
     ),
