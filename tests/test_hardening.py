@@ -155,6 +155,48 @@ def test_a_replication_continues_after_a_new_config_field():
     assert not _same_config({"run": {"passes": "x"}}, Config())
 
 
+def test_a_replication_continues_with_the_defaults_it_was_recorded_with():
+    from eea.config import from_dict, to_dict, with_legacy
+    from eea.errors import RunDirError
+    from eea.study.replicate import continued_config
+
+    asked = {"run": {"passes": 3}}  # the same sections, asked under eea 0.13 and now
+    then = from_dict(with_legacy(asked, "0.13.0"))  # trust_tolerance 0 was the default
+    now = from_dict(asked)
+    assert then.exploration.trust_tolerance == 0.0 < now.exploration.trust_tolerance
+    found = to_dict(then)  # as eea 0.13 recorded it: every field named
+    assert continued_config(found, now, "0.13.0", None) is None  # no sections: refused
+    assert continued_config(found, now, "0.13.0", asked) == (then, False)
+    more = {"run": {"passes": 5}}
+    config, extended = continued_config(found, from_dict(more), "0.13.0", more)
+    assert extended and config == then.replace("run", passes=5)
+    trusting = {"run": {"passes": 3}, "exploration": {"trust_tolerance": 0.001}}
+    assert continued_config(found, from_dict(trusting), "0.13.0", trusting) is None  # asked
+    assert continued_config(found, now, "0.14.0", asked) is None  # recorded under today's
+    with pytest.raises(RunDirError, match="fewer than"):
+        continued_config(found, from_dict({"run": {"passes": 2}}), "0.13.0", {"run": {"passes": 2}})
+
+
+@pytest.mark.slow
+def test_the_same_replicate_command_continues_after_a_default_changed(tmp_path, capsys):
+    cfg = tmp_path / "rep.toml"
+    cfg.write_text(REPLICATE_TINY)
+    out = tmp_path / "rep"
+    args = ["replicate", "--out", str(out), "--config", str(cfg), "--runs", "1", "--quiet"]
+    assert main(args) == 0
+    meta = json.loads((out / "replication.json").read_text())
+    meta["eea"] = "0.13.0"  # as recorded by eea 0.13, whose default trusted nothing
+    meta["config"]["exploration"]["trust_tolerance"] = 0.0
+    (out / "replication.json").write_text(json.dumps(meta))
+    kept = (out / "run_000" / "passes.csv").read_bytes()
+    assert main(args) == 0, capsys.readouterr().err
+    assert (out / "run_000" / "passes.csv").read_bytes() == kept
+    meta["config"]["exploration"]["trust_tolerance"] = 0.5  # recorded otherwise: refused
+    (out / "replication.json").write_text(json.dumps(meta))
+    assert main(args) == 2
+    assert "replication with other config" in capsys.readouterr().err
+
+
 @pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="prctl(PR_SET_PDEATHSIG)")
 def test_a_killed_replicate_takes_its_workers_with_it(tmp_path):

@@ -14,11 +14,13 @@ from eea.runs.targets import load_target
 
 def cmd_replicate(args: argparse.Namespace) -> int:
     """``eea replicate``: N runs on W workers, baselines, then the report."""
+    from eea.config import from_dict
     from eea.outputs.report import write_report
     from eea.rollout import default_threads
-    from eea.study.replicate import Status, replicate, resolve
+    from eea.study.replicate import Status, asked_sections, replicate
 
-    runs, config = resolve(args.preset, args.config)
+    runs, sections = asked_sections(args.preset, args.config)
+    config = from_dict(sections)
     runs = args.runs if args.runs is not None else runs
     workers = args.workers if args.workers is not None else default_threads()
     if runs < 1 or workers < 1:
@@ -57,6 +59,7 @@ def cmd_replicate(args: argparse.Namespace) -> int:
             status,
             baselines=not args.no_baselines,
             ray_address=args.ray,
+            sections=sections,
         )
     except (KeyboardInterrupt, Stopped) as err:
         name, code = ("SIGTERM", 143) if isinstance(err, Stopped) else ("Ctrl-C (SIGINT)", 130)

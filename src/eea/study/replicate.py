@@ -82,13 +82,21 @@ PRESETS: dict[str, tuple[int, dict[str, dict[str, Any]]]] = {
 META = "replication.json"
 
 
-def resolve(preset: str, config_path: str | None) -> tuple[int, Config]:
-    """The preset's run count and configuration, a configuration file over it."""
+def asked_sections(preset: str, config_path: str | None) -> tuple[int, dict[str, Any]]:
+    """The preset's run count and its sections with a configuration file over them.
+
+    The sections are what was asked, before the defaults fill the rest.
+    """
     if preset not in PRESETS:
         raise ConfigError(f"--preset must be one of {', '.join(PRESETS)}, got {preset!r}")
     runs, raw = PRESETS[preset]
-    merged = raw if config_path is None else overlay_file(raw, config_path)
-    return runs, from_dict(merged)
+    return runs, raw if config_path is None else overlay_file(raw, config_path)
+
+
+def resolve(preset: str, config_path: str | None) -> tuple[int, Config]:
+    """The preset's run count and configuration, a configuration file over it."""
+    runs, raw = asked_sections(preset, config_path)
+    return runs, from_dict(raw)
 
 
 Job = tuple[str, str, str, bool]
@@ -194,6 +202,33 @@ def _extension(found: Any, config: Config, version: str | None) -> bool | None:
     return grown != old
 
 
+def continued_config(
+    found: Any, config: Config, version: str | None, asked: dict[str, Any] | None
+) -> tuple[Config, bool] | None:
+    """The configuration a replication continues with, and whether it is extended.
+
+    ``config`` itself where it is the recorded one (or extends it); else, where the same
+    sections (``asked``: the preset and file, before defaults) resolved with the defaults
+    of the eea that recorded the replication (``version``) are, that configuration: the
+    same command continues a replication after a default changed, with what it started
+    with. None for another configuration.
+
+    Raises:
+        RunDirError: if it asks fewer passes or controllers than were recorded.
+    """
+    extended = _extension(found, config, version)
+    if extended is not None:
+        return config, extended
+    if asked is None:
+        return None
+    try:
+        then = from_dict(with_legacy(asked, version)).replace("run", seed=config.run.seed)
+    except (ConfigError, TypeError, AttributeError):
+        return None
+    extended = _extension(found, then, version)
+    return None if extended is None else (then, extended)
+
+
 def _checkpoint(run: Path) -> dict[str, Any]:
     """A run's checkpoint as it stands (empty if there is none yet), for progress only."""
     try:
@@ -249,8 +284,14 @@ def replicate(
     status: Callable[[Status], None] | None = None,
     baselines: bool = True,
     ray_address: str | None = None,
+    sections: dict[str, Any] | None = None,
 ) -> Path:
     """Run (or continue) a replication into ``out_arg``.
+
+    ``sections`` are the preset and file as asked, before defaults (`asked_sections`):
+    given, a replication recorded by an older eea continues with its recorded
+    configuration where these sections gave it under that eea's defaults
+    (`continued_config`), although a default has changed since.
 
     ``ray_address`` runs every run as a Ray task instead of on local worker processes
     (`eea.study.ray_backend`; ``"local"`` starts a local Ray instance, ``"auto"`` joins the
@@ -280,7 +321,9 @@ def replicate(
     except OSError as err:
         raise RunDirError(f"--out {str(out)!r} cannot be created: {err.strerror}") from None
     with locked(out, "replication directory"):
-        _replicate(out, runs, workers, config, spec, asked, status, baselines, ray_address)
+        _replicate(
+            out, runs, workers, config, spec, asked, status, baselines, ray_address, sections
+        )
     return out
 
 
@@ -294,6 +337,7 @@ def _replicate(
     status: Callable[[Status], None] | None,
     baselines: bool,
     ray_address: str | None,
+    sections: dict[str, Any] | None = None,
 ) -> None:
     if (out / META).exists():
         try:
@@ -301,9 +345,11 @@ def _replicate(
         except (OSError, ValueError) as err:
             raise RunDirError(f"{str(out / META)!r} is damaged ({err})") from None
         mismatch = [k for k in ("seed", "target") if found.get(k) != asked[k]]
-        extended = _extension(found.get("config"), config, found.get("eea"))
-        if extended is None:
+        continued = continued_config(found.get("config"), config, found.get("eea"), sections)
+        if continued is None:
             mismatch.append("config")
+        config, extended = continued or (config, False)
+        asked = {**asked, "config": to_dict(config)}
         if mismatch:
             raise RunDirError(
                 f"{str(out)!r} holds a replication with other {', '.join(mismatch)}; "
