@@ -158,7 +158,11 @@ def figures(rows: list[dict[str, np.ndarray]]) -> dict:
         cell: dict = {"n": t + 1}
         for m, d in stack.items():
             cell[m] = float(d[:, t].mean())
-            cell[f"{m}_of_oracle"] = float(np.mean(d[:, t] / oracle[:, t]))
+            share = d[:, t] / oracle[:, t]  # (pairs,) each pair's share of its oracle
+            cell[f"{m}_of_oracle"] = float(np.mean(share))
+            # robust to one pair far above its oracle: the median share, the ratio of means
+            cell[f"{m}_of_oracle_median"] = float(np.median(share))
+            cell[f"{m}_mean_over_oracle_mean"] = float(d[:, t].mean() / oracle[:, t].mean())
         for m in ("domain_randomisation", "no_estimation"):
             diff = stack["EEA"][:, t] - stack[m][:, t]
             cell[f"ahead_of_{m}"] = float(np.mean(diff > 0))
@@ -172,15 +176,17 @@ def figures(rows: list[dict[str, np.ndarray]]) -> dict:
 def table(f: dict) -> str:
     """One row per number of target trials."""
     lines = [
-        "| trials | EEA champion (m, of oracle) | domain randomisation best of n | "
+        "| trials | EEA champion (m, of oracle: mean, median share) | domain randomisation "
+        "best of n | "
         "no estimation best of n | oracle best of n (m) | EEA ahead of DR: pairs, paired p | "
         "EEA ahead of no estimation: pairs, p | EEA target / predicted |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for c in f["trials"]:
-        cells = [
+        cells = [f"{c['EEA']:.2f} ({c['EEA_of_oracle']:.0%}, {c['EEA_of_oracle_median']:.0%})"]
+        cells += [
             f"{c[m]:.2f} ({c[f'{m}_of_oracle']:.0%})"
-            for m in ("EEA", "domain_randomisation", "no_estimation")
+            for m in ("domain_randomisation", "no_estimation")
         ]
         lines.append(
             f"| {c['n']} | " + " | ".join(cells) + f" | {c['oracle']:.2f} "
