@@ -58,6 +58,11 @@ def test_fewer_passes_than_done_or_an_early_stop_is_refused_and_nothing_changes(
     done = eea("resume", str(stopped), "--passes", "5")
     assert done.returncode != 0 and f"stopped early after pass {n} " in done.stderr
     assert _files(stopped) == kept
+    # the benchmarks' path leaves it as it is (as a replication does), instead of failing
+    more = from_dict({"run": {"passes": 5, "stall_passes": 1, "seed": 6, "threads": 1}})
+    spec = load_target("paper", more.estimation.max_lag)
+    assert record_run(stopped, Problem.build(more), spec, make_engine("numpy", 1)) == stopped
+    assert _files(stopped) == kept
 
 
 TINY = {**EQUAL, "baselines": {**EQUAL["baselines"], "no_estimation_trials": 3}}

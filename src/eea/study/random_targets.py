@@ -79,14 +79,18 @@ def record_run(out: Path, problem: Problem, spec: TargetSpec, engine: Engine) ->
     """The cycle against ``spec`` in run directory ``out``: run, resumed, or left as done.
 
     A finished run with fewer passes than ``problem`` asks for is extended
-    (`eea.runs.runner.resume_run`'s ``passes``); one with more is left as it is.
+    (`eea.runs.runner.resume_run`'s ``passes``); one with more, or one that stopped early
+    (``[run] transfer_tolerance`` or ``stall_passes``), is left as it is, as a replication
+    leaves it.
 
     Returns:
-        ``out``, holding at least ``problem.config.run.passes`` finished passes.
+        ``out``, holding at least ``problem.config.run.passes`` finished passes, or fewer
+        where it stopped early.
     """
     passes = problem.config.run.passes
     if (out / "checkpoint.json").exists():
-        if read_checkpoint(out)["passes_done"] < passes:
+        done = read_checkpoint(out)
+        if done["passes_done"] < passes and not done["finished"]:
             resume_run(out, lambda name, threads: engine, passes=passes)
     else:
         if out.exists():  # stopped before its first checkpoint: nothing was made
