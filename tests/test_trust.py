@@ -9,6 +9,7 @@ import numpy as np
 from eea.cli import main
 from eea.cycle.algorithm import miss, run_cycle
 from eea.cycle.exploration import explore_pass
+from eea.cycle.metrics import forward_distance
 from eea.cycle.problem import Problem
 from eea.rollout import make_engine
 from eea.runs.store import read_passes
@@ -109,3 +110,56 @@ def test_the_pass_line_says_which_passes_trusted_the_estimate(tmp_path, capsys):
     lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.lstrip().startswith("pass ")]
     flagged = ["the estimate alone: trusted" in ln for ln in lines if "/3  sim" in ln]
     assert flagged == [r["predicted_sd"] == 0 for r in read_passes(out)] == [False, True, True]
+
+
+def test_a_trusted_pass_with_the_champion_start_goes_on_from_the_champion(robot, tiny_config):
+    spec = TargetSpec("t", robot.default_masses + 0.3, np.array([1, 0, 2, 0, 1, 0, 0, 1]))
+    exploration = {**ENSEMBLE, "trust_tolerance": 1.0, "trusted_start": "champion"}
+    cfg = tiny_config(run={"passes": 4}, exploration=exploration)
+    engine = make_engine("auto", 1)
+    problem = Problem.build(cfg, robot)
+    cycle = list(run_cycle(problem, engine, SimulatedTarget(robot, spec, engine)))
+    steps = cfg.exploration.steps
+    seeded = 0
+    for (record, _), (_, before) in zip(cycle[1:], cycle):
+        if not record.trusted:
+            continue
+        seeded += 1
+        # the champion is in the initial population, and the GA keeps its best: the pass's
+        # controller walks at least as far as the champion in the simulator explored in
+        champ = engine.rollout(robot, record.simulator, before.champion[None], steps)
+        walked = float(forward_distance(champ.com[0], robot.forward))
+        assert record.sim_distance >= walked - 1e-12
+        again = explore_pass(
+            problem,
+            engine,
+            record.index,
+            before.best_estimate,
+            before.top_estimates,
+            before.spreads,
+            plain=True,
+            seeds=before.champion[None],
+        )
+        np.testing.assert_array_equal(record.controller, again.controller)
+    assert seeded >= 2
+    champions = [s.champion for _, s in cycle]
+    for (record, state), champ in zip(cycle, champions):
+        if state.best_pass == record.index:
+            np.testing.assert_array_equal(champ, record.controller)
+
+
+def test_a_run_that_starts_trusted_passes_from_the_champion_resumes_bit_for_bit(tmp_path):
+    config = CONFIG.replace(
+        "trust_tolerance = 0.5\n", 'trust_tolerance = 0.5\ntrusted_start = "champion"\n'
+    )
+    out = tiny_run(tmp_path, config)
+    default = tiny_run(tmp_path, CONFIG, "default")
+    assert [r["predicted_sd"] == 0 for r in read_passes(out)] == [False, True, True]
+    rows = (out / "passes.csv").read_text().splitlines()  # header, passes 1-3
+    plain = (default / "passes.csv").read_text().splitlines()
+    assert rows[:2] == plain[:2] and rows[2] != plain[2]  # pass 2 from pass 1's champion
+    (tmp_path / "c.toml").write_text(config)
+    half = tmp_path / "half"
+    killed_run("written:2", "--out", str(half), "--config", str(tmp_path / "c.toml"))
+    assert main(["resume", str(half), "--quiet"]) == 0
+    assert (half / "passes.csv").read_bytes() == (out / "passes.csv").read_bytes()

@@ -21,6 +21,7 @@ from eea.config.sections import (
     STARTS,
     TRIAL_FITS,
     TRIAL_RULES,
+    TRUSTED_STARTS,
     BaselineSettings,
     ControllerSettings,
     EstimationSettings,
@@ -74,6 +75,7 @@ _CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
         "ensemble_source": SOURCES,
         "aggregate": AGGREGATES,
         "trial_choice": TRIAL_RULES,
+        "trusted_start": TRUSTED_STARTS,
     },
     "estimation": {
         "optimizer": OPTIMIZERS,

@@ -28,6 +28,8 @@ AGGREGATES = ("mean", "mean_minus_std", "cvar")
 """``[exploration] aggregate``: how K distances become one fitness (`eea.cycle.ensemble`)."""
 TRIAL_RULES = ("best", "disagreement", "best_informative")
 """``[exploration] trial_choice``: which controller is tried (`eea.cycle.trial_choice`)."""
+TRUSTED_STARTS = ("random", "champion")
+"""``[exploration] trusted_start``: a trusted pass's first population (`eea.cycle.algorithm`)."""
 
 
 @dataclass(frozen=True)
@@ -79,6 +81,10 @@ class ExplorationSettings:
             simulator it was explored in: |target - sim| <= tolerance * |sim| (0: never,
             as before eea 0.14 and in ``--preset paper``; the default 0.001 since eea
             0.14; `eea.cycle.exploration.explore_pass`).
+        trusted_start: the first population of such a trusted pass's exploration:
+            ``random`` (every pass's, the default) or ``champion`` (the champion
+            controller, the farthest walker on the target so far, replaces one random
+            genome: the search goes on from the best verified gait).
         aggregate: how K distances become one fitness: ``mean``, ``mean_minus_std``,
             ``cvar``.
         aggregate_weight: w in mean - w * SD.
@@ -99,6 +105,7 @@ class ExplorationSettings:
     ensemble_lag_jitter: int = 0
     ensemble_spread_floor: float = 0.02
     trust_tolerance: float = 0.001
+    trusted_start: str = "random"
     aggregate: str = "mean"
     aggregate_weight: float = 1.0
     cvar_fraction: float = 0.5

@@ -211,6 +211,7 @@ class CycleState:
         best_pass: the champion's pass (0: none yet).
         best_target_sd: the SD of its distances over its trials.
         best_target_trials: its trials.
+        champion: (weights,) the champion's controller, or None before pass 1.
         spreads: (p,) the last estimate's spreads, or None before pass 1 (the
             ``uncertainty`` ensemble draws from them).
         last_gap: |target - sim| / |sim| of the last pass's trial (its miss as a share of
@@ -234,6 +235,7 @@ class CycleState:
     best_pass: int = 0
     best_target_sd: float = float("nan")
     best_target_trials: int = 0
+    champion: np.ndarray | None = None
     spreads: np.ndarray | None = None
     last_gap: float = math.inf
     repeat_sum: float = 0.0
@@ -265,6 +267,7 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
         best_pass=record.best_pass,
         best_target_sd=record.best_target_sd,
         best_target_trials=record.best_target_trials,
+        champion=record.controller if record.best_pass == record.index else state.champion,
         spreads=record.spreads,
         last_gap=last_gap,
         **_repeat(state, record.repeat_fitness),
@@ -317,6 +320,13 @@ def run_cycle(
         if state.finished:
             return
         trusted = 0 < trust and state.last_gap <= trust
+        seeds = None
+        if (
+            trusted
+            and config.exploration.trusted_start == "champion"
+            and state.champion is not None
+        ):
+            seeds = state.champion[None]  # go on from the best gait verified on the target
         explored = explore_pass(
             problem,
             engine,
@@ -326,6 +336,7 @@ def run_cycle(
             state.spreads,
             reporter(p, "exploration", config.exploration.generations),
             plain=trusted,
+            seeds=seeds,
         )
         controller = explored.controller
         recording = target.trial(controller, config.exploration.steps)

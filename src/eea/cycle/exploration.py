@@ -31,6 +31,7 @@ def explore(
     rng: np.random.Generator,
     report: Callable[[int, float], None] = lambda g, f: None,
     members: Members | None = None,
+    seeds: np.ndarray | None = None,
 ) -> SearchResult:
     """Evolve a controller that walks far in one simulator or an ensemble (SPEC §5).
 
@@ -46,6 +47,8 @@ def explore(
         rng: the phase's generator.
         report: called with (generation, best fitness) after each generation.
         members: gives the ensemble for each generation; None: ``simulator`` alone.
+        seeds: (s, weights) genomes that replace the first s random genomes of the
+            initial population (after the random draw: the rest is as without them).
 
     Returns:
         The best controller genome (weights,) and its fitness (m): its forward distance in the
@@ -53,7 +56,9 @@ def explore(
     """
     config, robot = problem.config, problem.robot
     exp = config.exploration
-    ga = GeneticAlgorithm(config.ga, robot.shape.weights, exp.population, exp.generations, rng)
+    ga = GeneticAlgorithm(
+        config.ga, robot.shape.weights, exp.population, exp.generations, rng, seeds
+    )
     draw = members if members is not None else (lambda: simulator)
     k = exp.ensemble if members is not None else 1
 
@@ -174,6 +179,7 @@ def explore_pass(
     spreads: np.ndarray | None,
     report: Callable[[int, float], None] = lambda g, f: None,
     plain: bool = False,
+    seeds: np.ndarray | None = None,
 ) -> PassExploration:
     """Pass ``p``'s exploration from what the estimation knew after pass ``p - 1``.
 
@@ -194,6 +200,8 @@ def explore_pass(
         plain: explore in ``simulator`` alone whatever ``[exploration] ensemble`` says
             (the estimate is trusted: ``trust_tolerance``); the prediction is then the
             controller's distance there.
+        seeds: (s, weights) controllers in the exploration's initial population (the
+            champion of a trusted pass: ``[exploration] trusted_start``), or None.
     """
     config, robot, space, spec = problem.config, problem.robot, problem.space, problem.ensemble
     seed = config.run.seed
@@ -209,7 +217,8 @@ def explore_pass(
         members = ensemble_members(
             spec, simulator, candidates, pass_rng(seed, p, ENSEMBLE), knowledge
         )
-    search = explore(problem, engine, simulator, pass_rng(seed, p, EXPLORATION), report, members)
+    rng = pass_rng(seed, p, EXPLORATION)
+    search = explore(problem, engine, simulator, rng, report, members, seeds)
     rank = choose_trial(problem, engine, search, candidates)
     controller = search.population[rank]
     twin = engine.rollout(robot, simulator, controller[None], config.exploration.steps)

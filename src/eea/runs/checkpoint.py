@@ -142,6 +142,7 @@ def resume_state(out: Path, doc: dict[str, Any]) -> CycleState:
             far, far_pass = champion(far, far_pass, row["target_distance"], int(row["pass"]))
         far_sd, far_trials = (0.0, 1) if far_pass else (math.nan, 0)
     return CycleState(
+        champion=np.asarray(load_pass(out, far_pass)["controller"]) if far_pass else None,
         passes_done=done,
         best_estimate=best,
         top_estimates=top,
