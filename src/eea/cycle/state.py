@@ -1,0 +1,73 @@
+"""The cycle's state between passes: what the next pass needs, and what a resume restores."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from eea.cycle.trial import Recording
+
+
+def mean_of(total: float, n: int) -> float:
+    """``total / n``, NaN for no values."""
+    return total / n if n else float("nan")
+
+
+@dataclass(frozen=True)
+class CycleState:
+    """Where the cycle stands between two passes: everything it needs to go on.
+
+    The random generators need no state of their own: pass p's are derived from the seed
+    and p (`pass_rng`), so a cycle resumed at pass p draws exactly what it would have.
+
+    Attributes:
+        passes_done: passes finished.
+        recordings: the target trials of those passes, in order.
+        best_estimate: (p,) the last pass's best estimation genome, or None before pass 1.
+        top_estimates: (m, p) the last estimation's best distinct genomes (the first is
+            ``best_estimate``), or None before pass 1.
+        estimation_population: (pop, p) the last estimation's final population, best
+            first (``ga_carry`` starts from it), or None before pass 1.
+        best_fitness: the best estimation fitness so far (for the stall criterion).
+        stalled: passes since the estimation fitness last improved.
+        finished: whether an early-stop criterion ended the cycle.
+        best_target_distance: the champion's target distance so far (m; NaN: none yet).
+        best_pass: the champion's pass (0: none yet).
+        best_target_sd: the SD of its distances over its trials.
+        best_target_trials: its trials.
+        champion: (weights,) the champion's controller, or None before pass 1.
+        spreads: (p,) the last estimate's spreads, or None before pass 1 (the
+            ``uncertainty`` ensemble draws from them).
+        last_gap: |target - sim| / |sim| of the last pass's trial (its miss as a share of
+            what the simulator it was explored in predicted; inf before pass 1 or for a
+            prediction of 0 missed; see `miss`): ``[run] transfer_tolerance`` and
+            ``[exploration] trust_tolerance`` compare it.
+        repeat_sum: the sum of the repeat fitness of the passes with retests so far, in
+            pass order, and ``repeat_passes`` their number: their mean is the target's
+            repeat fitness (`estimate_status` on a noisy target).
+    """
+
+    passes_done: int = 0
+    recordings: tuple[Recording, ...] = ()
+    best_estimate: np.ndarray | None = None
+    top_estimates: np.ndarray | None = None
+    estimation_population: np.ndarray | None = None
+    best_fitness: float = -np.inf
+    stalled: int = 0
+    finished: bool = False
+    best_target_distance: float = float("nan")
+    best_pass: int = 0
+    best_target_sd: float = float("nan")
+    best_target_trials: int = 0
+    champion: np.ndarray | None = None
+    spreads: np.ndarray | None = None
+    last_gap: float = math.inf
+    repeat_sum: float = 0.0
+    repeat_passes: int = 0
+
+    @property
+    def repeat_fitness(self) -> float:
+        """The mean repeat fitness so far (NaN before any pass with retests)."""
+        return mean_of(self.repeat_sum, self.repeat_passes)
