@@ -142,10 +142,9 @@ def test_a_trusted_pass_with_the_champion_start_goes_on_from_the_champion(robot,
         )
         np.testing.assert_array_equal(record.controller, again.controller)
     assert seeded >= 2
-    champions = [s.champion for _, s in cycle]
-    for (record, state), champ in zip(cycle, champions):
+    for record, state in cycle:  # the state carries the champion pass's controller
         if state.best_pass == record.index:
-            np.testing.assert_array_equal(champ, record.controller)
+            np.testing.assert_array_equal(state.champion, record.controller)
 
 
 def test_a_run_that_starts_trusted_passes_from_the_champion_resumes_bit_for_bit(tmp_path):

@@ -89,8 +89,8 @@ def record_run(out: Path, problem: Problem, spec: TargetSpec, engine: Engine) ->
     """
     passes = problem.config.run.passes
     if (out / "checkpoint.json").exists():
-        done = read_checkpoint(out)
-        if done["passes_done"] < passes and not done["finished"]:
+        checkpoint = read_checkpoint(out)
+        if checkpoint["passes_done"] < passes and not checkpoint["finished"]:
             resume_run(out, lambda name, threads: engine, passes=passes)
     else:
         if out.exists():  # stopped before its first checkpoint: nothing was made
