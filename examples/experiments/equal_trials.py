@@ -11,11 +11,17 @@ paired t-test, and each method's distance as a share of the oracle's best of n.
 
     python examples/experiments/equal_trials.py --out OUT [--config FILE] [--targets 5] \
         [--seeds 1 2] [--extra paper] [--workers 2] [--summary FILE.json] [--plot FILE.png] \
-        [--robot NAME] [--trials N]
+        [--robot NAME] [--trials N] [--keep DIR]
 
 ``--trials N`` asks N target trials of every method; runs made with fewer are extended
 (`eea resume --passes`, and the best-of-N baselines' further controllers), so the first
 trials stay as they were.
+
+``--keep DIR`` keeps each finished run's results (passes.csv, baselines.json, config.toml,
+run.json: `eea.study.kept_results`) in DIR/NAME_sSEED, and takes a run from there, instead
+of running it again, where OUT lacks it and the kept copy holds what this command asks for.
+Committed beside the summary, DIR lets a later sitting on another machine add pairs to the
+benchmark (a larger ``--targets``) without the run directories of the first ones.
 """
 
 from __future__ import annotations
@@ -35,6 +41,7 @@ from eea.rollout import make_engine
 from eea.runs.store import read_passes
 from eea.runs.targets import load_target
 from eea.study.baselines import best_so_far
+from eea.study.kept_results import keep, kept
 from eea.study.one_run import ensure_baselines
 from eea.study.random_targets import draw_targets, record_run
 
@@ -50,12 +57,20 @@ def with_trials(config: Config, trials: int | None) -> Config:
 
 
 def _job(args: tuple) -> str:
-    out, config_path, trials, spec, seed = args
+    """One (target, seed) pair's run and baselines; the folder its results are read from."""
+    out, config_path, trials, spec, seed, into = args
     config = with_trials(load_config(config_path), trials).replace("run", seed=seed, threads=1)
+    run = Path(out) / "runs" / f"{spec.name}_s{seed}"
+    if into is not None and not (run / "checkpoint.json").exists():
+        copy = kept(Path(into), run.name, config)
+        if copy is not None:
+            return str(copy)
     engine = make_engine(config.run.engine, 1)
     problem = Problem.build(config)
-    run = record_run(Path(out) / "runs" / f"{spec.name}_s{seed}", problem, spec, engine)
+    run = record_run(run, problem, spec, engine)
     ensure_baselines(run, config, spec, engine)
+    if into is not None:
+        keep(run, Path(into))
     return str(run)
 
 
@@ -92,6 +107,11 @@ def main() -> None:
         help="target trials for every method ([run] passes, [baselines] best_of and "
         "no_estimation_trials; default: the config's). More than the runs have extends them",
     )
+    parser.add_argument(
+        "--keep",
+        metavar="DIR",
+        help="keep each finished run's results in DIR, and take runs from there (see above)",
+    )
     args = parser.parse_args()
     out = Path(args.out)
     if args.trials is not None and not 1 <= args.trials <= 1000:
@@ -102,15 +122,17 @@ def main() -> None:
     named = [load_target(t, base.estimation.max_lag) for t in args.extra]
     named = [s.__class__(Path(s.name).stem, s.masses, s.lags, s.parameters) for s in named]
     pairs = [(s, seed) for s in randoms + named for seed in args.seeds]
-    jobs = [(str(out), args.config, args.trials, s, seed) for s, seed in pairs]
+    jobs = [(str(out), args.config, args.trials, s, seed, args.keep) for s, seed in pairs]
+    found: dict[str, Path] = {}
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
         for run in pool.map(_job, jobs):
+            found[Path(run).name] = Path(run)
             print(f"{run}: done", flush=True)
     n = base.run.passes
     groups = {"random": [s.name for s in randoms]} | {s.name: [s.name] for s in named}
     doc = {}
     for group, names in groups.items():
-        runs = [out / "runs" / f"{name}_s{seed}" for name in names for seed in args.seeds]
+        runs = [found[f"{name}_s{seed}"] for name in names for seed in args.seeds]
         rows = [curves(r, n) for r in runs]
         doc[group] = figures(rows)
         if group == "random" and args.plot:

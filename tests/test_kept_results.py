@@ -1,0 +1,91 @@
+"""A finished run's kept results stand in for the run, and only for the run a benchmark asks for."""
+
+from __future__ import annotations
+
+import importlib.util
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from eea.config import config_toml, from_dict
+from eea.cycle.problem import Problem
+from eea.rollout import make_engine
+from eea.runs.store import read_passes
+from eea.study.kept_results import KEPT, _comparable, keep, kept
+from eea.study.one_run import ensure_baselines
+from eea.study.random_targets import draw_targets, record_run
+from tests.test_equal_trials import TINY
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _benchmark():
+    """examples/experiments/equal_trials.py as a module."""
+    path = ROOT / "examples" / "experiments" / "equal_trials.py"
+    spec = importlib.util.spec_from_file_location("equal_trials_benchmark", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_a_kept_copy_is_the_run_for_the_same_config_and_for_no_other(tmp_path):
+    config = from_dict(TINY)
+    problem, engine = Problem.build(config), make_engine("numpy", 1)
+    spec = draw_targets(problem, 1, 2026)[0]
+    run = record_run(tmp_path / "runs" / f"{spec.name}_s4", problem, spec, engine)
+    into = tmp_path / "kept"
+    ensure_baselines(run, config, spec, engine)
+    assert kept(into, run.name, config) is None  # nothing kept yet
+    copy = keep(run, into)
+    assert sorted(p.name for p in copy.iterdir()) == sorted(KEPT)
+    assert kept(into, run.name, config) == copy
+    assert all((copy / f).read_bytes() == (run / f).read_bytes() for f in KEPT)
+    assert kept(into, run.name, config.replace("run", threads=2)) == copy  # changes no result
+    for other in (
+        config.replace("run", seed=5),
+        config.replace("run", passes=3),  # a run of 2 passes is not one of 3
+        config.replace("baselines", best_of=4),  # nor are 3 controllers 4
+        config.replace("exploration", population=10),
+        config.replace("estimation", generations=3),
+    ):
+        assert kept(into, run.name, other) is None
+    (copy / "run.json").unlink()  # a copy interrupted before its last file
+    assert kept(into, run.name, config) is None
+
+
+def test_the_robot_file_is_compared_by_its_bytes_not_its_path(tmp_path):
+    model = (ROOT / "tests" / "data" / "crawler.xml").read_bytes()
+    here, there, edited = tmp_path / "a.xml", tmp_path / "b" / "a.xml", tmp_path / "c.xml"
+    there.parent.mkdir()
+    here.write_bytes(model), there.write_bytes(model), edited.write_bytes(model + b"\n")
+    config = {"run": {"threads": 1}, "robot": {"mjcf": str(here)}}
+    assert _comparable(config) == _comparable(
+        {"run": {"threads": 2}, "robot": {"mjcf": str(there)}}
+    )
+    assert _comparable(config) != _comparable(
+        {"run": {"threads": 1}, "robot": {"mjcf": str(edited)}}
+    )
+    assert config["run"] == {"threads": 1}  # the caller's dict is left as it was
+
+
+def test_the_benchmark_takes_a_kept_run_instead_of_running_it_and_keeps_an_extended_one(tmp_path):
+    bench = _benchmark()
+    (tmp_path / "tiny.toml").write_text(config_toml(from_dict(TINY)))
+    problem = Problem.build(from_dict(TINY))
+    spec = draw_targets(problem, 1, 2026)[0]
+    out, into = tmp_path / "out", tmp_path / "kept"
+    job = [str(out), str(tmp_path / "tiny.toml"), 2, spec, 4, str(into)]
+    first = Path(bench._job(tuple(job)))
+    assert first == out / "runs" / f"{spec.name}_s4"
+    curves = bench.curves(first, 2)
+    shutil.rmtree(out)  # another sitting, without the run directories
+    again = Path(bench._job(tuple(job)))
+    assert again == into / first.name and not out.exists()  # nothing was run
+    assert bench.curves(again, 2).keys() == curves.keys()
+    assert all(np.array_equal(bench.curves(again, 2)[k], v) for k, v in curves.items())
+    job[2] = 3  # more trials than kept: run anew (no run to extend here) and kept again
+    third = Path(bench._job(tuple(job)))
+    assert third == out / "runs" / first.name and len(read_passes(into / first.name)) == 3
+    config3 = bench.with_trials(from_dict(TINY), 3).replace("run", seed=4)
+    assert kept(into, first.name, config3) == into / first.name
