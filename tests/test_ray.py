@@ -9,7 +9,8 @@ import pytest
 from eea.cli import main
 
 ray = pytest.importorskip("ray", reason="Ray is the optional extra eea[ray]")
-pytestmark = pytest.mark.slow
+# one local Ray cluster at a time: with pytest-xdist these tests share one worker
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("ray")]
 
 TINY = (
     "[run]\npasses = 2\n[exploration]\npopulation = 8\ngenerations = 2\nsteps = 40\n"
