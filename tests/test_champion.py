@@ -13,7 +13,8 @@ from eea.cycle.metrics import forward_distance
 from eea.outputs.controller_file import load_controller
 from eea.outputs.export import run_controller
 from eea.robot.build import robot_for
-from eea.runs.store import read_passes
+from eea.runs.checkpoint import read_checkpoint, resume_state
+from eea.runs.store import load_pass, read_passes
 from eea.runs.targets import read_truth
 from tests.helpers import killed_run, tiny_run
 
@@ -48,6 +49,16 @@ def test_passes_csv_holds_the_champion_and_resume_keeps_it(tmp_path):
     killed_run("written:2", "--out", str(half), "--config", str(tmp_path / "c.toml"))
     assert main(["resume", str(half), "--quiet"]) == 0
     assert (half / "passes.csv").read_bytes() == (out / "passes.csv").read_bytes()
+    # the state a resume starts from carries the champion's controller after every pass,
+    # where the champion is that last pass and where it is an earlier one
+    doc = read_checkpoint(out)
+    kinds = set()
+    for k, row in enumerate(rows, start=1):
+        state = resume_state(out, {**doc, "passes_done": k})
+        assert state.best_pass == row["best_pass"]
+        assert np.array_equal(state.champion, load_pass(out, state.best_pass)["controller"])
+        kinds.add(state.best_pass == k)
+    assert kinds == {True, False}
 
 
 def test_the_exported_champion_walks_its_recorded_distance_in_plain_mujoco(tmp_path, capsys):

@@ -124,7 +124,7 @@ def read_checkpoint(out: Path) -> dict[str, Any]:
 def resume_state(out: Path, doc: dict[str, Any]) -> CycleState:
     """The cycle state a verified checkpoint describes (recordings left empty)."""
     done = int(doc["passes_done"])
-    best = top = population = None
+    best = top = population = arrays = None
     if done > 0:
         arrays = load_pass(out, done)
         best = np.asarray(arrays["estimate"])
@@ -141,8 +141,10 @@ def resume_state(out: Path, doc: dict[str, Any]) -> CycleState:
         for row in rows:
             far, far_pass = champion(far, far_pass, row["target_distance"], int(row["pass"]))
         far_sd, far_trials = (0.0, 1) if far_pass else (math.nan, 0)
+    if far_pass:  # the last pass's file is read already where the champion is its controller
+        arrays = arrays if far_pass == done else load_pass(out, far_pass)
     return CycleState(
-        champion=np.asarray(load_pass(out, far_pass)["controller"]) if far_pass else None,
+        champion=np.asarray(arrays["controller"]) if far_pass else None,
         passes_done=done,
         best_estimate=best,
         top_estimates=top,
