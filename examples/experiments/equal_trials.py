@@ -7,7 +7,8 @@ directory OUT/runs/NAME_sSEED (resumable: the same command started again does on
 is missing). Then, after n = 1..passes target trials: the EEA's champion against the best
 of the first n controllers of domain randomisation, no estimation and the oracle, over the
 random (target, seed) pairs: mean distance, the share of pairs where the EEA is ahead, a
-paired t-test, and each method's distance as a share of the oracle's best of n.
+paired t-test and Welch's t-test (the issue's), and each method's distance as a share of
+the oracle's best of n.
 
     python examples/experiments/equal_trials.py --out OUT [--config FILE] [--targets 5] \
         [--seeds 1 2] [--extra paper] [--workers 2] [--summary FILE.json] [--plot FILE.png] \
@@ -44,6 +45,7 @@ from eea.study.baselines import best_so_far
 from eea.study.kept_results import keep, kept
 from eea.study.one_run import ensure_baselines
 from eea.study.random_targets import draw_targets, record_run
+from eea.study.stats import welch
 
 METHODS = ("domain_randomisation", "no_estimation", "oracle")
 
@@ -190,6 +192,7 @@ def figures(rows: list[dict[str, np.ndarray]]) -> dict:
             cell[f"ahead_of_{m}"] = float(np.mean(diff > 0))
             p = stats.ttest_rel(stack["EEA"][:, t], stack[m][:, t]).pvalue if len(rows) > 1 else 1
             cell[f"p_{m}"] = float(p)
+            cell[f"welch_p_{m}"] = welch(stack["EEA"][:, t], stack[m][:, t])[1]  # the test
         cell["transfer"] = float(np.mean([r["transfer"][t] for r in rows]))
         out["trials"].append(cell)
     return out
@@ -200,7 +203,8 @@ def table(f: dict) -> str:
     lines = [
         "| trials | EEA champion (m, of oracle: mean, median share) | domain randomisation "
         "best of n | "
-        "no estimation best of n | oracle best of n (m) | EEA ahead of DR: pairs, paired p | "
+        "no estimation best of n | oracle best of n (m) | EEA ahead of DR: pairs, paired p, "
+        "Welch p | "
         "EEA ahead of no estimation: pairs, p | EEA target / predicted |",
         "|---|---|---|---|---|---|---|---|",
     ]
@@ -212,7 +216,8 @@ def table(f: dict) -> str:
         ]
         lines.append(
             f"| {c['n']} | " + " | ".join(cells) + f" | {c['oracle']:.2f} "
-            f"| {c['ahead_of_domain_randomisation']:.0%}, {c['p_domain_randomisation']:.3f} "
+            f"| {c['ahead_of_domain_randomisation']:.0%}, {c['p_domain_randomisation']:.3f}, "
+            f"{c['welch_p_domain_randomisation']:.3f} "
             f"| {c['ahead_of_no_estimation']:.0%}, {c['p_no_estimation']:.3f} "
             f"| {c['transfer']:.2f} |"
         )
