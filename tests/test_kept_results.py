@@ -3,16 +3,17 @@
 from __future__ import annotations
 
 import importlib.util
+import json
 import shutil
 from pathlib import Path
 
 import numpy as np
 
-from eea.config import config_toml, from_dict
+from eea.config import config_toml, from_dict, recorded_with
 from eea.cycle.problem import Problem
 from eea.rollout import make_engine
 from eea.runs.store import read_passes
-from eea.study.kept_results import KEPT, _comparable, keep, kept
+from eea.study.kept_results import KEPT, MANIFEST, keep, kept, robot_digest
 from eea.study.one_run import ensure_baselines
 from eea.study.random_targets import draw_targets, record_run
 from tests.test_equal_trials import TINY
@@ -38,7 +39,7 @@ def test_a_kept_copy_is_the_run_for_the_same_config_and_for_no_other(tmp_path):
     ensure_baselines(run, config, spec, engine)
     assert kept(into, run.name, config) is None  # nothing kept yet
     copy = keep(run, into)
-    assert sorted(p.name for p in copy.iterdir()) == sorted(KEPT)
+    assert sorted(p.name for p in copy.iterdir()) == sorted([*KEPT, MANIFEST])
     assert kept(into, run.name, config) == copy
     assert all((copy / f).read_bytes() == (run / f).read_bytes() for f in KEPT)
     assert kept(into, run.name, config.replace("run", threads=2)) == copy  # changes no result
@@ -50,23 +51,28 @@ def test_a_kept_copy_is_the_run_for_the_same_config_and_for_no_other(tmp_path):
         config.replace("estimation", generations=3),
     ):
         assert kept(into, run.name, other) is None
-    (copy / "run.json").unlink()  # a copy interrupted before its last file
+    (copy / MANIFEST).unlink()  # a copy interrupted before its last file
     assert kept(into, run.name, config) is None
 
 
-def test_the_robot_file_is_compared_by_its_bytes_not_its_path(tmp_path):
+def test_a_robot_file_is_known_by_its_bytes_not_its_path(tmp_path):
+    # a copy kept on another machine names the robot file by that machine's path
+    config = from_dict(TINY)
+    problem, engine = Problem.build(config), make_engine("numpy", 1)
+    spec = draw_targets(problem, 1, 2026)[0]
+    run = record_run(tmp_path / "runs" / f"{spec.name}_s4", problem, spec, engine)
+    ensure_baselines(run, config, spec, engine)
+    copy = keep(run, tmp_path / "kept")
     model = (ROOT / "tests" / "data" / "crawler.xml").read_bytes()
-    here, there, edited = tmp_path / "a.xml", tmp_path / "b" / "a.xml", tmp_path / "c.xml"
-    there.parent.mkdir()
-    here.write_bytes(model), there.write_bytes(model), edited.write_bytes(model + b"\n")
-    config = {"run": {"threads": 1}, "robot": {"mjcf": str(here)}}
-    assert _comparable(config) == _comparable(
-        {"run": {"threads": 2}, "robot": {"mjcf": str(there)}}
-    )
-    assert _comparable(config) != _comparable(
-        {"run": {"threads": 1}, "robot": {"mjcf": str(edited)}}
-    )
-    assert config["run"] == {"threads": 1}  # the caller's dict is left as it was
+    here, edited = tmp_path / "crawler.xml", tmp_path / "edited.xml"
+    here.write_bytes(model), edited.write_bytes(model + b"\n")
+    text = recorded_with(copy / "config.toml", "robot", mjcf="/elsewhere/crawler.xml")
+    (copy / "config.toml").write_text(text)
+    (copy / MANIFEST).write_text(json.dumps({"robot_sha256": robot_digest(str(here))}))
+    assert kept(copy.parent, copy.name, config.replace("robot", mjcf=str(here))) == copy
+    assert kept(copy.parent, copy.name, config.replace("robot", mjcf=str(edited))) is None
+    assert kept(copy.parent, copy.name, config) is None  # the built-in robot is another
+    assert robot_digest("") == "" and len(robot_digest(str(here))) == 64
 
 
 def test_the_benchmark_takes_a_kept_run_instead_of_running_it_and_keeps_an_extended_one(tmp_path):
