@@ -30,13 +30,18 @@ def _benchmark():
     return module
 
 
-def test_a_kept_copy_is_the_run_for_the_same_config_and_for_no_other(tmp_path):
-    config = from_dict(TINY)
+def _finished_run(tmp_path: Path, config) -> Path:
+    """The benchmark's run of ``config`` against the first random target, with baselines."""
     problem, engine = Problem.build(config), make_engine("numpy", 1)
     spec = draw_targets(problem, 1, 2026)[0]
     run = record_run(tmp_path / "runs" / f"{spec.name}_s4", problem, spec, engine)
-    into = tmp_path / "kept"
     ensure_baselines(run, config, spec, engine)
+    return run
+
+
+def test_a_kept_copy_is_the_run_for_the_same_config_and_for_no_other(tmp_path):
+    config = from_dict(TINY)
+    run, into = _finished_run(tmp_path, config), tmp_path / "kept"
     assert kept(into, run.name, config) is None  # nothing kept yet
     copy = keep(run, into)
     assert sorted(p.name for p in copy.iterdir()) == sorted([*KEPT, MANIFEST])
@@ -58,14 +63,11 @@ def test_a_kept_copy_is_the_run_for_the_same_config_and_for_no_other(tmp_path):
 def test_a_robot_file_is_known_by_its_bytes_not_its_path(tmp_path):
     # a copy kept on another machine names the robot file by that machine's path
     config = from_dict(TINY)
-    problem, engine = Problem.build(config), make_engine("numpy", 1)
-    spec = draw_targets(problem, 1, 2026)[0]
-    run = record_run(tmp_path / "runs" / f"{spec.name}_s4", problem, spec, engine)
-    ensure_baselines(run, config, spec, engine)
-    copy = keep(run, tmp_path / "kept")
+    copy = keep(_finished_run(tmp_path, config), tmp_path / "kept")
     model = (ROOT / "tests" / "data" / "crawler.xml").read_bytes()
     here, edited = tmp_path / "crawler.xml", tmp_path / "edited.xml"
-    here.write_bytes(model), edited.write_bytes(model + b"\n")
+    here.write_bytes(model)
+    edited.write_bytes(model + b"\n")
     text = recorded_with(copy / "config.toml", "robot", mjcf="/elsewhere/crawler.xml")
     (copy / "config.toml").write_text(text)
     (copy / MANIFEST).write_text(json.dumps({"robot_sha256": robot_digest(str(here))}))

@@ -19,8 +19,9 @@ the oracle's best of n.
 trials stay as they were.
 
 ``--keep DIR`` keeps each finished run's results (passes.csv, baselines.json, config.toml,
-run.json: `eea.study.kept_results`) in DIR/NAME_sSEED, and takes a run from there, instead
-of running it again, where OUT lacks it and the kept copy holds what this command asks for.
+run.json and kept.json, the robot file's digest: `eea.study.kept_results`) in
+DIR/NAME_sSEED, and takes a run from there, instead of running it again, where OUT lacks it
+and the kept copy holds what this command asks for.
 Committed beside the summary, DIR lets a later sitting on another machine add pairs to the
 benchmark (a larger ``--targets``) without the run directories of the first ones.
 """
