@@ -21,6 +21,7 @@ from eea.config.sections import (
     STARTS,
     TRIAL_FITS,
     TRIAL_RULES,
+    TRUST_CHECKS,
     TRUSTED_STARTS,
     BaselineSettings,
     ControllerSettings,
@@ -76,6 +77,7 @@ _CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
         "aggregate": AGGREGATES,
         "trial_choice": TRIAL_RULES,
         "trusted_start": TRUSTED_STARTS,
+        "trust_check": TRUST_CHECKS,
     },
     "estimation": {
         "optimizer": OPTIMIZERS,

@@ -30,6 +30,8 @@ TRIAL_RULES = ("best", "disagreement", "best_informative")
 """``[exploration] trial_choice``: which controller is tried (`eea.cycle.trial_choice`)."""
 TRUSTED_STARTS = ("random", "champion")
 """``[exploration] trusted_start``: a trusted pass's first population (`eea.cycle.algorithm`)."""
+TRUST_CHECKS = ("last", "replay")
+"""``[exploration] trust_check``: which walks decide the trust rule (`eea.cycle.algorithm`)."""
 
 
 @dataclass(frozen=True)
@@ -81,6 +83,11 @@ class ExplorationSettings:
             simulator it was explored in: |target - sim| <= tolerance * |sim| (0: never,
             as before eea 0.14 and in ``--preset paper``; the default 0.001 since eea
             0.14; `eea.cycle.exploration.explore_pass`).
+        trust_check: which walk the trust rule compares: ``last`` (the default: the last
+            trial against the simulator it was explored in) or ``replay`` (every trial so
+            far, replayed in the new estimate the next pass explores in: trusted where
+            one of them walks its recorded distance there within ``trust_tolerance``;
+            passes.csv ``replay_miss``, `eea.cycle.scoring.replay_misses`).
         trusted_start: the first population of such a trusted pass's exploration:
             ``random`` (every pass's, the default) or ``champion`` (the champion
             controller, the farthest walker on the target so far, replaces one random
@@ -105,6 +112,7 @@ class ExplorationSettings:
     ensemble_lag_jitter: int = 0
     ensemble_spread_floor: float = 0.02
     trust_tolerance: float = 0.001
+    trust_check: str = "last"
     trusted_start: str = "random"
     aggregate: str = "mean"
     aggregate_weight: float = 1.0

@@ -40,6 +40,7 @@ from eea.cycle.metrics import forward_distance, miss
 from eea.cycle.problem import Problem
 from eea.cycle.state import CycleState, mean_of
 from eea.cycle.trial import Recording, Target
+from eea.cycle.trust import replay_misses, replays, smallest_miss
 from eea.robot.simparams import SimParams
 from eea.rollout import Engine, RolloutResult
 from eea.search.base import ENSEMBLE, ESTIMATION, EXPLORATION, PREDICTION, SearchResult, pass_rng
@@ -134,8 +135,11 @@ class PassRecord:
         best_target_trials: the champion's trials.
         repeat_fitness: how well this pass's trials of C_i fit each other
             (`eea.cycle.estimation.repeat_fitness`; NaN without retests).
-        trusted: whether the pass explored in the estimate alone because the last trial
-            walked what its simulator predicted (``[exploration] trust_tolerance``).
+        trusted: whether the pass explored in the estimate alone because a trial walked
+            what its simulator predicted (``[exploration] trust_tolerance``).
+        replay_miss: the smallest miss of the trials so far, each replayed in this pass's
+            new estimate (``[exploration] trust_check = "replay"``, `eea.cycle.trust`);
+            NaN where the trust rule does not replay.
     """
 
     index: int
@@ -163,6 +167,7 @@ class PassRecord:
     best_target_trials: int = 0
     repeat_fitness: float = float("nan")
     trusted: bool = False
+    replay_miss: float = float("nan")
 
     @property
     def increases(self) -> np.ndarray:
@@ -213,6 +218,7 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
         champion=record.controller if record.best_pass == record.index else state.champion,
         spreads=record.spreads,
         last_gap=last_gap,
+        replay_miss=record.replay_miss if math.isfinite(record.replay_miss) else math.inf,
         **_repeat(state, record.repeat_fitness),
     )
 
@@ -246,6 +252,7 @@ def run_cycle(
     """
     config, space = problem.config, problem.space
     seed, trust = config.run.seed, config.exploration.trust_tolerance
+    replay = replays(problem)
     state = start or CycleState()
 
     def reporter(p: int, phase: str, generations: int) -> Callable[[int, float], None]:
@@ -258,7 +265,7 @@ def run_cycle(
     for p in range(state.passes_done + 1, config.run.passes + 1):
         if state.finished:
             return
-        trusted = 0 < trust and state.last_gap <= trust
+        trusted = 0 < trust and (state.replay_miss if replay else state.last_gap) <= trust
         seeds = None
         if (
             trusted
@@ -312,6 +319,9 @@ def run_cycle(
         spreads, spread_evaluations = estimate_spreads(
             problem, engine, recordings, estimated.genome
         )
+        replayed = math.nan
+        if replay:
+            replayed = smallest_miss(replay_misses(problem, engine, recordings, estimated.genome))
         record = PassRecord(
             index=p,
             controller=controller,
@@ -338,6 +348,7 @@ def run_cycle(
             best_target_trials=best_trials,
             repeat_fitness=repeat,
             trusted=trusted,
+            replay_miss=replayed,
         )
         state = _next_state(config, state, record)
         yield record, state

@@ -44,6 +44,9 @@ class CycleState:
             what the simulator it was explored in predicted; inf before pass 1 or for a
             prediction of 0 missed; see `miss`): ``[run] transfer_tolerance`` and
             ``[exploration] trust_tolerance`` compare it.
+        replay_miss: the smallest miss of every trial so far replayed in the last
+            estimate (``[exploration] trust_check = "replay"``; inf before pass 1, where no
+            replay measured a distance, or where the rule does not replay).
         repeat_sum: the sum of the repeat fitness of the passes with retests so far, in
             pass order, and ``repeat_passes`` their number: their mean is the target's
             repeat fitness (`estimate_status` on a noisy target).
@@ -64,6 +67,7 @@ class CycleState:
     champion: np.ndarray | None = None
     spreads: np.ndarray | None = None
     last_gap: float = math.inf
+    replay_miss: float = math.inf
     repeat_sum: float = 0.0
     repeat_passes: int = 0
 

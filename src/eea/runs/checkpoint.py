@@ -158,8 +158,15 @@ def resume_state(out: Path, doc: dict[str, Any]) -> CycleState:
         best_target_trials=far_trials,
         spreads=row_spreads(rows[-1]) if rows else None,
         last_gap=miss(rows[-1]["target_distance"], rows[-1]["sim_distance"]) if rows else math.inf,
+        replay_miss=_replay_miss(rows),
         **_repeat(rows),
     )
+
+
+def _replay_miss(rows: list[dict[str, Any]]) -> float:
+    """The last row's ``replay_miss``; inf without one (NaN, or a run begun before it)."""
+    value = rows[-1].get("replay_miss", math.inf) if rows else math.inf
+    return value if math.isfinite(value) else math.inf
 
 
 def _repeat(rows: list[dict[str, Any]]) -> dict[str, float | int]:

@@ -52,6 +52,7 @@ _HEAD: tuple[str, ...] = (
     "trial_rank",
     "estimation_fitness",
     "repeat_fitness",
+    "replay_miss",
     "estimate_status",
     "unstable_exploration",
     "unstable_estimation",
@@ -63,7 +64,9 @@ evaluated in simulation during the pass (both phases); the estimate columns hold
 decoded best estimate after the pass. ``predicted_distance`` and ``predicted_sd`` are the
 exploration ensemble's mean and SD of C_i's distance (``sim_distance`` and 0 without an
 ensemble); ``NAME_sd`` the spread of each estimated parameter (`eea.cycle.uncertainty`),
-``spread_evaluations`` the candidates its profile cost."""
+``spread_evaluations`` the candidates its profile cost; ``replay_miss`` the smallest
+miss of the trials so far replayed in the new estimate (``[exploration] trust_check =
+"replay"``, `eea.cycle.trust`; NaN where the trust rule does not replay)."""
 
 PASS_ARRAYS: dict[str, str] = {
     "controller": "(weights,) genome of C_i, the pass's controller (68 for the quadruped)",
@@ -211,6 +214,7 @@ def pass_row(record: PassRecord) -> dict[str, object]:
         "trial_rank": record.trial_rank,
         "estimation_fitness": est.fitness,
         "repeat_fitness": record.repeat_fitness,
+        "replay_miss": record.replay_miss,
         "estimate_status": record.estimate_status,
         "unstable_exploration": exp.unstable,
         "unstable_estimation": est.unstable,
