@@ -4,7 +4,10 @@ Runs the EEA alone with ``--config`` on the random targets and seeds of a finish
 `equal_trials.py` benchmark (``--base``), in OUT/runs/NAME_sSEED (resumable), and prints,
 after n = 1..passes target trials, its champion against the base runs' EEA (or those of
 another variant's OUT, ``--reference``), domain randomisation and oracle on the same pairs
-(means; pairs ahead and a paired t-test).
+(means; pairs ahead, a paired t-test and Welch's; the champion's share of the oracle's best
+of n: the mean and median over pairs, and the ratio of the means). BASE may also be a
+folder of kept results (``equal_trials.py --keep DIR``), which holds what is compared:
+each run's passes.csv and baselines.json.
 
     python examples/experiments/equal_trials_variant.py --out OUT --base BASE \
         --config FILE [--reference OUT2] [--targets 5] [--seeds 1 2] [--workers 2] \
@@ -28,6 +31,7 @@ from eea.rollout import make_engine
 from eea.runs.store import read_passes
 from eea.study.baselines import best_so_far
 from eea.study.random_targets import draw_targets, record_run
+from eea.study.stats import welch
 
 
 def _config(path: str, trials: int | None) -> Config:
@@ -43,11 +47,17 @@ def _job(args: tuple) -> str:
     return str(record_run(run, problem, spec, make_engine(config.run.engine, 1)))
 
 
+def _run(out: Path, name: str) -> Path:
+    """Run ``name`` of an equal_trials.py OUT (OUT/runs/NAME) or of a --keep folder (DIR/NAME)."""
+    run = out / "runs" / name
+    return run if run.is_dir() else out / name
+
+
 def main() -> None:
     """Run what is missing, then the comparison."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", required=True)
-    parser.add_argument("--base", required=True, help="an equal_trials.py OUT")
+    parser.add_argument("--base", required=True, help="an equal_trials.py OUT or --keep DIR")
     parser.add_argument("--config", required=True)
     parser.add_argument("--reference", help="a variant's OUT to compare with, not BASE's EEA")
     parser.add_argument("--targets", type=int, default=5)
@@ -75,9 +85,9 @@ def main() -> None:
     curves: dict[str, list[np.ndarray]] = {"variant": [], "EEA": [], "dr": [], "oracle": []}
     ratios: dict[str, list[list[float]]] = {"variant": [], "EEA": []}
     for name in names:
-        mine, base = Path(args.out) / "runs" / name, Path(args.base) / "runs" / name
+        mine, base = Path(args.out) / "runs" / name, _run(Path(args.base), name)
         found = json.loads((base / "baselines.json").read_text())
-        reference = Path(args.reference) / "runs" / name if args.reference else base
+        reference = _run(Path(args.reference), name) if args.reference else base
         for key, run in (("variant", mine), ("EEA", reference)):
             rows = read_passes(run)[:n]
             curves[key].append(np.array([r["best_target_distance"] for r in rows]))
@@ -87,8 +97,9 @@ def main() -> None:
     c = {k: np.array(v) for k, v in curves.items()}
     lines = [
         f"{len(names)} pairs",
-        "| trials | this configuration | the base EEA | domain randomisation | oracle | "
-        "vs the base EEA: pairs ahead, paired p | vs domain randomisation: pairs ahead, p |",
+        "| trials | this configuration (of the oracle: mean share, median, mean over mean) "
+        "| the base EEA | domain randomisation | oracle | vs the base EEA: pairs ahead, "
+        "paired p | vs domain randomisation: pairs ahead, paired p, Welch p |",
         "|---|---|---|---|---|---|---|",
     ]
     doc: dict = {"pairs": len(names), "trials": []}
@@ -96,15 +107,25 @@ def main() -> None:
         v = c["variant"][:, t]
         p_base = float(stats.ttest_rel(v, c["EEA"][:, t]).pvalue)
         p_dr = float(stats.ttest_rel(v, c["dr"][:, t]).pvalue)
-        ps = {"p_base": p_base, "p_dr": p_dr}  # NaN (no difference at all) is written null
+        welch_dr = welch(v, c["dr"][:, t])[1]
+        ps = {"p_base": p_base, "p_dr": p_dr, "welch_p_dr": welch_dr}  # NaN is written null
+        oracle = c["oracle"][:, t]
+        share = v / oracle  # (pairs,) each pair's share of its oracle's best of n
         cell = {k: float(a[:, t].mean()) for k, a in c.items()} | {
             name: None if np.isnan(p) else p for name, p in ps.items()
         }
+        cell |= {
+            "variant_of_oracle": float(share.mean()),
+            "variant_of_oracle_median": float(np.median(share)),
+            "variant_of_oracle_means": float(v.mean() / oracle.mean()),
+        }
         doc["trials"].append(cell)
         lines.append(
-            f"| {t + 1} | {cell['variant']:.2f} | {cell['EEA']:.2f} | {cell['dr']:.2f} "
-            f"| {cell['oracle']:.2f} | {np.mean(v > c['EEA'][:, t]):.0%}, {p_base:.3f} "
-            f"| {np.mean(v > c['dr'][:, t]):.0%}, {p_dr:.3f} |"
+            f"| {t + 1} | {cell['variant']:.2f} ({cell['variant_of_oracle']:.2f}, "
+            f"{cell['variant_of_oracle_median']:.2f}, {cell['variant_of_oracle_means']:.2f}) "
+            f"| {cell['EEA']:.2f} | {cell['dr']:.2f} | {cell['oracle']:.2f} "
+            f"| {np.mean(v > c['EEA'][:, t]):.0%}, {p_base:.3f} "
+            f"| {np.mean(v > c['dr'][:, t]):.0%}, {p_dr:.3f}, {welch_dr:.3f} |"
         )
     for key in ratios:
         mean = np.mean(np.array(ratios[key]), axis=0)
