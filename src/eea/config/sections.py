@@ -87,7 +87,7 @@ class ExplorationSettings:
             trial against the simulator it was explored in) or ``replay`` (every trial so
             far, replayed in the new estimate the next pass explores in: trusted where
             one of them walks its recorded distance there within ``trust_tolerance``;
-            passes.csv ``replay_miss``, `eea.cycle.scoring.replay_misses`).
+            passes.csv ``replay_miss``, `eea.cycle.trust.replay_misses`).
         trusted_start: the first population of such a trusted pass's exploration:
             ``random`` (every pass's, the default) or ``champion`` (the champion
             controller, the farthest walker on the target so far, replaces one random

@@ -39,11 +39,11 @@ def replay_misses(
     """Each trial's miss when its controller walks again in the estimate ``genome``: (c,).
 
     Every recorded controller runs closed loop for ``[exploration] steps`` in the
-    estimate's simulator, from its trial's recorded start pose where the target measured
-    one (`start_poses`), and its forward distance is compared with the trial's (`miss`);
-    NaN for a trial whose target measured no distance. With
-    ``[[estimation.trial_parameters]]`` the estimate's shared values are used (what the
-    next pass explores in).
+    estimate's simulator, from where the estimation starts its rollouts of that trial
+    (`start_poses`: its recorded start pose, or the keyframe), and its forward distance
+    is compared with the trial's (`miss`); NaN for a trial whose target measured no
+    distance. With ``[[estimation.trial_parameters]]`` the estimate's shared values are
+    used (what the next pass explores in).
 
     Args:
         problem: the configuration resolved on its robot.
