@@ -37,3 +37,17 @@ def tiny_run(root, config_text: str, name: str = "run"):
     out = root / name
     assert main(["run", "--out", str(out), "--config", str(root / f"{name}.toml"), "--quiet"]) == 0
     return out
+
+
+def resumes_bit_for_bit(root, config_text: str, finished, cuts=("written:1", "written:2")) -> None:
+    """``eea run`` of a configuration's text, killed at each fault point of ``cuts`` and
+    resumed, writes the passes.csv of the ``finished`` run byte for byte."""
+    from eea.cli import main
+
+    config = root / "resumed.toml"
+    config.write_text(config_text)
+    for cut in cuts:
+        half = root / cut.replace(":", "_")
+        killed_run(cut, "--out", str(half), "--config", str(config))
+        assert main(["resume", str(half), "--quiet"]) == 0
+        assert (half / "passes.csv").read_bytes() == (finished / "passes.csv").read_bytes()

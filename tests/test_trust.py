@@ -14,7 +14,7 @@ from eea.cycle.problem import Problem
 from eea.rollout import make_engine
 from eea.runs.store import read_passes
 from eea.runs.targets import SimulatedTarget, TargetSpec
-from tests.helpers import killed_run, tiny_run
+from tests.helpers import resumes_bit_for_bit, tiny_run
 
 ENSEMBLE = {"ensemble": 3, "ensemble_source": "uncertainty"}
 
@@ -87,12 +87,7 @@ def test_a_run_that_trusts_resumes_bit_for_bit(tmp_path):
     gaps = [miss(r["target_distance"], r["sim_distance"]) for r in rows]
     plain = [r["predicted_sd"] == 0 for r in rows]
     assert plain == [False, gaps[0] <= 0.5, gaps[1] <= 0.5] and any(plain)
-    (tmp_path / "c.toml").write_text(CONFIG)
-    for cut in ("written:1", "written:2"):
-        half = tmp_path / cut.replace(":", "_")
-        killed_run(cut, "--out", str(half), "--config", str(tmp_path / "c.toml"))
-        assert main(["resume", str(half), "--quiet"]) == 0
-        assert (half / "passes.csv").read_bytes() == (out / "passes.csv").read_bytes()
+    resumes_bit_for_bit(tmp_path, CONFIG, out)
 
 
 def test_a_tolerance_out_of_range_is_refused(tmp_path, capsys):
@@ -157,8 +152,4 @@ def test_a_run_that_starts_trusted_passes_from_the_champion_resumes_bit_for_bit(
     rows = (out / "passes.csv").read_text().splitlines()  # header, passes 1-3
     plain = (default / "passes.csv").read_text().splitlines()
     assert rows[:2] == plain[:2] and rows[2] != plain[2]  # pass 2 from pass 1's champion
-    (tmp_path / "c.toml").write_text(config)
-    half = tmp_path / "half"
-    killed_run("written:2", "--out", str(half), "--config", str(tmp_path / "c.toml"))
-    assert main(["resume", str(half), "--quiet"]) == 0
-    assert (half / "passes.csv").read_bytes() == (out / "passes.csv").read_bytes()
+    resumes_bit_for_bit(tmp_path, config, out, cuts=("written:2",))

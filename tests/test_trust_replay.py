@@ -16,7 +16,7 @@ from eea.rollout import make_engine
 from eea.runs.checkpoint import resume_state
 from eea.runs.store import read_passes
 from eea.runs.targets import SimulatedTarget, TargetSpec
-from tests.helpers import killed_run, tiny_run
+from tests.helpers import resumes_bit_for_bit, tiny_run
 
 REPLAY = {"ensemble": 3, "ensemble_source": "uncertainty", "trust_check": "replay"}
 
@@ -98,12 +98,7 @@ def test_a_run_that_trusts_by_replay_resumes_bit_for_bit(tmp_path):
     assert all(math.isfinite(r["replay_miss"]) for r in rows) and rows[-1]["predicted_sd"] == 0
     doc = json.loads((out / "checkpoint.json").read_text())
     assert resume_state(out, doc).replay_miss == rows[-1]["replay_miss"]
-    (tmp_path / "c.toml").write_text(CONFIG)
-    for cut in ("written:1", "written:2"):
-        half = tmp_path / cut.replace(":", "_")
-        killed_run(cut, "--out", str(half), "--config", str(tmp_path / "c.toml"))
-        assert main(["resume", str(half), "--quiet"]) == 0
-        assert (half / "passes.csv").read_bytes() == (out / "passes.csv").read_bytes()
+    resumes_bit_for_bit(tmp_path, CONFIG, out)
 
 
 def test_an_unknown_trust_check_is_refused_in_one_line(tmp_path, capsys):
