@@ -30,7 +30,7 @@ TRIAL_RULES = ("best", "disagreement", "best_informative")
 """``[exploration] trial_choice``: which controller is tried (`eea.cycle.trial_choice`)."""
 TRUSTED_STARTS = ("random", "champion")
 """``[exploration] trusted_start``: a trusted pass's first population (`eea.cycle.algorithm`)."""
-TRUST_CHECKS = ("last", "replay")
+TRUST_CHECKS = ("last", "replay", "path")
 """``[exploration] trust_check``: which walks decide the trust rule (`eea.cycle.algorithm`)."""
 
 
@@ -87,7 +87,9 @@ class ExplorationSettings:
             trial against the simulator it was explored in) or ``replay`` (every trial so
             far, replayed in the new estimate the next pass explores in: trusted where
             one of them walks its recorded distance there within ``trust_tolerance``;
-            passes.csv ``replay_miss``, `eea.cycle.trust.replay_misses`).
+            passes.csv ``replay_miss``, `eea.cycle.trust.replay_misses`) or ``path``
+            (likewise, where one of them follows its whole recorded centre-of-mass path
+            within ``trust_tolerance`` of its distance at every state).
         trusted_start: the first population of such a trusted pass's exploration:
             ``random`` (every pass's, the default) or ``champion`` (the champion
             controller, the farthest walker on the target so far, replaces one random

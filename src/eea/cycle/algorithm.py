@@ -138,8 +138,8 @@ class PassRecord:
         trusted: whether the pass explored in the estimate alone because a trial walked
             what its simulator predicted (``[exploration] trust_tolerance``).
         replay_miss: the smallest miss of the trials so far, each replayed in this pass's
-            new estimate (``[exploration] trust_check = "replay"``, `eea.cycle.trust`);
-            NaN where the trust rule does not replay.
+            new estimate (``[exploration] trust_check`` ``replay`` or ``path``,
+            `eea.cycle.trust`); NaN where the trust rule does not replay.
     """
 
     index: int

@@ -45,8 +45,9 @@ class CycleState:
             prediction of 0 missed; see `miss`): ``[run] transfer_tolerance`` and
             ``[exploration] trust_tolerance`` compare it.
         replay_miss: the smallest miss of every trial so far replayed in the last
-            estimate (``[exploration] trust_check = "replay"``; inf before pass 1, where no
-            replay measured a distance, or where the rule does not replay).
+            estimate (``[exploration] trust_check`` ``replay`` or ``path``; inf before
+            pass 1, where no replay measured a distance, or where the rule does not
+            replay).
         repeat_sum: the sum of the repeat fitness of the passes with retests so far, in
             pass order, and ``repeat_passes`` their number: their mean is the target's
             repeat fitness (`estimate_status` on a noisy target).

@@ -12,6 +12,12 @@ target came true in simulation: |target - sim| <= tolerance * |sim| (`miss`). Wh
   where the estimate is within 3e-7 of the truth), the last trial's miss says more about
   its gait than about the estimate, while one of the earlier, steadier walks is replayed
   to 1e-6 once the estimate is the truth.
+- ``path``: as ``replay``, but a trial counts as replayed only where its whole
+  centre-of-mass path comes true: the largest distance between the replayed and the
+  recorded centre of mass over the trial, as a share of the replayed walk's distance
+  (`path_miss`). One number, the walk's distance, can come true by chance in an estimate
+  that is close but not exact (the quadruped: an old trial replayed to 7e-5 while the
+  trusted passes' own trials missed by 4-20%); a path of a thousand states cannot.
 """
 
 from __future__ import annotations
@@ -28,9 +34,29 @@ from eea.rollout import Engine
 
 
 def replays(problem: Problem) -> bool:
-    """Whether the trust rule replays the trials (``trust_check = "replay"``, tolerance > 0)."""
+    """Whether the trust rule replays the trials (``trust_check`` ``replay`` or ``path``)."""
     exp = problem.config.exploration
-    return exp.trust_tolerance > 0 and exp.trust_check == "replay"
+    return exp.trust_tolerance > 0 and exp.trust_check in ("replay", "path")
+
+
+def path_miss(target: np.ndarray, sim: np.ndarray, forward: tuple[int, float]) -> float:
+    """How far a replayed path strays from the recorded one, as a share of its walk.
+
+    Args:
+        target: (steps + 1, 3) the recorded centre-of-mass path.
+        sim: (steps + 1, 3) the replayed one.
+        forward: (axis, sign) of the forward direction.
+
+    Returns:
+        max_t |target_t - sim_t| / |sim distance| (the Euclidean distance of the two
+        centres of mass at each state t): 0 for the same path, inf where the replayed
+        walk went nowhere and the paths differ.
+    """
+    stray = float(np.linalg.norm(target - sim, axis=-1).max())
+    if stray == 0:
+        return 0.0
+    walked = abs(float(forward_distance(sim, forward)))
+    return stray / walked if walked != 0 else math.inf
 
 
 def replay_misses(
@@ -41,7 +67,8 @@ def replay_misses(
     Every recorded controller runs closed loop for ``[exploration] steps`` in the
     estimate's simulator, from where the estimation starts its rollouts of that trial
     (`start_poses`: its recorded start pose, or the keyframe), and its forward distance
-    is compared with the trial's (`miss`); NaN for a trial whose target measured no
+    is compared with the trial's (`miss`), or with ``trust_check = "path"`` its whole
+    centre-of-mass path (`path_miss`); NaN for a trial whose target measured no
     distance. With ``[[estimation.trial_parameters]]`` the estimate's shared values are
     used (what the next pass explores in).
 
@@ -63,14 +90,16 @@ def replay_misses(
         problem.config.exploration.steps,
         start=start_poses(problem, recordings),
     )
-    return np.array(
-        [
-            miss(r.distance, float(forward_distance(walks.com[i], r.forward)))
-            if math.isfinite(r.distance)
-            else math.nan
-            for i, r in enumerate(recordings)
-        ]
-    )
+    path = problem.config.exploration.trust_check == "path"
+
+    def one(i: int, r: Recording) -> float:
+        if r.com is None or not math.isfinite(r.distance):
+            return math.nan
+        if path:
+            return path_miss(r.com, walks.com[i], r.forward)
+        return miss(r.distance, float(forward_distance(walks.com[i], r.forward)))
+
+    return np.array([one(i, r) for i, r in enumerate(recordings)])
 
 
 def smallest_miss(misses: np.ndarray) -> float:

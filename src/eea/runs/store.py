@@ -65,8 +65,9 @@ decoded best estimate after the pass. ``predicted_distance`` and ``predicted_sd`
 exploration ensemble's mean and SD of C_i's distance (``sim_distance`` and 0 without an
 ensemble); ``NAME_sd`` the spread of each estimated parameter (`eea.cycle.uncertainty`),
 ``spread_evaluations`` the candidates its profile cost; ``replay_miss`` the smallest
-miss of the trials so far replayed in the new estimate (``[exploration] trust_check =
-"replay"``, `eea.cycle.trust`; NaN where the trust rule does not replay)."""
+miss of the trials so far replayed in the new estimate (``[exploration] trust_check``
+``replay``: of their distances; ``path``: of their centre-of-mass paths; `eea.cycle.trust`;
+NaN where the trust rule does not replay)."""
 
 PASS_ARRAYS: dict[str, str] = {
     "controller": "(weights,) genome of C_i, the pass's controller (68 for the quadruped)",
