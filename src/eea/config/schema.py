@@ -109,6 +109,7 @@ _RANGES: dict[str, dict[str, tuple[float, float, bool]]] = {
         "ensemble_lag_jitter": (0, 100_000, False),
         "ensemble_spread_floor": (0, 1, False),
         "trust_tolerance": (0, 1, False),
+        "trust_misfit": (0, 1, False),
         "aggregate_weight": (0, 1000, False),
         "cvar_fraction": (0, 1, True),
         "disagreement_models": (2, 10_000, False),

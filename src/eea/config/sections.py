@@ -30,7 +30,7 @@ TRIAL_RULES = ("best", "disagreement", "best_informative")
 """``[exploration] trial_choice``: which controller is tried (`eea.cycle.trial_choice`)."""
 TRUSTED_STARTS = ("random", "champion")
 """``[exploration] trusted_start``: a trusted pass's first population (`eea.cycle.algorithm`)."""
-TRUST_CHECKS = ("last", "replay", "path")
+TRUST_CHECKS = ("last", "replay", "path", "fit")
 """``[exploration] trust_check``: which walks decide the trust rule (`eea.cycle.algorithm`)."""
 
 
@@ -89,7 +89,13 @@ class ExplorationSettings:
             one of them walks its recorded distance there within ``trust_tolerance``;
             passes.csv ``replay_miss``, `eea.cycle.trust.replay_misses`) or ``path``
             (likewise, where one of them follows its whole recorded centre-of-mass path
-            within ``trust_tolerance`` of its distance at every state).
+            within ``trust_tolerance`` of its distance at every state) or ``fit`` (the
+            new estimate itself: trusted where its estimation misfit, 1 - fitness over
+            every recorded trial, is at most ``trust_misfit``; ``trust_tolerance`` > 0
+            then only turns the rule on).
+        trust_misfit: with ``trust_check = "fit"``, the estimation misfit at or below
+            which the estimate is trusted (1e-8: every recorded sensor series
+            reproduced to 1e-8 on average, what an exact estimate scores).
         trusted_start: the first population of such a trusted pass's exploration:
             ``random`` (every pass's, the default) or ``champion`` (the champion
             controller, the farthest walker on the target so far, replaces one random
@@ -115,6 +121,7 @@ class ExplorationSettings:
     ensemble_spread_floor: float = 0.02
     trust_tolerance: float = 0.001
     trust_check: str = "last"
+    trust_misfit: float = 1e-8
     trusted_start: str = "random"
     aggregate: str = "mean"
     aggregate_weight: float = 1.0

@@ -40,7 +40,7 @@ from eea.cycle.metrics import forward_distance, miss
 from eea.cycle.problem import Problem
 from eea.cycle.state import CycleState, mean_of
 from eea.cycle.trial import Recording, Target
-from eea.cycle.trust import replay_misses, replays, smallest_miss
+from eea.cycle.trust import replay_misses, replays, smallest_miss, trusts
 from eea.robot.simparams import SimParams
 from eea.rollout import Engine, RolloutResult
 from eea.search.base import ENSEMBLE, ESTIMATION, EXPLORATION, PREDICTION, SearchResult, pass_rng
@@ -219,6 +219,7 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
         spreads=record.spreads,
         last_gap=last_gap,
         replay_miss=record.replay_miss if math.isfinite(record.replay_miss) else math.inf,
+        last_fitness=fitness,
         **_repeat(state, record.repeat_fitness),
     )
 
@@ -251,7 +252,7 @@ def run_cycle(
         start: the state to continue from (a resumed run); None starts afresh.
     """
     config, space = problem.config, problem.space
-    seed, trust = config.run.seed, config.exploration.trust_tolerance
+    seed = config.run.seed
     replay = replays(problem)
     state = start or CycleState()
 
@@ -265,7 +266,7 @@ def run_cycle(
     for p in range(state.passes_done + 1, config.run.passes + 1):
         if state.finished:
             return
-        trusted = 0 < trust and (state.replay_miss if replay else state.last_gap) <= trust
+        trusted = trusts(problem, state)
         seeds = None
         if (
             trusted

@@ -48,6 +48,8 @@ class CycleState:
             estimate (``[exploration] trust_check`` ``replay`` or ``path``; inf before
             pass 1, where no replay measured a distance, or where the rule does not
             replay).
+        last_fitness: the last pass's estimation fitness (-inf before pass 1;
+            ``[exploration] trust_check = "fit"`` compares 1 - it).
         repeat_sum: the sum of the repeat fitness of the passes with retests so far, in
             pass order, and ``repeat_passes`` their number: their mean is the target's
             repeat fitness (`estimate_status` on a noisy target).
@@ -69,6 +71,7 @@ class CycleState:
     spreads: np.ndarray | None = None
     last_gap: float = math.inf
     replay_miss: float = math.inf
+    last_fitness: float = -math.inf
     repeat_sum: float = 0.0
     repeat_passes: int = 0
 

@@ -12,6 +12,14 @@ target came true in simulation: |target - sim| <= tolerance * |sim| (`miss`). Wh
   where the estimate is within 3e-7 of the truth), the last trial's miss says more about
   its gait than about the estimate, while one of the earlier, steadier walks is replayed
   to 1e-6 once the estimate is the truth.
+- ``fit``: no walk; the new estimate's estimation fitness over every recorded trial
+  (1 - misfit): trusted where the misfit is at most ``trust_misfit`` (1e-8), which an
+  exact estimate of a deterministic target reaches (every sensor series reproduced to
+  1e-8 on average) and a close one does not. Measured on the benchmark's kept runs: the
+  Ant's and the Go1-sized robot's estimates reach 1e-9-1e-13 from their second or third
+  trial, the quadruped's never better than 4e-7, whose estimates replay old trials'
+  distances and paths to 1e-5 while the next trial's controller misses its walk in
+  them by 2-9%.
 - ``path``: as ``replay``, but a trial counts as replayed only where its whole
   centre-of-mass path comes true: the largest distance between the replayed and the
   recorded centre of mass over the trial, as a share of the replayed walk's distance
@@ -29,6 +37,7 @@ import numpy as np
 from eea.cycle.metrics import forward_distance, miss
 from eea.cycle.problem import Problem
 from eea.cycle.scoring import start_poses
+from eea.cycle.state import CycleState
 from eea.cycle.trial import Recording
 from eea.rollout import Engine
 
@@ -37,6 +46,21 @@ def replays(problem: Problem) -> bool:
     """Whether the trust rule replays the trials (``trust_check`` ``replay`` or ``path``)."""
     exp = problem.config.exploration
     return exp.trust_tolerance > 0 and exp.trust_check in ("replay", "path")
+
+
+def trusts(problem: Problem, state: CycleState) -> bool:
+    """Whether the pass after ``state`` explores in the estimate alone.
+
+    ``[exploration] trust_tolerance`` 0 never trusts; otherwise the ``trust_check``
+    rule decides on what the last pass left in ``state``: its trial's miss (``last``),
+    its smallest replay miss (``replay``, ``path``) or its estimation misfit (``fit``).
+    """
+    exp = problem.config.exploration
+    if exp.trust_tolerance <= 0:
+        return False
+    if exp.trust_check == "fit":
+        return 1.0 - state.last_fitness <= exp.trust_misfit
+    return (state.replay_miss if replays(problem) else state.last_gap) <= exp.trust_tolerance
 
 
 def path_miss(target: np.ndarray, sim: np.ndarray, forward: tuple[int, float]) -> float:

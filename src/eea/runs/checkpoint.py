@@ -159,6 +159,7 @@ def resume_state(out: Path, doc: dict[str, Any]) -> CycleState:
         spreads=row_spreads(rows[-1]) if rows else None,
         last_gap=miss(rows[-1]["target_distance"], rows[-1]["sim_distance"]) if rows else math.inf,
         replay_miss=_replay_miss(rows),
+        last_fitness=float(rows[-1]["estimation_fitness"]) if rows else -math.inf,
         **_repeat(rows),
     )
 

@@ -1,0 +1,96 @@
+"""``[exploration] trust_check = "fit"``: trusted once the estimate fits every trial exactly."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+
+from eea.cli import main
+from eea.cycle.algorithm import run_cycle
+from eea.cycle.problem import Problem
+from eea.cycle.scoring import estimation_fitness
+from eea.cycle.state import CycleState
+from eea.rollout import make_engine
+from eea.runs.checkpoint import resume_state
+from eea.runs.store import read_passes
+from eea.runs.targets import SimulatedTarget, TargetSpec
+from tests.helpers import resumes_bit_for_bit, tiny_run
+
+FIT = {"ensemble": 3, "ensemble_source": "uncertainty", "trust_check": "fit"}
+
+
+def _from(robot, tiny_config, spec: TargetSpec, estimate: np.ndarray | None, **exploration):
+    """Passes 2 and 3 after one trial, the estimation seeded with ``estimate``."""
+    cfg = tiny_config(run={"passes": 3}, exploration={**FIT, **exploration})
+    problem, engine = Problem.build(cfg, robot), make_engine("auto", 1)
+    target = SimulatedTarget(robot, spec, engine)
+    first = target.trial(np.random.default_rng(0).uniform(-1, 1, robot.shape.weights), 60)
+    start = CycleState(passes_done=1, recordings=(first,), best_estimate=estimate)
+    return problem, list(run_cycle(problem, engine, target, start=start))
+
+
+def test_an_estimate_that_fits_every_trial_exactly_is_trusted(robot, tiny_config):
+    same = TargetSpec("t", robot.default_masses, np.zeros(8, dtype=int))  # the default itself
+    truth = Problem.build(tiny_config(), robot).space.encode(np.zeros(17))[0]
+    problem, cycle = _from(robot, tiny_config, same, truth)
+    for record, state in cycle:  # the estimation keeps the truth it was seeded with
+        np.testing.assert_array_equal(record.estimation.genome, truth)
+        assert state.last_fitness == record.estimation.fitness == 1.0
+    assert [r.trusted for r, _ in cycle] == [False, True]  # pass 2 after a seed, not a fit
+    trusted = cycle[1][0]
+    assert trusted.predicted_sd == 0 and trusted.exploration.rollouts == (
+        trusted.exploration.evaluations
+    )
+    assert math.isnan(trusted.replay_miss)  # no walk is replayed
+
+
+def test_an_estimate_that_fits_nearly_is_not_trusted_and_the_bound_decides(robot, tiny_config):
+    heavier = TargetSpec("t", robot.default_masses + 0.05, np.zeros(8, dtype=int))
+    truth = Problem.build(tiny_config(), robot).space.encode(np.zeros(17))[0]  # 0.05 kg off
+    problem, cycle = _from(robot, tiny_config, heavier, truth)
+    (second, after_second), (third, _) = cycle
+    misfit = 1 - after_second.last_fitness
+    assert 1e-8 < misfit < 0.05  # close, not exact
+    assert not second.trusted and not third.trusted
+    _, loose = _from(robot, tiny_config, heavier, truth, trust_misfit=0.05)
+    assert [r.trusted for r, _ in loose] == [False, True]
+    # the misfit is 1 - the estimation fitness of the estimate over every recording
+    engine = make_engine("auto", 1)
+    evaluate = estimation_fitness(problem, engine, list(after_second.recordings))
+    fitness, _ = evaluate(second.estimation.genome[None])
+    assert math.isclose(1 - fitness[0], misfit, rel_tol=1e-9)
+
+
+def test_off_with_a_zero_tolerance_whatever_the_fit(robot, tiny_config):
+    same = TargetSpec("t", robot.default_masses, np.zeros(8, dtype=int))
+    truth = Problem.build(tiny_config(), robot).space.encode(np.zeros(17))[0]
+    _, cycle = _from(robot, tiny_config, same, truth, trust_tolerance=0.0)
+    assert not any(r.trusted for r, _ in cycle)
+
+
+CONFIG = (
+    "[run]\npasses = 3\nseed = 6\nthreads = 1\n[exploration]\npopulation = 8\ngenerations = 2\n"
+    'steps = 60\nensemble = 3\nensemble_source = "uncertainty"\ntrust_check = "fit"\n'
+    "trust_misfit = 0.5\n[estimation]\npopulation = 8\ngenerations = 2\n"
+)
+
+
+def test_a_run_that_trusts_by_fit_resumes_bit_for_bit(tmp_path):
+    out = tiny_run(tmp_path, CONFIG)
+    rows = read_passes(out)
+    fits = [r["estimation_fitness"] for r in rows]
+    assert [r["predicted_sd"] == 0 for r in rows] == [False, 1 - fits[0] <= 0.5, 1 - fits[1] <= 0.5]
+    assert rows[-1]["predicted_sd"] == 0
+    doc = json.loads((out / "checkpoint.json").read_text())
+    assert resume_state(out, doc).last_fitness == fits[-1]
+    resumes_bit_for_bit(tmp_path, CONFIG, out)
+
+
+def test_a_misfit_bound_out_of_range_is_refused_in_one_line(tmp_path, capsys):
+    config = tmp_path / "c.toml"
+    config.write_text("[exploration]\ntrust_misfit = 2.0\n")
+    assert main(["config", "--config", str(config)]) != 0
+    err = capsys.readouterr().err.strip()
+    assert "trust_misfit" in err and "[0, 1]" in err and "\n" not in err
