@@ -187,6 +187,8 @@ def test_the_same_replicate_command_continues_after_a_default_changed(tmp_path, 
     meta = json.loads((out / "replication.json").read_text())
     meta["eea"] = "0.13.0"  # as recorded by eea 0.13, whose default trusted nothing
     meta["config"]["exploration"]["trust_tolerance"] = 0.0
+    for later in ("trusted_start", "trust_check", "trust_misfit"):  # fields of eea 0.15-0.17
+        del meta["config"]["exploration"][later]
     (out / "replication.json").write_text(json.dumps(meta))
     kept = (out / "run_000" / "passes.csv").read_bytes()
     assert main(args) == 0, capsys.readouterr().err

@@ -35,6 +35,7 @@ def test_a_file_from_before_eea_06_keeps_the_papers_ga():
     keyframe = {"start": "keyframe"}  # recorded start poses came with eea 0.7
     keyframe |= {"drive": "closed_loop", "guide": "fitness"}  # replay and the guide with 0.8
     untrusting = {"trust_tolerance": 0.0}  # the estimate alone once verified came with 0.14
+    untrusting |= {"trust_check": "last"}  # trusted by its fit, not the last walk, with 0.18
     plain = {"exploration": {"ensemble": 1, "ensemble_source": "noise", **untrusting}}
     assert legacy_defaults("0.2.0") == {**plain, "estimation": {"optimizer": "ga", **keyframe}}
     assert legacy_defaults("0.5.0") == {**plain, "estimation": {"optimizer": "ga", **keyframe}}
@@ -42,7 +43,9 @@ def test_a_file_from_before_eea_06_keeps_the_papers_ga():
     replay = {"estimation": {"drive": "closed_loop", "guide": "fitness"}}
     assert legacy_defaults("0.7.0") == {"exploration": untrusting, **replay}
     assert legacy_defaults("0.13.0") == {"exploration": untrusting}
-    assert legacy_defaults("0.14.0") == {} and legacy_defaults(None) == {}
+    last = {"exploration": {"trust_check": "last"}}
+    assert legacy_defaults("0.14.0") == last == legacy_defaults("0.17.0")
+    assert legacy_defaults("0.18.0") == {} and legacy_defaults(None) == {}
     old = {"estimation": {"population": 100}}  # written by eea 0.2: no optimizer field
     assert from_dict(with_legacy(old, "0.2.0")).estimation.optimizer == "ga"
     named = {"estimation": {"optimizer": "alternating"}}  # a field it names stays
@@ -63,4 +66,8 @@ def test_a_run_recorded_by_an_older_eea_is_read_with_its_defaults(tmp_path):
     (tmp_path / "run.json").write_text(json.dumps({"format": 1, "eea": "0.14.0"}))
     assert run_config(tmp_path).exploration.trust_tolerance == Config().exploration.trust_tolerance
     assert Config().exploration.trust_tolerance > 0
+    assert run_config(tmp_path).exploration.trust_check == "last"  # before "fit" was it
+    (tmp_path / "run.json").write_text(json.dumps({"format": 1, "eea": "0.18.0"}))
+    assert run_config(tmp_path).exploration.trust_check == Config().exploration.trust_check
+    assert Config().exploration.trust_check == "fit"
     assert preset_config("paper").exploration.trust_tolerance == 0.0

@@ -16,7 +16,7 @@ from eea.runs.store import read_passes
 from eea.runs.targets import SimulatedTarget, TargetSpec
 from tests.helpers import resumes_bit_for_bit, tiny_run
 
-ENSEMBLE = {"ensemble": 3, "ensemble_source": "uncertainty"}
+ENSEMBLE = {"ensemble": 3, "ensemble_source": "uncertainty", "trust_check": "last"}
 
 
 def _cycle(robot, tiny_config, trust: float, spec: TargetSpec, passes: int = 3):
@@ -77,6 +77,7 @@ def test_miss_is_the_share_of_the_prediction():
 CONFIG = (
     "[run]\npasses = 3\nseed = 6\nthreads = 1\n[exploration]\npopulation = 8\ngenerations = 2\n"
     'steps = 60\nensemble = 3\nensemble_source = "uncertainty"\ntrust_tolerance = 0.5\n'
+    'trust_check = "last"\n'
     "[estimation]\npopulation = 8\ngenerations = 2\n"
 )
 

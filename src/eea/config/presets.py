@@ -22,7 +22,12 @@ from eea.config.toml_io import read_toml
 from eea.errors import ConfigError
 
 PAPER: dict[str, dict[str, Any]] = {
-    "exploration": {"ensemble": 1, "ensemble_source": "noise", "trust_tolerance": 0.0},
+    "exploration": {
+        "ensemble": 1,
+        "ensemble_source": "noise",
+        "trust_tolerance": 0.0,
+        "trust_check": "last",
+    },
     "estimation": {
         "optimizer": "ga",
         "start": "keyframe",
@@ -46,6 +51,7 @@ LEGACY: tuple[tuple[tuple[int, ...], dict[str, dict[str, Any]]], ...] = (
     ),
     ((0, 8, 0), {"estimation": {"drive": "closed_loop", "guide": "fitness"}}),
     ((0, 14, 0), {"exploration": {"trust_tolerance": 0.0}}),
+    ((0, 18, 0), {"exploration": {"trust_check": "last"}}),
 )
 """(first version with a new default, the default a file from before it assumed)."""
 

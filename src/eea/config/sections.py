@@ -83,16 +83,17 @@ class ExplorationSettings:
             simulator it was explored in: |target - sim| <= tolerance * |sim| (0: never,
             as before eea 0.14 and in ``--preset paper``; the default 0.001 since eea
             0.14; `eea.cycle.exploration.explore_pass`).
-        trust_check: which walk the trust rule compares: ``last`` (the default: the last
-            trial against the simulator it was explored in) or ``replay`` (every trial so
-            far, replayed in the new estimate the next pass explores in: trusted where
-            one of them walks its recorded distance there within ``trust_tolerance``;
-            passes.csv ``replay_miss``, `eea.cycle.trust.replay_misses`) or ``path``
-            (likewise, where one of them follows its whole recorded centre-of-mass path
-            within ``trust_tolerance`` of its distance at every state) or ``fit`` (the
-            new estimate itself: trusted where its estimation misfit, 1 - fitness over
+        trust_check: what decides the trust: ``fit`` (the default since eea 0.18: the
+            new estimate itself, trusted where its estimation misfit, 1 - fitness over
             every recorded trial, is at most ``trust_misfit``; ``trust_tolerance`` > 0
-            then only turns the rule on).
+            then only turns the rule on), or a walk: ``last`` (the default before eea
+            0.18: the last trial against the simulator it was explored in), ``replay``
+            (every trial so far, replayed in the new estimate the next pass explores
+            in: trusted where one of them walks its recorded distance there within
+            ``trust_tolerance``; passes.csv ``replay_miss``,
+            `eea.cycle.trust.replay_misses`) or ``path`` (likewise, where one of them
+            follows its whole recorded centre-of-mass path within ``trust_tolerance`` of
+            its distance at every state).
         trust_misfit: with ``trust_check = "fit"``, the estimation misfit at or below
             which the estimate is trusted (1e-8: every recorded sensor series
             reproduced to 1e-8 on average, what an exact estimate scores).
@@ -120,7 +121,7 @@ class ExplorationSettings:
     ensemble_lag_jitter: int = 0
     ensemble_spread_floor: float = 0.02
     trust_tolerance: float = 0.001
-    trust_check: str = "last"
+    trust_check: str = "fit"
     trust_misfit: float = 1e-8
     trusted_start: str = "random"
     aggregate: str = "mean"

@@ -1,25 +1,26 @@
 """When the cycle trusts its estimate (``[exploration] trust_tolerance``, ``trust_check``).
 
 A trusted pass explores in the estimate alone instead of the ensemble
-(`eea.cycle.exploration.explore_pass`). The estimate is trusted where a whole walk on the
-target came true in simulation: |target - sim| <= tolerance * |sim| (`miss`). Which walk:
+(`eea.cycle.exploration.explore_pass`). ``trust_tolerance`` 0 never trusts; otherwise
+``trust_check`` decides, by the estimate's own fit or by a walk on the target that came
+true in simulation, |target - sim| <= tolerance * |sim| (`miss`):
 
-- ``last`` (the default): the last trial, against the simulator it was explored in (the
-  estimate before that trial's estimation).
+- ``fit`` (the default since eea 0.18): no walk; the new estimate's estimation fitness
+  over every recorded trial (1 - misfit): trusted where the misfit is at most
+  ``trust_misfit`` (1e-8), which an exact estimate of a deterministic target reaches
+  (every sensor series reproduced to 1e-8 on average) and a close one does not.
+  Measured on the benchmark's kept runs: the Ant's and the Go1-sized robot's estimates
+  reach 1e-9-1e-13 from their second or third trial, the quadruped's never better than
+  4e-7, whose estimates replay old trials' distances and paths to 1e-5 while the next
+  trial's controller misses its walk in them by 2-9%.
+- ``last`` (the default before eea 0.18): the last trial, against the simulator it was
+  explored in (the estimate before that trial's estimation).
 - ``replay``: every trial so far, each controller run again for the whole trial in the
   new estimate, the simulator the next pass explores in; the smallest of their misses.
   On a robot whose gaits amplify the smallest difference (the Ant: a trial can miss by 6%
   where the estimate is within 3e-7 of the truth), the last trial's miss says more about
   its gait than about the estimate, while one of the earlier, steadier walks is replayed
   to 1e-6 once the estimate is the truth.
-- ``fit``: no walk; the new estimate's estimation fitness over every recorded trial
-  (1 - misfit): trusted where the misfit is at most ``trust_misfit`` (1e-8), which an
-  exact estimate of a deterministic target reaches (every sensor series reproduced to
-  1e-8 on average) and a close one does not. Measured on the benchmark's kept runs: the
-  Ant's and the Go1-sized robot's estimates reach 1e-9-1e-13 from their second or third
-  trial, the quadruped's never better than 4e-7, whose estimates replay old trials'
-  distances and paths to 1e-5 while the next trial's controller misses its walk in
-  them by 2-9%.
 - ``path``: as ``replay``, but a trial counts as replayed only where its whole
   centre-of-mass path comes true: the largest distance between the replayed and the
   recorded centre of mass over the trial, as a share of the replayed walk's distance
