@@ -82,7 +82,9 @@ class ExplorationSettings:
             whose trial walked on the target within this share of its distance in the
             simulator it was explored in: |target - sim| <= tolerance * |sim| (0: never,
             as before eea 0.14 and in ``--preset paper``; the default 0.001 since eea
-            0.14; `eea.cycle.exploration.explore_pass`).
+            0.14; `eea.cycle.exploration.explore_pass`). With ``trust_check = "fit"``
+            (the default since eea 0.18) any value > 0 only turns the rule on and
+            ``trust_misfit`` decides.
         trust_check: what decides the trust: ``fit`` (the default since eea 0.18: the
             new estimate itself, trusted where its estimation misfit, 1 - fitness over
             every recorded trial, is at most ``trust_misfit``; ``trust_tolerance`` > 0
