@@ -51,3 +51,17 @@ def resumes_bit_for_bit(root, config_text: str, finished, cuts=("written:1", "wr
         killed_run(cut, "--out", str(half), "--config", str(config))
         assert main(["resume", str(half), "--quiet"]) == 0
         assert (half / "passes.csv").read_bytes() == (finished / "passes.csv").read_bytes()
+
+
+def after_one_trial(problem, engine, target, estimate) -> list:
+    """The cycle's (record, state) pairs after one random trial on ``target``, the next
+    estimation seeded with ``estimate`` (p,) (the search keeps a seed that fits exactly)."""
+    import numpy as np
+
+    from eea.cycle.algorithm import run_cycle
+    from eea.cycle.state import CycleState
+
+    weights = problem.robot.shape.weights
+    first = target.trial(np.random.default_rng(0).uniform(-1, 1, weights), 60)
+    start = CycleState(passes_done=1, recordings=(first,), best_estimate=estimate)
+    return list(run_cycle(problem, engine, target, start=start))

@@ -8,32 +8,33 @@ import math
 import numpy as np
 
 from eea.cli import main
-from eea.cycle.algorithm import run_cycle
 from eea.cycle.problem import Problem
 from eea.cycle.scoring import estimation_fitness
-from eea.cycle.state import CycleState
 from eea.rollout import make_engine
 from eea.runs.checkpoint import resume_state
 from eea.runs.store import read_passes
 from eea.runs.targets import SimulatedTarget, TargetSpec
-from tests.helpers import resumes_bit_for_bit, tiny_run
+from tests.helpers import after_one_trial, resumes_bit_for_bit, tiny_run
 
 FIT = {"ensemble": 3, "ensemble_source": "uncertainty", "trust_check": "fit"}
+
+
+def _default_genome(robot, tiny_config) -> np.ndarray:
+    """(genes,) the default simulator's genome: no mass added, no lag."""
+    space = Problem.build(tiny_config(), robot).space
+    return space.encode(np.zeros(space.n_genes))[0]
 
 
 def _from(robot, tiny_config, spec: TargetSpec, estimate: np.ndarray | None, **exploration):
     """Passes 2 and 3 after one trial, the estimation seeded with ``estimate``."""
     cfg = tiny_config(run={"passes": 3}, exploration={**FIT, **exploration})
     problem, engine = Problem.build(cfg, robot), make_engine("auto", 1)
-    target = SimulatedTarget(robot, spec, engine)
-    first = target.trial(np.random.default_rng(0).uniform(-1, 1, robot.shape.weights), 60)
-    start = CycleState(passes_done=1, recordings=(first,), best_estimate=estimate)
-    return problem, list(run_cycle(problem, engine, target, start=start))
+    return problem, after_one_trial(problem, engine, SimulatedTarget(robot, spec, engine), estimate)
 
 
 def test_an_estimate_that_fits_every_trial_exactly_is_trusted(robot, tiny_config):
     same = TargetSpec("t", robot.default_masses, np.zeros(8, dtype=int))  # the default itself
-    truth = Problem.build(tiny_config(), robot).space.encode(np.zeros(17))[0]
+    truth = _default_genome(robot, tiny_config)
     problem, cycle = _from(robot, tiny_config, same, truth)
     for record, state in cycle:  # the estimation keeps the truth it was seeded with
         np.testing.assert_array_equal(record.estimation.genome, truth)
@@ -48,7 +49,7 @@ def test_an_estimate_that_fits_every_trial_exactly_is_trusted(robot, tiny_config
 
 def test_an_estimate_that_fits_nearly_is_not_trusted_and_the_bound_decides(robot, tiny_config):
     heavier = TargetSpec("t", robot.default_masses + 0.05, np.zeros(8, dtype=int))
-    truth = Problem.build(tiny_config(), robot).space.encode(np.zeros(17))[0]  # 0.05 kg off
+    truth = _default_genome(robot, tiny_config)  # 0.05 kg off
     problem, cycle = _from(robot, tiny_config, heavier, truth)
     (second, after_second), (third, _) = cycle
     misfit = 1 - after_second.last_fitness
@@ -65,7 +66,7 @@ def test_an_estimate_that_fits_nearly_is_not_trusted_and_the_bound_decides(robot
 
 def test_off_with_a_zero_tolerance_whatever_the_fit(robot, tiny_config):
     same = TargetSpec("t", robot.default_masses, np.zeros(8, dtype=int))
-    truth = Problem.build(tiny_config(), robot).space.encode(np.zeros(17))[0]
+    truth = _default_genome(robot, tiny_config)
     _, cycle = _from(robot, tiny_config, same, truth, trust_tolerance=0.0)
     assert not any(r.trusted for r, _ in cycle)
 

@@ -9,13 +9,12 @@ import numpy as np
 from eea.cycle.algorithm import run_cycle
 from eea.cycle.metrics import FORWARD_X
 from eea.cycle.problem import Problem
-from eea.cycle.state import CycleState
 from eea.cycle.trust import path_miss, replay_misses, smallest_miss
 from eea.rollout import make_engine
 from eea.runs.store import read_passes
 from eea.runs.targets import SimulatedTarget, TargetSpec
-from tests.helpers import tiny_run
-from tests.test_trust_replay import REPLAY, _trials
+from tests.helpers import after_one_trial, tiny_run
+from tests.test_trust_replay import REPLAY, _heavier_torso
 
 PATH = {**REPLAY, "trust_check": "path"}
 
@@ -36,16 +35,9 @@ def test_a_path_that_strays_and_comes_back_misses_by_its_largest_stray():
 def test_the_truth_replays_every_path_and_a_path_misses_at_least_its_distance(robot, tiny_config):
     cfg = tiny_config(exploration={"steps": 80, **PATH})
     problem, engine = Problem.build(cfg, robot), make_engine("auto", 1)
-    space = problem.space
-    heavier = robot.default_masses.copy()
-    heavier[0] += 0.6
-    spec = TargetSpec("t", heavier, np.array([0, 2, 0, 0, 1, 0, 0, 0]))
-    trials = _trials(robot, engine, spec, 3, 80)
-    truth = np.zeros(space.n_genes)
-    truth[space.names.index("mass_increase_1")] = 0.6
-    truth[space.names.index("lag_2")], truth[space.names.index("lag_5")] = 2, 1
-    assert np.all(replay_misses(problem, engine, trials, space.encode(truth)[0]) < 1e-9)
-    default = space.encode(np.zeros(space.n_genes))[0]
+    trials, truth = _heavier_torso(robot, problem, engine)
+    assert np.all(replay_misses(problem, engine, trials, truth) < 1e-9)
+    default = problem.space.encode(np.zeros(problem.space.n_genes))[0]
     paths = replay_misses(problem, engine, trials, default)
     distance = Problem.build(tiny_config(exploration={"steps": 80, **REPLAY}), robot)
     walks = replay_misses(distance, engine, trials, default)
@@ -81,12 +73,9 @@ def test_a_pass_after_an_estimate_that_replays_a_path_explores_in_it_alone(robot
     same = TargetSpec("t", robot.default_masses, np.zeros(8, dtype=int))
     cfg = tiny_config(run={"passes": 3}, exploration={**PATH, "trust_tolerance": 0.001})
     problem, engine = Problem.build(cfg, robot), make_engine("auto", 1)
-    target = SimulatedTarget(robot, same, engine)
-    first = target.trial(np.random.default_rng(0).uniform(-1, 1, robot.shape.weights), 60)
     truth = problem.space.encode(np.zeros(problem.space.n_genes))[0]
     # after one trial, the estimation seeded with the truth, which keeps it
-    start = CycleState(passes_done=1, recordings=(first,), best_estimate=truth)
-    cycle = list(run_cycle(problem, engine, target, start=start))
+    cycle = after_one_trial(problem, engine, SimulatedTarget(robot, same, engine), truth)
     assert [r.index for r, _ in cycle] == [2, 3]
     for record, state in cycle:
         np.testing.assert_array_equal(record.estimation.genome, truth)

@@ -28,19 +28,26 @@ def _trials(robot, engine, spec: TargetSpec, n: int, steps: int, seed: int = 0):
     return [target.trial(rng.uniform(-1, 1, weights), steps) for _ in range(n)]
 
 
-def test_the_truth_replays_every_trial_exactly_and_another_estimate_does_not(robot, tiny_config):
-    cfg = tiny_config(exploration={"steps": 80, **REPLAY})
-    problem, engine = Problem.build(cfg, robot), make_engine("auto", 1)
+def _heavier_torso(robot, problem: Problem, engine, steps: int = 80):
+    """3 random trials of a target whose torso is 0.6 kg heavier, sensors 2 and 5 late by
+    2 and 1 steps (values the estimation space can hold), and its truth's (genes,) genome."""
     space = problem.space
     heavier = robot.default_masses.copy()
-    heavier[0] += 0.6  # the torso, 0.6 kg heavier: a value the estimation space can hold
+    heavier[0] += 0.6
     spec = TargetSpec("t", heavier, np.array([0, 2, 0, 0, 1, 0, 0, 0]))
-    trials = _trials(robot, engine, spec, 3, 80)
     truth = np.zeros(space.n_genes)
     truth[space.names.index("mass_increase_1")] = 0.6
     truth[space.names.index("lag_2")], truth[space.names.index("lag_5")] = 2, 1
     genome = space.encode(truth)[0]
     np.testing.assert_allclose(space.decode(genome)[0], truth, atol=1e-12)
+    return _trials(robot, engine, spec, 3, steps), genome
+
+
+def test_the_truth_replays_every_trial_exactly_and_another_estimate_does_not(robot, tiny_config):
+    cfg = tiny_config(exploration={"steps": 80, **REPLAY})
+    problem, engine = Problem.build(cfg, robot), make_engine("auto", 1)
+    space = problem.space
+    trials, genome = _heavier_torso(robot, problem, engine)
     exact = replay_misses(problem, engine, trials, genome)
     assert exact.shape == (3,) and np.all(exact < 1e-9)
     default = space.encode(np.zeros(space.n_genes))[0]
