@@ -5,9 +5,11 @@ from __future__ import annotations
 import importlib.util
 import json
 import shutil
+import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from eea.config import config_toml, from_dict, recorded_with
 from eea.cycle.problem import Problem
@@ -97,3 +99,21 @@ def test_the_benchmark_takes_a_kept_run_instead_of_running_it_and_keeps_an_exten
     assert third == out / "runs" / first.name and len(read_passes(into / first.name)) == 3
     config3 = bench.with_trials(from_dict(TINY), 3).replace("run", seed=4)
     assert kept(into, first.name, config3) == into / first.name
+
+
+def test_the_benchmark_runs_a_named_target_alone_and_refuses_no_target(tmp_path, monkeypatch):
+    bench = _benchmark()
+    monkeypatch.setitem(sys.modules, bench.__name__, bench)  # its jobs go to a process pool
+    (tmp_path / "tiny.toml").write_text(config_toml(from_dict(TINY)))
+    summary = tmp_path / "named.json"
+    argv = ["equal_trials.py", "--out", str(tmp_path / "out"), "--config"]
+    argv += [str(tmp_path / "tiny.toml"), "--seeds", "4", "--workers", "1", "--trials", "2"]
+    named = ["--targets", "0", "--extra", "paper", "--summary", str(summary)]
+    monkeypatch.setattr("sys.argv", argv + named)
+    bench.main()
+    doc = json.loads(summary.read_text())
+    assert list(doc) == ["paper"] and doc["paper"]["runs"] == 1  # no random group
+    assert [c["n"] for c in doc["paper"]["trials"]] == [1, 2]
+    monkeypatch.setattr("sys.argv", [*argv, "--targets", "0"])
+    with pytest.raises(SystemExit, match=r"^error: --targets must be an integer >= 0 \(0 with"):
+        bench.main()

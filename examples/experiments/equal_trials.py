@@ -119,6 +119,10 @@ def main() -> None:
     out = Path(args.out)
     if args.trials is not None and not 1 <= args.trials <= 1000:
         raise SystemExit(f"error: --trials must be an integer in [1, 1000], got {args.trials}")
+    if args.targets < 0 or (args.targets == 0 and not args.extra):
+        raise SystemExit(
+            f"error: --targets must be an integer >= 0 (0 with --extra), got {args.targets}"
+        )
     base = with_trials(load_config(args.config), args.trials)
     problem = Problem.build(base)
     randoms = draw_targets(problem, args.targets, args.target_seed)
@@ -132,7 +136,8 @@ def main() -> None:
             found[Path(run).name] = Path(run)
             print(f"{run}: done", flush=True)
     n = base.run.passes
-    groups = {"random": [s.name for s in randoms]} | {s.name: [s.name] for s in named}
+    groups = {"random": [s.name for s in randoms]} if randoms else {}  # --targets 0: none
+    groups |= {s.name: [s.name] for s in named}
     doc = {}
     for group, names in groups.items():
         runs = [found[f"{name}_s{seed}"] for name in names for seed in args.seeds]
