@@ -65,3 +65,14 @@ def after_one_trial(problem, engine, target, estimate) -> list:
     first = target.trial(np.random.default_rng(0).uniform(-1, 1, weights), 60)
     start = CycleState(passes_done=1, recordings=(first,), best_estimate=estimate)
     return list(run_cycle(problem, engine, target, start=start))
+
+
+def refused_config(root, capsys, config_text: str) -> str:
+    """``eea config`` on a configuration's text: refused, in one line; that line."""
+    from eea.cli import main
+
+    (root / "refused.toml").write_text(config_text)
+    assert main(["config", "--config", str(root / "refused.toml")]) != 0
+    err = capsys.readouterr().err.strip()
+    assert err and "\n" not in err and "Traceback" not in err
+    return err

@@ -14,7 +14,7 @@ from eea.cycle.problem import Problem
 from eea.rollout import make_engine
 from eea.runs.store import read_passes
 from eea.runs.targets import SimulatedTarget, TargetSpec
-from tests.helpers import resumes_bit_for_bit, tiny_run
+from tests.helpers import refused_config, resumes_bit_for_bit, tiny_run
 
 ENSEMBLE = {"ensemble": 3, "ensemble_source": "uncertainty", "trust_check": "last"}
 
@@ -92,11 +92,8 @@ def test_a_run_that_trusts_resumes_bit_for_bit(tmp_path):
 
 
 def test_a_tolerance_out_of_range_is_refused(tmp_path, capsys):
-    config = tmp_path / "c.toml"
-    config.write_text("[exploration]\ntrust_tolerance = 1.5\n")
-    assert main(["config", "--config", str(config)]) != 0
-    err = capsys.readouterr().err.strip()
-    assert "trust_tolerance" in err and "[0, 1]" in err and "\n" not in err
+    err = refused_config(tmp_path, capsys, "[exploration]\ntrust_tolerance = 1.5\n")
+    assert "trust_tolerance" in err and "[0, 1]" in err
 
 
 def test_the_pass_line_says_which_passes_trusted_the_estimate(tmp_path, capsys):

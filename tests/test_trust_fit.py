@@ -7,14 +7,13 @@ import math
 
 import numpy as np
 
-from eea.cli import main
 from eea.cycle.problem import Problem
 from eea.cycle.scoring import estimation_fitness
 from eea.rollout import make_engine
 from eea.runs.checkpoint import resume_state
 from eea.runs.store import read_passes
 from eea.runs.targets import SimulatedTarget, TargetSpec
-from tests.helpers import after_one_trial, resumes_bit_for_bit, tiny_run
+from tests.helpers import after_one_trial, refused_config, resumes_bit_for_bit, tiny_run
 
 FIT = {"ensemble": 3, "ensemble_source": "uncertainty", "trust_check": "fit"}
 
@@ -90,8 +89,5 @@ def test_a_run_that_trusts_by_fit_resumes_bit_for_bit(tmp_path):
 
 
 def test_a_misfit_bound_out_of_range_is_refused_in_one_line(tmp_path, capsys):
-    config = tmp_path / "c.toml"
-    config.write_text("[exploration]\ntrust_misfit = 2.0\n")
-    assert main(["config", "--config", str(config)]) != 0
-    err = capsys.readouterr().err.strip()
-    assert "trust_misfit" in err and "[0, 1]" in err and "\n" not in err
+    err = refused_config(tmp_path, capsys, "[exploration]\ntrust_misfit = 2.0\n")
+    assert "trust_misfit" in err and "[0, 1]" in err

@@ -7,7 +7,6 @@ import math
 
 import numpy as np
 
-from eea.cli import main
 from eea.cycle.algorithm import miss, run_cycle
 from eea.cycle.metrics import forward_distance
 from eea.cycle.problem import Problem
@@ -16,7 +15,7 @@ from eea.rollout import make_engine
 from eea.runs.checkpoint import resume_state
 from eea.runs.store import read_passes
 from eea.runs.targets import SimulatedTarget, TargetSpec
-from tests.helpers import resumes_bit_for_bit, tiny_run
+from tests.helpers import refused_config, resumes_bit_for_bit, tiny_run
 
 REPLAY = {"ensemble": 3, "ensemble_source": "uncertainty", "trust_check": "replay"}
 
@@ -109,8 +108,5 @@ def test_a_run_that_trusts_by_replay_resumes_bit_for_bit(tmp_path):
 
 
 def test_an_unknown_trust_check_is_refused_in_one_line(tmp_path, capsys):
-    config = tmp_path / "c.toml"
-    config.write_text('[exploration]\ntrust_check = "every"\n')
-    assert main(["config", "--config", str(config)]) != 0
-    err = capsys.readouterr().err.strip()
-    assert "trust_check" in err and "last" in err and "replay" in err and "\n" not in err
+    err = refused_config(tmp_path, capsys, '[exploration]\ntrust_check = "every"\n')
+    assert "trust_check" in err and "last" in err and "replay" in err

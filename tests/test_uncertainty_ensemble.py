@@ -14,7 +14,7 @@ from eea.robot.simparams import SimParams
 from eea.rollout import make_engine
 from eea.runs.checkpoint import row_spreads
 from eea.runs.store import load_pass, read_passes
-from tests.helpers import killed_run, tiny_run
+from tests.helpers import killed_run, refused_config, tiny_run
 
 ANT = "examples/robots/ant/ant.toml"
 
@@ -130,8 +130,5 @@ def test_with_no_floor_a_pinned_estimate_gives_members_equal_to_it(ant):
 
 @pytest.mark.parametrize("value", [-0.01, 1.5])
 def test_a_spread_floor_out_of_range_is_refused(tmp_path, value, capsys):
-    config = tmp_path / "c.toml"
-    config.write_text(f"[exploration]\nensemble_spread_floor = {value}\n")
-    assert main(["config", "--config", str(config)]) != 0
-    err = capsys.readouterr().err.strip()
-    assert "ensemble_spread_floor" in err and "[0, 1]" in err and "\n" not in err
+    err = refused_config(tmp_path, capsys, f"[exploration]\nensemble_spread_floor = {value}\n")
+    assert "ensemble_spread_floor" in err and "[0, 1]" in err
