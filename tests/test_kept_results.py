@@ -23,10 +23,10 @@ from tests.test_equal_trials import TINY
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _benchmark():
-    """examples/experiments/equal_trials.py as a module."""
-    path = ROOT / "examples" / "experiments" / "equal_trials.py"
-    spec = importlib.util.spec_from_file_location("equal_trials_benchmark", path)
+def _benchmark(script: str = "equal_trials"):
+    """examples/experiments/SCRIPT.py as a module."""
+    path = ROOT / "examples" / "experiments" / f"{script}.py"
+    spec = importlib.util.spec_from_file_location(f"{script}_benchmark", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
@@ -117,3 +117,24 @@ def test_the_benchmark_runs_a_named_target_alone_and_refuses_no_target(tmp_path,
     monkeypatch.setattr("sys.argv", [*argv, "--targets", "0"])
     with pytest.raises(SystemExit, match=r"^error: --targets must be an integer >= 0 \(0 with"):
         bench.main()
+
+
+def test_a_kept_variant_run_is_the_benchmark_run_of_its_configuration(tmp_path):
+    bench, variant = _benchmark(), _benchmark("equal_trials_variant")
+    other = from_dict(TINY).replace("exploration", population=10)  # another EEA
+    (tmp_path / "tiny.toml").write_text(config_toml(from_dict(TINY)))
+    (tmp_path / "other.toml").write_text(config_toml(other))
+    spec = draw_targets(Problem.build(from_dict(TINY)), 1, 2026)[0]
+    base = Path(bench._job((str(tmp_path / "base"), str(tmp_path / "tiny.toml"), 2, spec, 4, None)))
+    into = tmp_path / "kept"
+    job = (str(tmp_path / "var"), str(tmp_path / "other.toml"), 2, spec, 4, str(tmp_path / "base"))
+    run = Path(variant._job((*job, str(into))))
+    mine, theirs = (json.loads((r / "baselines.json").read_text()) for r in (run, base))
+    for name in ("domain_randomisation", "no_estimation", "oracle"):  # the base's, as they were
+        assert mine[name] == theirs[name]
+    goal = read_passes(run)[-1]["target_distance"]
+    assert mine["target_evolution"]["goal"] == goal != theirs["target_evolution"]["goal"]
+    # the benchmark of the variant's configuration takes the copy and runs nothing
+    again = bench._job((str(tmp_path / "out"), str(tmp_path / "other.toml"), 2, spec, 4, str(into)))
+    assert Path(again) == into / run.name and not (tmp_path / "out").exists()
+    assert (Path(again) / "passes.csv").read_bytes() == (run / "passes.csv").read_bytes()

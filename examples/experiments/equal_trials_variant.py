@@ -11,7 +11,14 @@ each run's passes.csv and baselines.json.
 
     python examples/experiments/equal_trials_variant.py --out OUT --base BASE \
         --config FILE [--reference OUT2] [--targets 5] [--seeds 1 2] [--workers 2] \
-        [--summary FILE.json] [--trials N]
+        [--summary FILE.json] [--trials N] [--keep DIR]
+
+``--keep DIR`` makes each variant run a benchmark run of its own: BASE's baselines are
+copied into it, what they lack for it computed (evolution on the target, whose goal is
+the run's final distance), and its results kept in DIR/NAME_sSEED as `equal_trials.py
+--keep DIR` keeps them; ``equal_trials.py --config FILE --keep DIR`` (with the same
+``--trials``) then makes the configuration's benchmark table and curves from those
+copies, and runs only the pairs they lack (a larger ``--targets``).
 """
 
 from __future__ import annotations
@@ -19,6 +26,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
@@ -30,21 +38,38 @@ from eea.cycle.problem import Problem
 from eea.rollout import make_engine
 from eea.runs.store import read_passes
 from eea.study.baselines import best_so_far
+from eea.study.kept_results import keep
+from eea.study.one_run import BASELINES, ensure_baselines
 from eea.study.random_targets import draw_targets, record_run
 from eea.study.stats import welch
 
 
 def _config(path: str, trials: int | None) -> Config:
+    """The variant's configuration; ``trials`` as `equal_trials.py --trials` asks them.
+
+    The best-of-N sizes change no run of the EEA; they make its kept copy (``--keep``) the
+    run that equal_trials.py asks for with the same ``--trials``.
+    """
     config = load_config(path)
-    return config if trials is None else config.replace("run", passes=trials)
+    if trials is None:
+        return config
+    config = config.replace("run", passes=trials)
+    return config.replace("baselines", best_of=trials, no_estimation_trials=trials)
 
 
 def _job(args: tuple) -> str:
-    out, config_path, trials, spec, seed = args
+    out, config_path, trials, spec, seed, base, into = args
     config = _config(config_path, trials).replace("run", seed=seed, threads=1)
     problem = Problem.build(config)
     run = Path(out) / "runs" / f"{spec.name}_s{seed}"
-    return str(record_run(run, problem, spec, make_engine(config.run.engine, 1)))
+    engine = make_engine(config.run.engine, 1)
+    run = record_run(run, problem, spec, engine)
+    if into is not None:
+        if not (run / BASELINES).is_file():
+            shutil.copyfile(_run(Path(base), run.name) / BASELINES, run / BASELINES)
+        ensure_baselines(run, config, spec, engine)  # what BASE's lack for this run
+        keep(run, Path(into))
+    return str(run)
 
 
 def _run(out: Path, name: str) -> Path:
@@ -71,12 +96,22 @@ def main() -> None:
         help="target trials ([run] passes; default: the config's); more than the runs have "
         "extends them, and BASE's baselines must have as many (equal_trials.py --trials)",
     )
+    parser.add_argument(
+        "--keep",
+        metavar="DIR",
+        help="keep each variant run, with BASE's baselines, in DIR as equal_trials.py "
+        "--keep does (see above)",
+    )
     args = parser.parse_args()
     if args.trials is not None and not 1 <= args.trials <= 1000:
         raise SystemExit(f"error: --trials must be an integer in [1, 1000], got {args.trials}")
     config = _config(args.config, args.trials)
     targets = draw_targets(Problem.build(config), args.targets, args.target_seed)
-    jobs = [(args.out, args.config, args.trials, t, s) for t in targets for s in args.seeds]
+    jobs = [
+        (args.out, args.config, args.trials, t, s, args.base, args.keep)
+        for t in targets
+        for s in args.seeds
+    ]
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
         for run in pool.map(_job, jobs):
             print(f"{run}: done", flush=True)
