@@ -72,6 +72,13 @@ def cmd_resume(args: argparse.Namespace) -> int:
                 f"target trials in the ledger, engine {info.engine}{extra}",
                 file=sys.stderr,
             )
+        if info.changed:  # a note even with --quiet: the numbers from here on may differ
+            was = ", ".join(f"{k} {a} (now {b})" for k, (a, b) in info.changed.items())
+            print(
+                f"note: {out} was started with {was}; its further passes may differ in "
+                "the last digits from an uninterrupted run's",
+                file=sys.stderr,
+            )
 
     def engine(name: str, threads: int) -> Engine:
         if args.engine:

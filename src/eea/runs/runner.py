@@ -40,7 +40,7 @@ from eea.runs.store import (
 from eea.runs.target_noise import draw_noise
 from eea.runs.target_program import CommandTarget, check_command
 from eea.runs.targets import SimulatedTarget, TargetSpec, parse_target
-from eea.version import __version__
+from eea.version import __version__, environment
 
 RUN_META = "run.json"
 
@@ -162,6 +162,7 @@ def _start(
     if choice.spec is not None:
         writer.write_text("truth.toml", choice.spec.to_toml())
     meta = {"format": 1, "eea": __version__, "engine": engine.name, "target": choice.describe()}
+    meta["versions"] = environment()
     atomic_write(out / RUN_META, json.dumps(meta, indent=1).encode())
     writer.begin()
     write_checkpoint(out, CycleState(), engine.name)
@@ -179,6 +180,8 @@ class ResumeInfo:
         cleaned: temporary files of interrupted writes that were removed.
         engine: the engine the run uses.
         config: the run's configuration.
+        changed: each library (or Python) whose version differs from the one the run was
+            started with: (recorded, now); empty for a run whose run.json records none.
     """
 
     passes_done: int
@@ -186,6 +189,7 @@ class ResumeInfo:
     cleaned: list[str]
     engine: str
     config: Config
+    changed: dict[str, tuple[str, str]] = dataclasses.field(default_factory=dict)
 
 
 def read_run(out: Path) -> tuple[Config, dict[str, Any], dict[str, Any]]:
@@ -328,6 +332,9 @@ def _resume(
     target = LedgeredTarget(choice.make(problem, engine), ledger, used=used)
     state = dataclasses.replace(state, recordings=tuple(target.recordings()))
     if on_resume is not None:
-        on_resume(ResumeInfo(state.passes_done, ledger.count(), cleaned, engine.name, config))
+        now, recorded = environment(), meta.get("versions") or {}
+        changed = {k: (v, now[k]) for k, v in recorded.items() if k in now and v != now[k]}
+        info = ResumeInfo(state.passes_done, ledger.count(), cleaned, engine.name, config, changed)
+        on_resume(info)
     writer = RunWriter(out, state.passes_done, pass_columns(problem.space.names))
     return _drive(out, problem, engine, target, writer, state, progress, on_pass)
