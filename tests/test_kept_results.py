@@ -138,3 +138,11 @@ def test_a_kept_variant_run_is_the_benchmark_run_of_its_configuration(tmp_path):
     again = bench._job((str(tmp_path / "out"), str(tmp_path / "other.toml"), 2, spec, 4, str(into)))
     assert Path(again) == into / run.name and not (tmp_path / "out").exists()
     assert (Path(again) / "passes.csv").read_bytes() == (run / "passes.csv").read_bytes()
+    # a variant run made before, recording other best-of-N sizes (nothing lacked): kept
+    # saying what it holds, and taken
+    text = recorded_with(run / "config.toml", "baselines", best_of=7)
+    (run / "config.toml").write_text(text)
+    shutil.rmtree(into)
+    assert Path(variant._job((*job, str(into)))) == run
+    again = bench._job((str(tmp_path / "out"), str(tmp_path / "other.toml"), 2, spec, 4, str(into)))
+    assert Path(again) == into / run.name and not (tmp_path / "out").exists()

@@ -33,10 +33,10 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from eea.config import Config, load_config
+from eea.config import Config, load_config, recorded_with, to_dict
 from eea.cycle.problem import Problem
 from eea.rollout import make_engine
-from eea.runs.store import read_passes
+from eea.runs.store import atomic_write, read_passes
 from eea.study.baselines import best_so_far
 from eea.study.kept_results import keep
 from eea.study.one_run import BASELINES, ensure_baselines
@@ -67,7 +67,12 @@ def _job(args: tuple) -> str:
     if into is not None:
         if not (run / BASELINES).is_file():
             shutil.copyfile(_run(Path(base), run.name) / BASELINES, run / BASELINES)
-        ensure_baselines(run, config, spec, engine)  # what BASE's lack for this run
+        if not ensure_baselines(run, config, spec, engine):  # what BASE's lack for this run
+            # nothing lacked: the run's config.toml still says what it holds (a run made
+            # without --trials records the config's best-of-N sizes)
+            wanted = to_dict(config)["baselines"]
+            text = recorded_with(run / "config.toml", "baselines", **wanted)
+            atomic_write(run / "config.toml", text.encode())
         keep(run, Path(into))
     return str(run)
 
