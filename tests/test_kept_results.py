@@ -119,7 +119,7 @@ def test_the_benchmark_runs_a_named_target_alone_and_refuses_no_target(tmp_path,
         bench.main()
 
 
-def test_a_kept_variant_run_is_the_benchmark_run_of_its_configuration(tmp_path):
+def test_a_kept_variant_run_is_the_benchmark_run_of_its_configuration(tmp_path, monkeypatch):
     bench, variant = _benchmark(), _benchmark("equal_trials_variant")
     other = from_dict(TINY).replace("exploration", population=10)  # another EEA
     (tmp_path / "tiny.toml").write_text(config_toml(from_dict(TINY)))
@@ -146,3 +146,12 @@ def test_a_kept_variant_run_is_the_benchmark_run_of_its_configuration(tmp_path):
     assert Path(variant._job((*job, str(into)))) == run
     again = bench._job((str(tmp_path / "out"), str(tmp_path / "other.toml"), 2, spec, 4, str(into)))
     assert Path(again) == into / run.name and not (tmp_path / "out").exists()
+    # main() keeps only variants of what no baseline uses (the trust settings): another
+    # exploration's baselines are not the base's, refused in one line before any run
+    argv = ["v", "--out", str(tmp_path / "v2"), "--base", str(tmp_path / "base"), "--config"]
+    argv += [str(tmp_path / "other.toml"), "--targets", "1", "--seeds", "4", "--trials", "2"]
+    monkeypatch.setattr("sys.argv", [*argv, "--keep", str(tmp_path / "k2")])
+    refused = r"^error: --keep: random_2026_000_s4 of --base .*\(only trust_tolerance"
+    with pytest.raises(SystemExit, match=refused):
+        variant.main()
+    assert not (tmp_path / "v2").exists() and not (tmp_path / "k2").exists()

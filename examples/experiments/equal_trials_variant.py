@@ -36,6 +36,7 @@ from scipy import stats
 from eea.config import Config, load_config, recorded_with, to_dict
 from eea.cycle.problem import Problem
 from eea.rollout import make_engine
+from eea.runs.runner import run_config
 from eea.runs.store import atomic_write, read_passes
 from eea.study.baselines import best_so_far
 from eea.study.kept_results import keep
@@ -77,6 +78,17 @@ def _job(args: tuple) -> str:
     return str(run)
 
 
+TRUST = ("trust_tolerance", "trust_check", "trust_misfit", "trusted_start")
+"""The [exploration] fields no baseline uses: a variant of these may keep BASE's baselines."""
+
+
+def _baseline_inputs(config: Config) -> dict:
+    """What a run's baselines depend on, of its configuration ([robot] aside: same targets)."""
+    doc = to_dict(config)
+    exploration = {k: v for k, v in doc["exploration"].items() if k not in TRUST}
+    return {"exploration": exploration, "estimation": doc["estimation"], "ga": doc["ga"]}
+
+
 def _run(out: Path, name: str) -> Path:
     """Run ``name`` of an equal_trials.py OUT (OUT/runs/NAME) or of a --keep folder (DIR/NAME)."""
     run = out / "runs" / name
@@ -112,6 +124,16 @@ def main() -> None:
         raise SystemExit(f"error: --trials must be an integer in [1, 1000], got {args.trials}")
     config = _config(args.config, args.trials)
     targets = draw_targets(Problem.build(config), args.targets, args.target_seed)
+    if args.keep:
+        for name in [f"{t.name}_s{s}" for t in targets for s in args.seeds]:
+            if _baseline_inputs(run_config(_run(Path(args.base), name))) != _baseline_inputs(
+                config
+            ):
+                raise SystemExit(
+                    f"error: --keep: {name} of --base was run with other [exploration], "
+                    f"[estimation] or [ga] settings than {args.config} (only {', '.join(TRUST)} "
+                    "may differ), so its baselines are not this configuration's"
+                )
     jobs = [
         (args.out, args.config, args.trials, t, s, args.base, args.keep)
         for t in targets
