@@ -37,26 +37,18 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from eea.config import Config, load_config
+from eea.config import load_config
 from eea.cycle.problem import Problem
 from eea.rollout import make_engine
 from eea.runs.store import read_passes
 from eea.runs.targets import load_target
 from eea.study.baselines import best_so_far
-from eea.study.kept_results import keep, kept
+from eea.study.kept_results import keep, kept, with_trials
 from eea.study.one_run import ensure_baselines
 from eea.study.random_targets import draw_targets, record_run
 from eea.study.stats import welch
 
 METHODS = ("domain_randomisation", "no_estimation", "oracle")
-
-
-def with_trials(config: Config, trials: int | None) -> Config:
-    """``trials`` target trials for every method: the EEA's passes and each best of N."""
-    if trials is None:
-        return config
-    config = config.replace("run", passes=trials)
-    return config.replace("baselines", best_of=trials, no_estimation_trials=trials)
 
 
 def _job(args: tuple) -> str:

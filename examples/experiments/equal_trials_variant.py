@@ -33,14 +33,14 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from eea.config import Config, load_config, recorded_with, to_dict
+from eea.config import Config, load_config, to_dict
 from eea.cycle.problem import Problem
 from eea.rollout import make_engine
 from eea.runs.runner import run_config
-from eea.runs.store import atomic_write, read_passes
+from eea.runs.store import read_passes
 from eea.study.baselines import best_so_far
-from eea.study.kept_results import keep
-from eea.study.one_run import BASELINES, ensure_baselines
+from eea.study.kept_results import keep, with_trials
+from eea.study.one_run import BASELINES, ensure_baselines, record_baselines_settings
 from eea.study.random_targets import draw_targets, record_run
 from eea.study.stats import welch
 
@@ -51,11 +51,7 @@ def _config(path: str, trials: int | None) -> Config:
     The best-of-N sizes change no run of the EEA; they make its kept copy (``--keep``) the
     run that equal_trials.py asks for with the same ``--trials``.
     """
-    config = load_config(path)
-    if trials is None:
-        return config
-    config = config.replace("run", passes=trials)
-    return config.replace("baselines", best_of=trials, no_estimation_trials=trials)
+    return with_trials(load_config(path), trials)
 
 
 def _job(args: tuple) -> str:
@@ -71,9 +67,7 @@ def _job(args: tuple) -> str:
         if not ensure_baselines(run, config, spec, engine):  # what BASE's lack for this run
             # nothing lacked: the run's config.toml still says what it holds (a run made
             # without --trials records the config's best-of-N sizes)
-            wanted = to_dict(config)["baselines"]
-            text = recorded_with(run / "config.toml", "baselines", **wanted)
-            atomic_write(run / "config.toml", text.encode())
+            record_baselines_settings(run, config)
         keep(run, Path(into))
     return str(run)
 
@@ -124,11 +118,11 @@ def main() -> None:
         raise SystemExit(f"error: --trials must be an integer in [1, 1000], got {args.trials}")
     config = _config(args.config, args.trials)
     targets = draw_targets(Problem.build(config), args.targets, args.target_seed)
+    names = [f"{t.name}_s{s}" for t in targets for s in args.seeds]
     if args.keep:
-        for name in [f"{t.name}_s{s}" for t in targets for s in args.seeds]:
-            if _baseline_inputs(run_config(_run(Path(args.base), name))) != _baseline_inputs(
-                config
-            ):
+        inputs = _baseline_inputs(config)
+        for name in names:
+            if _baseline_inputs(run_config(_run(Path(args.base), name))) != inputs:
                 raise SystemExit(
                     f"error: --keep: {name} of --base was run with other [exploration], "
                     f"[estimation] or [ga] settings than {args.config} (only {', '.join(TRUST)} "
@@ -143,7 +137,6 @@ def main() -> None:
         for run in pool.map(_job, jobs):
             print(f"{run}: done", flush=True)
     n = config.run.passes
-    names = [f"{t.name}_s{s}" for t in targets for s in args.seeds]
     curves: dict[str, list[np.ndarray]] = {"variant": [], "EEA": [], "dr": [], "oracle": []}
     ratios: dict[str, list[list[float]]] = {"variant": [], "EEA": []}
     for name in names:

@@ -94,6 +94,17 @@ def kept(into: Path, name: str, config: Config, truth: bool = True) -> Path | No
     return copy
 
 
+def with_trials(config: Config, trials: int | None) -> Config:
+    """``trials`` target trials for every method: the EEA's passes and each best of N.
+
+    What the equal-trials benchmark runs with ``--trials`` (None: ``config`` as it is).
+    """
+    if trials is None:
+        return config
+    config = config.replace("run", passes=trials)
+    return config.replace("baselines", best_of=trials, no_estimation_trials=trials)
+
+
 def robot_digest(mjcf: str) -> str:
     """The SHA-256 of an MJCF robot file's bytes; "" for the built-in quadruped (no file)."""
     return hashlib.sha256(Path(mjcf).read_bytes()).hexdigest() if mjcf else ""

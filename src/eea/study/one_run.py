@@ -118,14 +118,22 @@ def ensure_baselines(run: Path, config: Config, spec: TargetSpec, engine: Engine
         done=done,  # baselines.json of an earlier eea: only the new baselines are run
     )
     results["seed"] = config.run.seed
-    wanted = to_dict(config)["baselines"]
-    recorded = run / "config.toml"
-    if read_toml(recorded, "config").get("baselines") != wanted:  # first: a crash between
-        # the two writes leaves baselines.json short of what config.toml says, so the next
-        # call extends it again
-        atomic_write(recorded, recorded_with(recorded, "baselines", **wanted).encode())
+    # first: a crash between the two writes leaves baselines.json short of what
+    # config.toml says, so the next call extends it again
+    record_baselines_settings(run, config)
     atomic_write(run / BASELINES, json.dumps(results, indent=1).encode())
     return True
+
+
+def record_baselines_settings(run: Path, config: Config) -> None:
+    """Make the run's config.toml record ``config``'s ``[baselines]``.
+
+    The file is rewritten only where it says otherwise.
+    """
+    wanted = to_dict(config)["baselines"]
+    recorded = run / "config.toml"
+    if read_toml(recorded, "config").get("baselines") != wanted:
+        atomic_write(recorded, recorded_with(recorded, "baselines", **wanted).encode())
 
 
 def read_baselines(run: Path) -> dict | None:
