@@ -8,9 +8,12 @@ import sys
 
 
 def eea(
-    *args: str, env: dict | None = None, stdin: str | None = None, timeout: float = 300
+    *args: str, env: dict | None = None, stdin: str | None = None, timeout: float | None = None
 ) -> subprocess.CompletedProcess:
-    """Run the ``eea`` command in a real subprocess (``python -m eea``)."""
+    """Run the ``eea`` command in a real subprocess (``python -m eea``).
+
+    No time limit by default: no test may depend on how busy the machine is.
+    """
     return subprocess.run(
         [sys.executable, "-m", "eea", *args],
         capture_output=True,
@@ -76,3 +79,25 @@ def refused_config(root, capsys, config_text: str) -> str:
     err = capsys.readouterr().err.strip()
     assert err and "\n" not in err and "Traceback" not in err
     return err
+
+
+def one_hypothesis(evaluate, space, budget: int, keep: int, rng, start=None) -> tuple:
+    """The multistart search's moves (`eea.search.alternating.alternate`) on one hypothesis
+    over a whole budget, from ``start`` (n,) or the middle of every range: eea 0.4-0.5's
+    estimator, retired in 0.19, which the multistart search is measured against.
+
+    Returns:
+        (genomes, fitness, evaluations, unstable): the best ``keep`` genomes evaluated.
+    """
+    import numpy as np
+
+    from eea.search.alternating import FIRST_STEP_SIZE, STEP_SIZE, PassSearch, alternate, snap
+    from eea.search.ga import rank
+
+    x = np.zeros(space.n_genes) if start is None else np.clip(np.asarray(start, float), -1, 1)
+    seeds = rng.integers(0, 2**31 - 1, size=2)
+    run = PassSearch(evaluate, snap(space, x), budget)
+    alternate(run, space, FIRST_STEP_SIZE if start is None else STEP_SIZE, tuple(map(int, seeds)))
+    genomes, fitness = np.concatenate(run.genomes), np.concatenate(run.fitness)
+    order = rank(fitness)[:keep]
+    return genomes[order], fitness[order], run.spent, run.unstable

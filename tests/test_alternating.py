@@ -1,4 +1,4 @@
-"""The alternating estimation search: lag sweeps between CMA-ES runs on the masses."""
+"""The multistart search's alternating moves: lag sweeps between CMA-ES runs on the masses."""
 
 from __future__ import annotations
 
@@ -13,7 +13,8 @@ from eea.robot.parameters import Parameter
 from eea.robot.simparams import EstimationSpace, estimation_space
 from eea.rollout import make_engine
 from eea.runs.targets import SimulatedTarget, parse_target
-from eea.search.alternating import alternating_search, snap, sweep_grids
+from eea.search.alternating import snap, sweep_grids
+from tests.helpers import one_hypothesis
 
 NO = np.zeros(0, bool)
 
@@ -41,7 +42,7 @@ def _coupled(space: EstimationSpace, truth: np.ndarray):
 def test_sweeps_and_cmaes_find_a_coupled_optimum_exactly_within_the_budget():
     space = _space()
     truth = snap(space, np.array([0.37, -0.62, 0.81, -0.4, 0.7]))
-    g, f, evaluations, unstable = alternating_search(
+    g, f, evaluations, unstable = one_hypothesis(
         _coupled(space, truth), space, 1550, 10, np.random.default_rng(0)
     )
     assert evaluations == 1550 and unstable == 0 and g.shape == (10, 5)
@@ -54,9 +55,9 @@ def test_the_search_is_deterministic_from_its_generator_and_starts_where_told():
     space = _space()
     truth = snap(space, np.array([0.1, 0.2, 0.3, 0.5, -0.5]))
     evaluate = _coupled(space, truth)
-    a = alternating_search(evaluate, space, 300, 5, np.random.default_rng(4))
-    b = alternating_search(evaluate, space, 300, 5, np.random.default_rng(4))
-    c = alternating_search(evaluate, space, 300, 5, np.random.default_rng(5))
+    a = one_hypothesis(evaluate, space, 300, 5, np.random.default_rng(4))
+    b = one_hypothesis(evaluate, space, 300, 5, np.random.default_rng(4))
+    c = one_hypothesis(evaluate, space, 300, 5, np.random.default_rng(5))
     assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
     assert not np.array_equal(a[0], c[0])
     seen: list[np.ndarray] = []
@@ -65,7 +66,7 @@ def test_the_search_is_deterministic_from_its_generator_and_starts_where_told():
         seen.append(g)
         return evaluate(g)
 
-    alternating_search(spy, space, 300, 5, np.random.default_rng(4), start=truth)
+    one_hypothesis(spy, space, 300, 5, np.random.default_rng(4), start=truth)
     assert np.array_equal(seen[0], truth[None])  # the previous estimate is scored first
     assert sum(len(s) for s in seen) == 300
 
@@ -86,14 +87,14 @@ def test_any_budget_is_kept_and_every_lag_stays_on_its_grid():
     space = _space()
     evaluate = _coupled(space, snap(space, np.array([0.3, 0.1, -0.2, 0.5, -0.5])))
     for budget in (1, 2, 3, 7, 20, 41, 90):
-        g, f, evaluations, _ = alternating_search(
+        g, f, evaluations, _ = one_hypothesis(
             evaluate, space, budget, 4, np.random.default_rng(budget)
         )
         assert evaluations <= budget and len(g) == min(4, evaluations)
         assert np.array_equal(snap(space, g), g)
     only_lags = _space(masses=0, lags=2)
     truth = snap(only_lags, np.array([0.2, -0.6]))  # lags 12 and 4
-    g, _, evaluations, _ = alternating_search(
+    g, _, evaluations, _ = one_hypothesis(
         _coupled(only_lags, truth), only_lags, 200, 1, np.random.default_rng(0)
     )
     assert np.array_equal(g[0], truth) and evaluations <= 200  # sweeps alone, to the end
@@ -109,7 +110,7 @@ def test_an_unstable_candidate_never_becomes_the_estimate():
         bad = np.abs(g[:, :2] - truth[:2]).max(axis=1) < 0.05
         return np.where(bad, np.nan, f), bad
 
-    g, f, evaluations, unstable = alternating_search(
+    g, f, evaluations, unstable = one_hypothesis(
         unstable_near_truth, space, 400, 400, np.random.default_rng(1)
     )
     assert unstable > 0 and np.isfinite(f[0])
@@ -120,9 +121,8 @@ def test_an_unstable_candidate_never_becomes_the_estimate():
 @pytest.mark.parametrize(
     ("optimizer", "hidden_lags", "budget"),
     [
-        ("alternating", (3, 14), 610),  # the GA's budget: 20 + 59 x 10
-        ("alternating", (17, 0), 610),
-        ("multistart", (17, 0), 915),  # 1.5 times it
+        ("multistart", (3, 14), 915),  # 1.5 times the GA's budget: 20 + 59 x 10
+        ("multistart", (17, 0), 915),
     ],
 )
 def test_hidden_masses_and_lags_of_the_quadruped_are_recovered(optimizer, hidden_lags, budget):

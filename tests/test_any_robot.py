@@ -181,10 +181,10 @@ def test_export_writes_every_kind_and_retraces_the_engine(robot):
 
 @pytest.mark.parametrize(
     "drive, optimizer, evaluations",
-    [("closed_loop", "cmaes", 210), ("replay", "multistart", 315)],  # the paper's loop; defaults
+    [("closed_loop", "multistart", 315), ("replay", "multistart", 315)],  # paper's loop; default
 )
 def test_a_hidden_friction_and_gain_are_recovered(robot, drive, optimizer, evaluations):
-    """Known answer: friction 0.6 and servo gain x1.4, from 3 trials, 210-315 evaluations."""
+    """Known answer: friction 0.6 and servo gain x1.4, from 3 trials, 315 evaluations."""
     config = from_dict(
         {
             "run": {"threads": 1},
@@ -343,7 +343,7 @@ def test_friction_of_every_geom_needs_one_shared_value(tmp_path, capsys):
     xml.write_text(xml.read_text().replace('size="10 10 0.1"', 'size="10 10 0.1" friction="0.5"'))
     assert main(["run", "--out", str(tmp_path / "run"), "--config", str(config), "--quiet"]) == 2
     err = capsys.readouterr().err.strip()
-    assert "one sliding friction shared by every geom" in err and len(err.splitlines()) == 1
+    assert "one sliding friction shared by the geoms it names" in err and len(err.splitlines()) == 1
 
 
 def test_the_shipped_ant_example_fits_its_robot():

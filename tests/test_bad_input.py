@@ -1,6 +1,7 @@
 """Every bad input gets one line naming the field and what is allowed, exit 2, no traceback.
 
-Run as a module, this file prints the README's table of bad inputs from real runs:
+Run as a module, this file prints the table of bad inputs of docs/reference/commands.md
+from real runs:
 ``python -m tests.test_bad_input``.
 """
 
@@ -28,6 +29,13 @@ GOOD_TARGET = (
 CASES: list[tuple[str, str | None, str | None, list[str], str]] = [
     ("unknown key", "[run]\npases = 3\n", None, [], "config [run] has an unknown key 'pases'"),
     ("unknown section", "[runs]\npasses = 3\n", None, [], "unknown section [runs]"),
+    (
+        "retired key",
+        '[exploration]\ntrust_check = "last"\n',
+        None,
+        [],
+        "config [exploration] trust_check was retired in eea 0.19.0",
+    ),
     ("wrong type", '[run]\npasses = "3"\n', None, [], "[run] passes must be a whole number"),
     (
         "value out of range",
@@ -260,7 +268,7 @@ def test_target_parser_accepts_or_refuses_cleanly(table):
         assert all(0 <= lag <= 20 for lag in spec.lags)
 
 
-if __name__ == "__main__":  # print the README table from real runs
+if __name__ == "__main__":  # print the docs' table from real runs
     print("| bad input | message |\n|---|---|")
     for what, config, target, extra, _ in CASES:
         with tempfile.TemporaryDirectory() as tmp:

@@ -8,7 +8,7 @@ import numpy as np
 
 from eea.cli import main
 from eea.config import load_config
-from eea.cycle.algorithm import champion
+from eea.cycle.champion import champion
 from eea.cycle.metrics import forward_distance
 from eea.outputs.controller_file import load_controller
 from eea.outputs.export import run_controller

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import tomllib
 from pathlib import Path
 
@@ -59,10 +60,13 @@ def test_run_writes_every_file(tmp_path, tiny_file):
         "pass_001.npz",
         "pass_002.npz",
         "run.json",
+        "robot.xml",
         "checkpoint.json",
         "trials",
     }
     assert {p.name for p in (out / "trials").iterdir()} == {"trial_001.npz", "trial_002.npz"}
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["physics"] == {"timestep": 0.01, "substeps": 1, "control_step": 0.01}
     rows = read_passes(out)
     assert len(rows) == 2 and tuple(rows[0]) == PASS_COLUMNS
     assert [r["target_trials"] for r in rows] == [1, 2]
@@ -228,9 +232,7 @@ def test_the_api_example_runs():
     import subprocess
     import sys
 
-    done = subprocess.run(
-        [sys.executable, "examples/api.py"], capture_output=True, text=True, timeout=300
-    )
+    done = subprocess.run([sys.executable, "examples/api.py"], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     lines = done.stdout.strip().splitlines()
     assert len(lines) == 3 and lines[0].startswith("pass 1: sim ")

@@ -56,7 +56,7 @@ def test_a_file_overrides_only_what_it_names(tmp_path):
         ({"estimation": {"header": 2000}}, "header must be at most [exploration] steps"),
         ({"exploration": {"population": 4}}, "[exploration] population: population 4 is too"),
         ({"estimation": {"population": 3}}, "[estimation] population: population 3 is too"),
-        ({"robot": {"timestep": 0}}, "[robot] timestep must be in (0, 0.1]"),
+        ({"robot": {"timestep": -0.01}}, "[robot] timestep must be in [0, 0.1]"),
         ({"robot": {"torso_half_size": [0.1, 0.1]}}, "torso_half_size must be a list of 3"),
         ({"robot": {"torso_half_size": [0.1, -1, 0.1]}}, "torso_half_size[1] must be in"),
         ({"robot": {"kp": float("nan")}}, "[robot] kp must be a finite number"),

@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 
 import eea.rollout as rollout
+from eea.robot.build import build_robot
 from eea.robot.controller import PAPER
 from eea.robot.simparams import SimParams
+from eea.robot.spec import RobotSpec
 from eea.rollout import CEngine, NumpyEngine, c_engine, load_error, make_engine
 
 needs_c = pytest.mark.skipif(bool(load_error()), reason=load_error() or "compiled engine")
@@ -80,7 +82,9 @@ def test_each_rollout_of_a_shared_simulator_starts_afresh(robot):
     # Rollouts that share a simulator reuse one model and one mjData, restored to the start
     # state between them (not reset in full): each must equal the same rollout run alone,
     # and an unstable one (feather-light legs under random commands) must not leave its
-    # warnings to the next (silent commands: stable).
+    # warnings to the next (silent commands: stable). The health rule off: those legs
+    # would fall before they warn.
+    robot = build_robot(RobotSpec(fall_height=0.0, max_tilt=180.0))
     rng = np.random.default_rng(9)
     light = robot.default_masses * rng.uniform(0.003, 0.01, (3, 9))
     params = SimParams(np.repeat(light, 6, axis=0), np.repeat(rng.integers(0, 6, (3, 8)), 6, 0))
@@ -157,6 +161,7 @@ def test_compiled_engine_refuses_a_job_that_does_not_fit_the_model(what, change)
 
     bad = build_robot()  # a stale or foreign robot: its tables no longer fit its model
     default = SimParams.default(bad)
+    bad.health  # noqa: B018 - resolved on the true wiring: the job's tables are what is stale
     if what == "wiring":
         values = {
             k: np.array(v, dtype=np.int32) if isinstance(v, list) else v for k, v in change.items()

@@ -2,18 +2,18 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
-from eea.cycle.algorithm import ENSEMBLE, explore, pass_rng, run_cycle
+from eea.cycle.algorithm import run_cycle
 from eea.cycle.ensemble import aggregate, member_source
+from eea.cycle.exploration import explore
 from eea.cycle.problem import Problem
 from eea.errors import ConfigError
 from eea.robot.simparams import SimParams
 from eea.rollout import CEngine, NumpyEngine, load_error
 from eea.runs.targets import SimulatedTarget, TargetSpec
+from eea.search.base import ENSEMBLE, pass_rng
 from eea.study.replicate import resolve
 from eea.study.sensitivity import distance_spread, perturbation_names
 
@@ -25,9 +25,7 @@ def make(threads: int = 1):
 
 def test_aggregates_match_hand_values():
     d = np.array([[1.0, 2.0, 3.0, 6.0], [4.0, 4.0, 4.0, 4.0]])
-    sd = math.sqrt((4 + 1 + 0 + 9) / 4)  # population SD of the first row
     assert aggregate(d, "mean") == pytest.approx([3.0, 4.0])
-    assert aggregate(d, "mean_minus_std", weight=0.5) == pytest.approx([3.0 - 0.5 * sd, 4.0])
     assert aggregate(d, "cvar", fraction=0.5) == pytest.approx([1.5, 4.0])  # worst 2 of 4
     assert aggregate(d, "cvar", fraction=0.25) == pytest.approx([1.0, 4.0])
     assert aggregate(d, "cvar", fraction=0.3) == pytest.approx([1.5, 4.0])  # ceil(1.2) = 2
@@ -38,11 +36,11 @@ def test_aggregates_match_hand_values():
 
 def test_identical_members_aggregate_to_the_member_exactly():
     x = np.array([[0.1, 0.1, 0.1]])
-    for how in ("mean", "mean_minus_std", "cvar"):
+    for how in ("mean", "cvar"):
         assert aggregate(x, how)[0] == 0.1  # bit for bit, where sum(x) / 3 is not
 
 
-@pytest.mark.parametrize("how", ["mean", "mean_minus_std", "cvar"])
+@pytest.mark.parametrize("how", ["mean", "cvar"])
 def test_k_copies_without_noise_equal_plain_exploration(robot, how, tiny_config):
     plain_cfg = tiny_config(exploration={"ensemble": 1})
     cfg = tiny_config(exploration={"ensemble": 3, "ensemble_source": "noise", "aggregate": how})
@@ -90,7 +88,7 @@ def test_noisy_ensemble_cycle_is_reproducible_and_thread_independent(robot, tiny
             "ensemble": 3,
             "ensemble_mass_sd": 0.1,
             "ensemble_lag_jitter": 1,
-            "aggregate": "mean_minus_std",
+            "aggregate": "cvar",
         },
     )
     spec = TargetSpec("t", robot.default_masses + 0.5, np.array([1, 2, 3, 0, 1, 2, 0, 1]))
@@ -163,8 +161,8 @@ def test_robust_preset_resolves_to_a_valid_ensemble():
     assert runs >= 10
     assert config.exploration.ensemble > 1
     assert config.exploration.population == 100 and config.exploration.generations == 30
-    assert config.exploration.aggregate in ("mean", "mean_minus_std", "cvar")
-    assert config.exploration.trust_tolerance == 0.0  # as published: eea 0.14's default is not
+    assert config.exploration.aggregate == "cvar"
+    assert config.exploration.trust_misfit == 0.0  # as published: the trust rule off
 
 
 @pytest.mark.parametrize(
@@ -172,7 +170,7 @@ def test_robust_preset_resolves_to_a_valid_ensemble():
     [
         ({"ensemble": 0}, r"\[exploration\] ensemble must be in \[1, 10000\]"),
         ({"ensemble_source": "prior"}, r"ensemble_source must be one of noise, estimation"),
-        ({"aggregate": "max"}, r"aggregate must be one of mean, mean_minus_std, cvar"),
+        ({"aggregate": "max"}, r"aggregate must be one of mean, cvar, got 'max'$"),
         ({"cvar_fraction": 0.0}, r"cvar_fraction must be in \(0, 1\]"),
         ({"ensemble_mass_sd": -0.1}, r"ensemble_mass_sd must be in \[0, 1000\]"),
     ],

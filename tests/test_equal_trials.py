@@ -9,7 +9,6 @@ import numpy as np
 from eea.config import from_dict
 from eea.cycle.problem import Problem
 from eea.outputs import equal_trials
-from eea.outputs.report import load_replication
 from eea.runs.targets import SimulatedTarget, load_target
 from eea.study.baselines import (
     best_so_far,
@@ -18,6 +17,7 @@ from eea.study.baselines import (
     oracle,
     run_baselines,
 )
+from eea.study.replication import load_replication
 from tests.test_report import synthetic_run
 
 TINY = {

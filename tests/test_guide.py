@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from eea.cycle.estimation import continuous_inputs, estimation_fitness, guided_fitness
 from eea.cycle.metrics import rolling_mean_fitness
 from eea.cycle.problem import Problem
+from eea.cycle.scoring import continuous_inputs, estimation_fitness, guided_fitness
 from eea.errors import ConfigError
 from eea.robot.wiring import IN_TOUCH
 from eea.rollout import NumpyEngine

@@ -161,16 +161,18 @@ def test_a_replication_continues_with_the_defaults_it_was_recorded_with():
     from eea.study.replicate import continued_config
 
     asked = {"run": {"passes": 3}}  # the same sections, asked under eea 0.13 and now
-    then = from_dict(with_legacy(asked, "0.13.0"))  # trust_tolerance 0 was the default
+    then = from_dict(with_legacy(asked, "0.13.0"))  # no trust rule then
     now = from_dict(asked)
-    assert then.exploration.trust_tolerance == 0.0 < now.exploration.trust_tolerance
-    found = to_dict(then)  # as eea 0.13 recorded it: every field named
+    assert then.exploration.trust_misfit == 0.0 < now.exploration.trust_misfit
+    found = to_dict(then)  # as eea 0.13 recorded it: every field it had named
+    del found["exploration"]["trust_misfit"]
+    found["exploration"]["trust_tolerance"] = 0.0
     assert continued_config(found, now, "0.13.0", None) is None  # no sections: refused
     assert continued_config(found, now, "0.13.0", asked) == (then, False)
     more = {"run": {"passes": 5}}
     config, extended = continued_config(found, from_dict(more), "0.13.0", more)
     assert extended and config == then.replace("run", passes=5)
-    trusting = {"run": {"passes": 3}, "exploration": {"trust_tolerance": 0.001}}
+    trusting = {"run": {"passes": 3}, "exploration": {"trust_misfit": 0.001}}
     assert continued_config(found, from_dict(trusting), "0.13.0", trusting) is None  # asked
     assert continued_config(found, now, "0.14.0", asked) is None  # recorded under today's
     with pytest.raises(RunDirError, match="fewer than"):
@@ -186,9 +188,10 @@ def test_the_same_replicate_command_continues_after_a_default_changed(tmp_path, 
     assert main(args) == 0
     meta = json.loads((out / "replication.json").read_text())
     meta["eea"] = "0.13.0"  # as recorded by eea 0.13, whose default trusted nothing
-    meta["config"]["exploration"]["trust_tolerance"] = 0.0
-    for later in ("trusted_start", "trust_check", "trust_misfit"):  # fields of eea 0.15-0.17
-        del meta["config"]["exploration"][later]
+    meta["config"]["exploration"]["trust_tolerance"] = 0.0  # its field, not today's
+    del meta["config"]["exploration"]["trust_misfit"]
+    for later in ("fall_height", "max_tilt"):  # the health rule came with eea 0.20
+        del meta["config"]["robot"][later]
     (out / "replication.json").write_text(json.dumps(meta))
     kept = (out / "run_000" / "passes.csv").read_bytes()
     assert main(args) == 0, capsys.readouterr().err
@@ -196,7 +199,8 @@ def test_the_same_replicate_command_continues_after_a_default_changed(tmp_path, 
     meta["config"]["exploration"]["trust_tolerance"] = 0.5  # recorded otherwise: refused
     (out / "replication.json").write_text(json.dumps(meta))
     assert main(args) == 2
-    assert "replication with other config" in capsys.readouterr().err
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "trust_check = 'last'" in err and "eea 0.18.1 resumes" in err
 
 
 @pytest.mark.slow

@@ -6,7 +6,7 @@ import numpy as np
 
 from eea.cli import main
 from eea.config import from_dict
-from eea.cycle.algorithm import explore
+from eea.cycle.exploration import explore
 from eea.cycle.problem import Problem
 from eea.robot.build import build_robot
 from eea.robot.simparams import SimParams
@@ -17,7 +17,8 @@ from tests.conftest import ENGINE_NAMES
 
 # Servos 13 times stiffer than eea 0.1's (25 times the default), with that version's
 # torque limit, at a 0.01 s step: many random controllers blow up.
-UNSTABLE = {"kp": 2000.0, "max_torque": 60.0}
+UNSTABLE = {"kp": 2000.0, "max_torque": 60.0, "fall_height": 0.0, "max_tilt": 180.0}
+# (the health rule off: such robots fall before their physics blows up)
 
 
 def test_unstable_rollouts_are_flagged_by_every_engine():

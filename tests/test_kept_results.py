@@ -151,7 +151,7 @@ def test_a_kept_variant_run_is_the_benchmark_run_of_its_configuration(tmp_path, 
     argv = ["v", "--out", str(tmp_path / "v2"), "--base", str(tmp_path / "base"), "--config"]
     argv += [str(tmp_path / "other.toml"), "--targets", "1", "--seeds", "4", "--trials", "2"]
     monkeypatch.setattr("sys.argv", [*argv, "--keep", str(tmp_path / "k2")])
-    refused = r"^error: --keep: random_2026_000_s4 of --base .*\(only trust_tolerance"
+    refused = r"^error: --keep: random_2026_000_s4 of --base .*\(only trust_misfit"
     with pytest.raises(SystemExit, match=refused):
         variant.main()
     assert not (tmp_path / "v2").exists() and not (tmp_path / "k2").exists()

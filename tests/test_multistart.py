@@ -7,8 +7,9 @@ import pytest
 
 from eea.robot.parameters import Parameter
 from eea.robot.simparams import EstimationSpace
-from eea.search.alternating import alternating_search, snap
+from eea.search.alternating import snap
 from eea.search.multistart import HYPOTHESES, hypotheses, multistart_search, same_basin
+from tests.helpers import one_hypothesis
 
 
 def _space(masses: int = 3, lags: int = 1) -> EstimationSpace:
@@ -38,7 +39,7 @@ def _chain(name: str, seed: int, passes: int) -> list[float]:
     for p in range(1, passes + 1):
         rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(p, 1)))
         if name == "alternating":
-            g, f, spent, _ = alternating_search(two_basins, SPACE, 1550, 100, rng, x)
+            g, f, spent, _ = one_hypothesis(two_basins, SPACE, 1550, 100, rng, x)
         else:
             g, f, spent, _ = multistart_search(two_basins, SPACE, 1550, 100, rng, carried)
         assert spent == 1550

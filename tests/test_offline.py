@@ -1,4 +1,4 @@
-"""The offline estimation benchmark and the optimizers beyond the paper's GA."""
+"""The offline estimation benchmark: ``eea estimate`` on a run's recorded trials."""
 
 from __future__ import annotations
 
@@ -10,14 +10,13 @@ import pytest
 from eea.cli import main
 from eea.config import Config
 from eea.runs.store import load_pass, read_passes
-from eea.search.cmaes_search import cmaes_budget
 from eea.search.ga import evaluations_per_pass
 from tests.helpers import tiny_run
 
 TINY = (
     "[run]\npasses = 3\nseed = 3\nthreads = 1\n[exploration]\npopulation = 12\n"
     "generations = 3\nsteps = 80\n[estimation]\npopulation = 12\ngenerations = 4\n"
-    'optimizer = "ga"\n'  # a run of the paper's GA, re-estimated by the others
+    'optimizer = "ga"\n'  # a run of the paper's GA, re-estimated by the multistart search
 )
 
 
@@ -47,49 +46,17 @@ def test_estimate_reproduces_the_runs_own_estimate_bit_for_bit(run, capsys, p):
     )
 
 
-@pytest.mark.parametrize("optimizer", ["ga_carry", "cmaes", "alternating", "multistart"])
-def test_other_optimizers_are_deterministic_and_spend_the_budget(run, capsys, optimizer):
-    # alternating keeps the previous estimate unless a candidate beats it, which 29
-    # evaluations near a pass-2 estimate need not do: pass 1 starts from the middle
-    where = ["--pass", "1"] if optimizer in ("alternating", "multistart") else []
-    a = offline(capsys, str(run), "--optimizer", optimizer, "--seed", "9", *where)
-    b = offline(capsys, str(run), "--optimizer", optimizer, "--seed", "9", *where)
-    c = offline(capsys, str(run), "--optimizer", optimizer, "--seed", "10", *where)
+def test_the_other_optimizer_is_deterministic_and_spends_its_budget(run, capsys):
+    # pass 1 starts from the middle of every range
+    a = offline(capsys, str(run), "--optimizer", "multistart", "--seed", "9", "--pass", "1")
+    b = offline(capsys, str(run), "--optimizer", "multistart", "--seed", "9", "--pass", "1")
+    c = offline(capsys, str(run), "--optimizer", "multistart", "--seed", "10", "--pass", "1")
     assert a["genome"] == b["genome"] and a["fitness"] == b["fitness"]
     assert a["genome"] != c["genome"]
     budget = evaluations_per_pass(12, 4, Config().ga)  # the GA's: 12 + 3 x 6 = 30
-    if optimizer == "multistart":
-        budget = int(budget * 1.5)  # 45: multistart spends 1.5 times the GA's
-    assert a["evaluations"] == budget
-    assert a["optimizer"] == optimizer
+    assert a["evaluations"] == int(budget * 1.5)  # 45: multistart spends 1.5 times the GA's
+    assert a["optimizer"] == "multistart"
     assert all(isinstance(a["parameters"][f"lag_{j}"], int) for j in range(1, 9))
-
-
-def test_cmaes_budget_matches_the_gas_at_the_papers_settings():
-    lam, generations = cmaes_budget(Config().ga, 100, 30)
-    assert (lam, generations) == (50, 31) and lam * generations == 1550
-
-
-def test_cmaes_finds_a_known_optimum_on_the_lag_grid():
-    from eea.robot.parameters import Parameter
-    from eea.robot.simparams import EstimationSpace
-    from eea.search.cmaes_search import cmaes_search
-
-    params = tuple(Parameter("body_mass", f"b{i}", 0.0, 3.0, str(i)) for i in range(3))
-    params += tuple(Parameter("sensor_lag", f"s{i}", 0.0, 20.0, str(i)) for i in range(2))
-    fields = tuple(p.field for p in params[:3])
-    space = EstimationSpace(params, ("s0", "s1"), np.zeros(3), fields)
-    target = np.concatenate([np.full(3, 0.37), np.array([-0.4, 0.8])])  # lags on the grid
-
-    def evaluate(g):
-        return -np.abs(g - target).sum(axis=1), np.zeros(len(g), bool)
-
-    genomes, fitness, evaluations, _ = cmaes_search(
-        evaluate, space, 12, 60, 5, np.random.default_rng(0)
-    )
-    assert evaluations == 720 and genomes.shape == (5, 5)
-    assert np.allclose(genomes[0], target, atol=1e-2)
-    assert fitness[0] == max(fitness)
 
 
 def test_estimate_refuses_bad_input_in_one_line(run, capsys, tmp_path):
@@ -111,18 +78,16 @@ def test_bad_optimizer_in_a_config_is_one_line():
     from eea.config import from_dict
     from eea.errors import ConfigError
 
-    with pytest.raises(ConfigError, match="optimizer must be one of ga, ga_carry, cmaes"):
+    with pytest.raises(ConfigError, match="optimizer must be one of ga, multistart, got 'sgd'$"):
         from_dict({"estimation": {"optimizer": "sgd"}})
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("optimizer", ["ga_carry", "cmaes", "alternating", "multistart"])
-def test_a_resumed_run_carries_the_population_as_an_uninterrupted_one(tmp_path, optimizer):
-
+def test_a_resumed_run_carries_the_population_as_an_uninterrupted_one(tmp_path):
     from tests.helpers import eea, killed_run
 
     cfg = tmp_path / "c.toml"
-    cfg.write_text(TINY.replace('optimizer = "ga"', f'optimizer = "{optimizer}"'))
+    cfg.write_text(TINY.replace('optimizer = "ga"', 'optimizer = "multistart"'))
     whole, cut = tmp_path / "whole", tmp_path / "cut"
     assert main(["run", "--out", str(whole), "--config", str(cfg), "--quiet"]) == 0
     killed_run("written:2", "--out", str(cut), "--config", str(cfg))
@@ -138,5 +103,5 @@ def test_chained_estimation_with_the_runs_settings_retraces_every_pass(run, caps
     for h, row in zip(doc["history"], rows):
         assert h["fitness"] == row["estimation_fitness"]  # every pass retraced
         assert len(h["mass_errors"]) == 9 and h["mean_lag_error"] >= 0
-    carry = offline(capsys, str(run), "--chain", "--optimizer", "ga_carry")
-    assert carry["genome"] != doc["genome"]  # carrying the population changes the search
+    other = offline(capsys, str(run), "--chain", "--optimizer", "multistart")
+    assert other["genome"] != doc["genome"]  # another search, another chain

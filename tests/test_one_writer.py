@@ -85,7 +85,7 @@ def test_a_second_resume_is_refused_while_the_first_writes(tmp_path, config_file
         assert f"is in use by process {first.pid} (eea resume" in line
     finally:
         os.kill(first.pid, signal.SIGCONT)
-    assert first.wait(timeout=120) == 0, first.stderr.read()
+    assert first.wait() == 0, first.stderr.read()
     assert (out / "passes.csv").read_bytes() == reference  # the second wrote nothing
     assert not (out / LOCK_NAME).exists()  # a finished run holds no lock file
 
@@ -219,7 +219,7 @@ def test_a_signal_stops_the_run_in_one_line_and_it_resumes(
     )
     _wait_for(lambda: (out / "pass_001.npz").exists())
     run.send_signal(sig)
-    assert run.wait(timeout=60) == status
+    assert run.wait() == status
     line = run.stderr.read().strip()
     assert len(line.splitlines()) == 1 and "Traceback" not in line
     assert line.startswith("eea: stopped by") and line.endswith(f"continue with eea resume {out}")

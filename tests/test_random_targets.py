@@ -33,7 +33,7 @@ def test_a_target_made_from_values_has_them_as_its_truth_and_fits_exactly(robot)
     assert np.allclose(spec.truth(robot, space), values, rtol=0, atol=1e-12)
     engine = make_engine("auto", 1)
     recording = SimulatedTarget(robot, spec, engine).trial(np.full(68, 0.3), 20)
-    from eea.cycle.estimation import estimation_fitness
+    from eea.cycle.scoring import estimation_fitness
 
     fit, _ = estimation_fitness(problem, engine, [recording])(space.encode(values))
     assert fit[0] == 1.0  # the truth reproduces its own trial exactly
@@ -79,9 +79,9 @@ def test_a_replay_variant_is_scored_by_its_own_and_the_closed_loop_fitness(tmp_p
         "generations = 2\nsteps = 60\n[estimation]\npopulation = 12\ngenerations = 3\n",
     )
     engine = make_engine("auto", 1)
-    closed = chain_scores(run, engine, "alternating+closed_loop", 2)
-    replay = chain_scores(run, engine, "alternating+replay", 2)
-    assert replay["optimizer"] == "alternating+replay"
+    closed = chain_scores(run, engine, "multistart+closed_loop", 2)
+    replay = chain_scores(run, engine, "multistart+replay", 2)
+    assert replay["optimizer"] == "multistart+replay"
     assert all("closed_loop_fitness" not in p for p in closed["passes"])
     for p in replay["passes"]:
         assert p["truth_fitness"] == 1.0 and p["closed_loop_truth_fitness"] == 1.0
@@ -96,3 +96,20 @@ def test_trapped_by_the_closed_loop_fitness_where_the_search_replayed():
     assert not trapped(row) and trapped(row, closed_loop=True)
     s = summary([{"passes": [row] * 6, "seconds": 1.0}], trials=(3,))
     assert s["trapped_runs"] == 0.0 and s["trapped_runs_closed_loop"] == 1.0
+
+
+def test_sparse_targets_change_one_to_three_unknowns_and_keep_the_rest_as_the_model_has_them():
+    from eea.config import Config
+    from eea.study.random_targets import draw_sparse_targets
+
+    problem = Problem.build(Config())
+    targets = draw_sparse_targets(problem, 12, 2026)
+    assert targets[3] == draw_sparse_targets(problem, 4, 2026)[3]  # target k: the same
+    counts = []
+    for t in targets:
+        truth = t.truth(problem.robot, problem.space)
+        changed = np.flatnonzero(truth != 0)  # the quadruped's defaults: 0 kg added, lag 0
+        counts.append(len(changed))
+        assert all(problem.space.low[i] <= truth[i] <= problem.space.high[i] for i in changed)
+    assert max(counts) <= 3 and len(set(counts)) >= 2  # (a drawn lag may be 0: not changed)
+    assert t.name.startswith("sparse_2026_")

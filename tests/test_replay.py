@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from eea.cycle.estimation import estimation_fitness
 from eea.cycle.problem import Problem
+from eea.cycle.scoring import estimation_fitness
 from eea.errors import ConfigError
 from eea.rollout import CEngine, NumpyEngine, load_error
 from eea.runs.targets import SimulatedTarget, load_target, parse_target
@@ -60,7 +60,9 @@ def test_replayed_inputs_too_short_or_for_another_batch_are_refused(robot, name,
 
 
 def _fitness(drive: str, noise: dict | None, rng) -> tuple[float, float]:
-    problem = Problem.build(make_tiny_config(estimation={"drive": drive, "header": 60}))
+    # random controllers: the health rule off, so that no trial ends in a fall
+    off = {"fall_height": 0.0, "max_tilt": 180.0}
+    problem = Problem.build(make_tiny_config(estimation={"drive": drive, "header": 60}, robot=off))
     table = {**{"masses": list(load_target("paper").masses), "lags": [3] * 8}}
     spec = parse_target({"target": {**table, **({"noise": noise} if noise else {})}}, "t")
     target = SimulatedTarget(problem.robot, spec, NumpyEngine(1))

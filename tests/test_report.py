@@ -11,9 +11,11 @@ import pytest
 
 from eea.cli import main
 from eea.config import config_toml, from_dict
-from eea.outputs.report import claims, inside_band, load_replication, write_report
+from eea.outputs.claims import claims
+from eea.outputs.report import inside_band, write_report
 from eea.runs.store import PASS_COLUMNS, write_pass_npz, write_passes_csv
 from eea.runs.targets import load_target
+from eea.study.replication import load_replication
 from eea.study.stats import welch
 
 TRUTH = load_target("paper")

@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from eea.cycle.estimation import estimation_fitness, start_poses
 from eea.cycle.problem import Problem
+from eea.cycle.scoring import estimation_fitness, start_poses
 from eea.rollout import NumpyEngine, load_error
 from eea.runs.ledger import Ledger, LedgeredTarget
 from eea.runs.target_program import TrialError, parse_recording, recording_json

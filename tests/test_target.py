@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from eea.cycle.algorithm import estimate
+from eea.cycle.estimation import estimate
 from eea.cycle.metrics import rolling_mean_fitness
 from eea.cycle.problem import Problem
 from eea.errors import ConfigError

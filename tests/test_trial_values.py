@@ -9,15 +9,13 @@ import pytest
 
 from eea.config import from_dict
 from eea.config.files import config_toml
-from eea.cycle.estimation import estimate, estimation_fitness, guided_fitness
+from eea.cycle.estimation import estimate
 from eea.cycle.problem import Problem
-from eea.cycle.scoring import fit_trial_values, trial_profile
+from eea.cycle.scoring import estimation_fitness, fit_trial_values, guided_fitness, trial_profile
 from eea.cycle.trial import Recording
 from eea.cycle.trial_values import with_trial_values
 from eea.errors import ConfigError
 from eea.runs.targets import load_target
-from eea.search.ga import evaluations_per_pass
-from eea.search.multistart import BUDGET_FACTOR
 from tests.conftest import make_tiny_config
 
 STEPS = 80
@@ -77,30 +75,6 @@ def test_the_trial_profile_peaks_exactly_at_each_trials_own_value(engine, rng):
     np.testing.assert_array_equal(fits.max(axis=0), per_trial[0])  # what the fit maximises
     with pytest.raises(ValueError, match=r"trial parameter 1 is not in \[0, 1\)"):
         trial_profile(problem, engine, recordings, truth, parameter=1)
-
-
-def test_the_estimate_fits_the_trials_values_within_the_budget_and_repeats_exactly(engine, rng):
-    problem = _problem([FRICTION], trial_fit="alternate")
-    recordings, truth = _trials(problem, engine, rng)
-    est = problem.config.estimation
-    budget = int(
-        evaluations_per_pass(est.population, est.generations, problem.config.ga) * BUDGET_FACTOR
-    )
-
-    def run(seed_genome):
-        return estimate(problem, engine, recordings, np.random.default_rng(3), seed_genome)
-
-    first, again = run(None), run(None)
-    assert first.evaluations <= budget  # the fit comes out of the multistart's budget
-    np.testing.assert_array_equal(first.genome, again.genome)
-    np.testing.assert_array_equal(first.trial_values, again.trial_values)
-    assert first.trial_values.shape == (len(FRICTIONS), 1)
-    seeded = run(truth[0])  # from the truth: its own trial values, fitted before the search
-    assert seeded.evaluations <= budget
-    assert seeded.fitness == pytest.approx(1.0, abs=1e-9)
-    np.testing.assert_array_equal(seeded.trial_values[:, 0], FRICTIONS)
-    plain = estimate(_problem(), engine, recordings, np.random.default_rng(3), truth[0])
-    assert plain.trial_values is None and plain.fitness < seeded.fitness
 
 
 def test_trial_parameters_survive_the_run_config_file():

@@ -1,70 +1,86 @@
-"""``[exploration] trust_tolerance``: the estimate alone once it predicted a trial's walk."""
+"""``[exploration] trust_misfit``: the estimate alone once it fits every trial exactly."""
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
 
 from eea.cli import main
-from eea.cycle.algorithm import miss, run_cycle
 from eea.cycle.exploration import explore_pass
-from eea.cycle.metrics import forward_distance
+from eea.cycle.metrics import miss
 from eea.cycle.problem import Problem
+from eea.cycle.scoring import estimation_fitness
 from eea.rollout import make_engine
+from eea.runs.checkpoint import resume_state
 from eea.runs.store import read_passes
 from eea.runs.targets import SimulatedTarget, TargetSpec
-from tests.helpers import refused_config, resumes_bit_for_bit, tiny_run
+from tests.helpers import after_one_trial, refused_config, resumes_bit_for_bit, tiny_run
 
-ENSEMBLE = {"ensemble": 3, "ensemble_source": "uncertainty", "trust_check": "last"}
-
-
-def _cycle(robot, tiny_config, trust: float, spec: TargetSpec, passes: int = 3):
-    cfg = tiny_config(run={"passes": passes}, exploration={**ENSEMBLE, "trust_tolerance": trust})
-    engine = make_engine("auto", 1)
-    problem = Problem.build(cfg, robot)
-    return problem, engine, list(run_cycle(problem, engine, SimulatedTarget(robot, spec, engine)))
+ENSEMBLE = {"ensemble": 3, "ensemble_source": "uncertainty"}
 
 
-def test_a_trial_the_simulator_predicted_makes_the_next_pass_explore_in_the_estimate_alone(
-    robot, tiny_config
-):
+def _default_genome(robot, tiny_config) -> np.ndarray:
+    """(genes,) the default simulator's genome: no mass added, no lag."""
+    space = Problem.build(tiny_config(), robot).space
+    return space.encode(np.zeros(space.n_genes))[0]
+
+
+def _from(robot, tiny_config, spec: TargetSpec, estimate: np.ndarray | None, **exploration):
+    """Passes 2 and 3 after one trial, the estimation seeded with ``estimate``."""
+    cfg = tiny_config(run={"passes": 3}, exploration={**ENSEMBLE, **exploration})
+    problem, engine = Problem.build(cfg, robot), make_engine("auto", 1)
+    return problem, after_one_trial(problem, engine, SimulatedTarget(robot, spec, engine), estimate)
+
+
+def test_an_estimate_that_fits_every_trial_exactly_is_explored_alone(robot, tiny_config):
     same = TargetSpec("t", robot.default_masses, np.zeros(8, dtype=int))  # the default itself
-    problem, engine, cycle = _cycle(robot, tiny_config, 1e-9, same)
-    (first, after_first), (second, after_second), (third, _) = cycle
-    assert first.predicted_sd > 0  # pass 1: the ensemble (the prior)
-    assert [r.trusted for r, _ in cycle] == [False, True, False]
-    assert first.target_distance == first.sim_distance  # the default predicts its own walk
-    assert after_first.last_gap == 0.0
-    # pass 2 explores in the estimate alone: what plain exploration from that state gives
-    plain = explore_pass(
+    truth = _default_genome(robot, tiny_config)
+    problem, cycle = _from(robot, tiny_config, same, truth)
+    for record, state in cycle:  # the estimation keeps the truth it was seeded with
+        np.testing.assert_array_equal(record.estimation.genome, truth)
+        assert state.last_fitness == record.estimation.fitness == 1.0
+    assert [r.trusted for r, _ in cycle] == [False, True]  # pass 2 after a seed, not a fit
+    (_, after_second), (trusted, _) = cycle
+    assert trusted.predicted_sd == 0 and trusted.predicted_distance == trusted.sim_distance
+    assert trusted.exploration.rollouts == trusted.exploration.evaluations  # one simulator
+    plain = explore_pass(  # what plain exploration from that state gives
         problem,
-        engine,
-        2,
-        after_first.best_estimate,
-        after_first.top_estimates,
-        after_first.spreads,
+        make_engine("auto", 1),
+        3,
+        after_second.best_estimate,
+        after_second.top_estimates,
+        after_second.spreads,
         plain=True,
     )
-    np.testing.assert_array_equal(second.controller, plain.controller)
-    assert second.predicted_sd == 0 and second.predicted_distance == second.sim_distance
-    assert second.exploration.rollouts == second.exploration.evaluations  # one simulator
-    # the estimate after one trial of 2 generations is not the truth: it misses, so the
-    # ensemble comes back
-    assert after_second.last_gap == miss(second.target_distance, second.sim_distance) > 1e-9
-    assert third.predicted_sd > 0
-    assert third.exploration.rollouts == 3 * third.exploration.evaluations
+    np.testing.assert_array_equal(trusted.controller, plain.controller)
 
 
-def test_off_by_default_and_below_the_miss_it_changes_nothing(robot, tiny_config):
-    spec = TargetSpec("t", robot.default_masses + 0.5, np.array([1, 2, 3, 0, 1, 2, 0, 1]))
-    _, _, off = _cycle(robot, tiny_config, 0.0, spec)
-    _, _, strict = _cycle(robot, tiny_config, 1e-12, spec)
-    assert all(r.predicted_sd > 0 for r, _ in off)
-    assert min(s.last_gap for _, s in off) > 1e-12
-    for (a, _), (b, _) in zip(off, strict):
-        np.testing.assert_array_equal(a.controller, b.controller)
-        assert a.predicted_distance == b.predicted_distance
+def test_an_estimate_that_fits_nearly_is_not_trusted_and_the_bound_decides(robot, tiny_config):
+    heavier = TargetSpec("t", robot.default_masses + 0.05, np.zeros(8, dtype=int))
+    truth = _default_genome(robot, tiny_config)  # 0.05 kg off
+    problem, cycle = _from(robot, tiny_config, heavier, truth)
+    (second, after_second), (third, _) = cycle
+    misfit = 1 - after_second.last_fitness
+    assert 1e-8 < misfit < 0.05  # close, not exact
+    assert not second.trusted and not third.trusted
+    assert third.exploration.rollouts == 3 * third.exploration.evaluations  # the ensemble
+    _, loose = _from(robot, tiny_config, heavier, truth, trust_misfit=0.05)
+    assert [r.trusted for r, _ in loose] == [False, True]
+    # the misfit is 1 - the estimation fitness of the estimate over every recording
+    engine = make_engine("auto", 1)
+    evaluate = estimation_fitness(problem, engine, list(after_second.recordings))
+    fitness, _ = evaluate(second.estimation.genome[None])
+    assert math.isclose(1 - fitness[0], misfit, rel_tol=1e-9)
+
+
+def test_a_zero_bound_never_trusts_even_an_exact_fit(robot, tiny_config):
+    same = TargetSpec("t", robot.default_masses, np.zeros(8, dtype=int))
+    truth = _default_genome(robot, tiny_config)
+    _, cycle = _from(robot, tiny_config, same, truth, trust_misfit=0.0)
+    assert cycle[0][1].last_fitness == 1.0  # misfit 0, and still not trusted
+    assert not any(r.trusted for r, _ in cycle)
 
 
 def test_miss_is_the_share_of_the_prediction():
@@ -76,24 +92,20 @@ def test_miss_is_the_share_of_the_prediction():
 
 CONFIG = (
     "[run]\npasses = 3\nseed = 6\nthreads = 1\n[exploration]\npopulation = 8\ngenerations = 2\n"
-    'steps = 60\nensemble = 3\nensemble_source = "uncertainty"\ntrust_tolerance = 0.5\n'
-    'trust_check = "last"\n'
-    "[estimation]\npopulation = 8\ngenerations = 2\n"
+    'steps = 60\nensemble = 3\nensemble_source = "uncertainty"\n'
+    "trust_misfit = 0.5\n[estimation]\npopulation = 8\ngenerations = 2\n"
 )
 
 
 def test_a_run_that_trusts_resumes_bit_for_bit(tmp_path):
     out = tiny_run(tmp_path, CONFIG)
     rows = read_passes(out)
-    gaps = [miss(r["target_distance"], r["sim_distance"]) for r in rows]
-    plain = [r["predicted_sd"] == 0 for r in rows]
-    assert plain == [False, gaps[0] <= 0.5, gaps[1] <= 0.5] and any(plain)
+    fits = [r["estimation_fitness"] for r in rows]
+    assert [r["predicted_sd"] == 0 for r in rows] == [False, 1 - fits[0] <= 0.5, 1 - fits[1] <= 0.5]
+    assert rows[-1]["predicted_sd"] == 0
+    doc = json.loads((out / "checkpoint.json").read_text())
+    assert resume_state(out, doc).last_fitness == fits[-1]
     resumes_bit_for_bit(tmp_path, CONFIG, out)
-
-
-def test_a_tolerance_out_of_range_is_refused(tmp_path, capsys):
-    err = refused_config(tmp_path, capsys, "[exploration]\ntrust_tolerance = 1.5\n")
-    assert "trust_tolerance" in err and "[0, 1]" in err
 
 
 def test_the_pass_line_says_which_passes_trusted_the_estimate(tmp_path, capsys):
@@ -105,49 +117,6 @@ def test_the_pass_line_says_which_passes_trusted_the_estimate(tmp_path, capsys):
     assert flagged == [r["predicted_sd"] == 0 for r in read_passes(out)] == [False, True, True]
 
 
-def test_a_trusted_pass_with_the_champion_start_goes_on_from_the_champion(robot, tiny_config):
-    spec = TargetSpec("t", robot.default_masses + 0.3, np.array([1, 0, 2, 0, 1, 0, 0, 1]))
-    exploration = {**ENSEMBLE, "trust_tolerance": 1.0, "trusted_start": "champion"}
-    cfg = tiny_config(run={"passes": 4}, exploration=exploration)
-    engine = make_engine("auto", 1)
-    problem = Problem.build(cfg, robot)
-    cycle = list(run_cycle(problem, engine, SimulatedTarget(robot, spec, engine)))
-    steps = cfg.exploration.steps
-    seeded = 0
-    for (record, _), (_, before) in zip(cycle[1:], cycle):
-        if not record.trusted:
-            continue
-        seeded += 1
-        # the champion is in the initial population, and the GA keeps its best: the pass's
-        # controller walks at least as far as the champion in the simulator explored in
-        champ = engine.rollout(robot, record.simulator, before.champion[None], steps)
-        walked = float(forward_distance(champ.com[0], robot.forward))
-        assert record.sim_distance >= walked - 1e-12
-        again = explore_pass(
-            problem,
-            engine,
-            record.index,
-            before.best_estimate,
-            before.top_estimates,
-            before.spreads,
-            plain=True,
-            seeds=before.champion[None],
-        )
-        np.testing.assert_array_equal(record.controller, again.controller)
-    assert seeded >= 2
-    for record, state in cycle:  # the state carries the champion pass's controller
-        if state.best_pass == record.index:
-            np.testing.assert_array_equal(state.champion, record.controller)
-
-
-def test_a_run_that_starts_trusted_passes_from_the_champion_resumes_bit_for_bit(tmp_path):
-    config = CONFIG.replace(
-        "trust_tolerance = 0.5\n", 'trust_tolerance = 0.5\ntrusted_start = "champion"\n'
-    )
-    out = tiny_run(tmp_path, config)
-    default = tiny_run(tmp_path, CONFIG, "default")
-    assert [r["predicted_sd"] == 0 for r in read_passes(out)] == [False, True, True]
-    rows = (out / "passes.csv").read_text().splitlines()  # header, passes 1-3
-    plain = (default / "passes.csv").read_text().splitlines()
-    assert rows[:2] == plain[:2] and rows[2] != plain[2]  # pass 2 from pass 1's champion
-    resumes_bit_for_bit(tmp_path, config, out, cuts=("written:2",))
+def test_a_misfit_bound_out_of_range_is_refused_in_one_line(tmp_path, capsys):
+    err = refused_config(tmp_path, capsys, "[exploration]\ntrust_misfit = 2.0\n")
+    assert "trust_misfit" in err and "[0, 1]" in err

@@ -19,7 +19,7 @@ SCRIPT = textwrap.dedent(
     from eea.rollout.numpy_engine import NumpyEngine
     from eea.robot.simparams import SimParams
     engine = NumpyEngine(2)
-    robot = build_robot(RobotSpec(kp=2000.0, max_torque=60.0))
+    robot = build_robot(RobotSpec(kp=2000.0, max_torque=60.0, fall_height=0.0, max_tilt=180.0))
     rng = np.random.default_rng(0)
     r = engine.rollout(robot, SimParams.default(robot, 20), rng.uniform(-1, 1, (20, 68)), 100)
     print("unstable", int(r.unstable.sum()))
@@ -33,7 +33,6 @@ def run(tmp_path, hide: bool) -> subprocess.CompletedProcess:
         capture_output=True,
         text=True,
         cwd=tmp_path,
-        timeout=120,
     )
 
 

@@ -5,7 +5,7 @@ Eight trials of random controllers (60 steps each) on the Ant example's hidden t
 the estimation does not model), then each optimizer chained over passes 1..6 on the first
 pass + 2 trials: fitness, decoded values and their errors after each pass.
 
-    python examples/experiments/ant_estimation.py [--optimizers ga alternating] [--passes 6]
+    python examples/experiments/ant_estimation.py [--optimizers ga multistart] [--passes 6]
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ HERE = Path(__file__).parents[1] / "robots" / "ant"
 def main() -> None:
     """Print one line per optimizer and pass."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--optimizers", nargs="+", default=["ga", "alternating"])
+    parser.add_argument("--optimizers", nargs="+", default=["ga", "multistart"])
     parser.add_argument("--passes", type=int, default=6)
     parser.add_argument("--steps", type=int, default=60)
     args = parser.parse_args()

@@ -12,7 +12,7 @@ the oracle's best of n.
 
     python examples/experiments/equal_trials.py --out OUT [--config FILE] [--targets 5] \
         [--seeds 1 2] [--extra paper] [--workers 2] [--summary FILE.json] [--plot FILE.png] \
-        [--robot NAME] [--trials N] [--keep DIR]
+        [--robot NAME] [--trials N] [--keep DIR] [--family random|sparse]
 
 ``--trials N`` asks N target trials of every method; runs made with fewer are extended
 (`eea resume --passes`, and the best-of-N baselines' further controllers), so the first
@@ -32,6 +32,7 @@ import argparse
 import json
 import os
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -45,7 +46,7 @@ from eea.runs.targets import load_target
 from eea.study.baselines import best_so_far
 from eea.study.kept_results import keep, kept, with_trials
 from eea.study.one_run import ensure_baselines
-from eea.study.random_targets import draw_targets, record_run
+from eea.study.random_targets import draw_sparse_targets, draw_targets, record_run
 from eea.study.stats import welch
 
 METHODS = ("domain_randomisation", "no_estimation", "oracle")
@@ -90,6 +91,13 @@ def main() -> None:
     parser.add_argument("--config")
     parser.add_argument("--targets", type=int, default=5)
     parser.add_argument("--target-seed", type=int, default=2026)
+    parser.add_argument(
+        "--family",
+        choices=("random", "sparse"),
+        default="random",
+        help="random: every unknown drawn from the prior; sparse: 1-3 of them, the rest as "
+        "the model has them (eea.study.random_targets.draw_sparse_targets)",
+    )
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--extra", nargs="*", default=[])
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
@@ -117,9 +125,10 @@ def main() -> None:
         )
     base = with_trials(load_config(args.config), args.trials)
     problem = Problem.build(base)
-    randoms = draw_targets(problem, args.targets, args.target_seed)
+    draw = draw_sparse_targets if args.family == "sparse" else draw_targets
+    randoms = draw(problem, args.targets, args.target_seed)
     named = [load_target(t, base.estimation.max_lag) for t in args.extra]
-    named = [s.__class__(Path(s.name).stem, s.masses, s.lags, s.parameters) for s in named]
+    named = [replace(s, name=Path(s.name).stem) for s in named]  # all else kept
     pairs = [(s, seed) for s in randoms + named for seed in args.seeds]
     jobs = [(str(out), args.config, args.trials, s, seed, args.keep) for s, seed in pairs]
     found: dict[str, Path] = {}

@@ -72,7 +72,7 @@ def _job(args: tuple) -> str:
     return str(run)
 
 
-TRUST = ("trust_tolerance", "trust_check", "trust_misfit", "trusted_start")
+TRUST = ("trust_misfit",)
 """The [exploration] fields no baseline uses: a variant of these may keep BASE's baselines."""
 
 

@@ -7,7 +7,7 @@ file, one entry per (run, optimizer), written as each finishes, so a stopped ben
 picks up where it was; ``--table`` prints the mass and lag errors after the given passes.
 
     python examples/experiments/estimation_benchmark.py REPLICATION_DIR --out FILE.json \
-        [--optimizers ga ga_carry cmaes alternating] [--passes 20] [--table 3 5 20] \
+        [--optimizers ga multistart] [--passes 20] [--table 3 5 20] \
         [--runs run_000 ...]
 
 Two benchmarks writing different ``--out`` files over disjoint ``--runs`` use two cores;
@@ -32,9 +32,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("replication")
     parser.add_argument("--out", required=True)
-    parser.add_argument(
-        "--optimizers", nargs="+", default=["ga", "ga_carry", "cmaes", "alternating"]
-    )
+    parser.add_argument("--optimizers", nargs="+", default=["ga", "multistart"])
     parser.add_argument("--passes", type=int, default=20)
     parser.add_argument("--table", type=int, nargs="+", default=[3, 5, 20])
     parser.add_argument("--threads", type=int, default=1)

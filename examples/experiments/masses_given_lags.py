@@ -21,8 +21,8 @@ import numpy as np
 from cmaes import CMA, CMAwM
 
 from eea.config import load_config
-from eea.cycle.estimation import estimation_fitness
 from eea.cycle.problem import Problem
+from eea.cycle.scoring import estimation_fitness
 from eea.robot.build import robot_for
 from eea.robot.simparams import estimation_space
 from eea.rollout import make_engine

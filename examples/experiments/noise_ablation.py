@@ -27,8 +27,9 @@ from pathlib import Path
 
 import numpy as np
 
-from eea.cycle.estimation import estimate, estimation_fitness
+from eea.cycle.estimation import estimate
 from eea.cycle.problem import Problem
+from eea.cycle.scoring import estimation_fitness
 from eea.rollout import make_engine
 from eea.runs.ledger import Ledger
 from eea.runs.runner import read_run

@@ -10,8 +10,9 @@ command started again does only what is missing. The table's conclusions are dra
 random targets; the named ones are extra rows.
 
     python examples/experiments/random_targets.py --out OUT [--targets 20] [--seeds 1 2] \
-        [--passes 10] [--cycle alternating] [--optimizers ga alternating multistart] \
-        [--extra paper examples/targets/dev.toml] [--config FILE] [--workers 2]
+        [--passes 10] [--cycle multistart] [--optimizers ga multistart] \
+        [--extra paper examples/targets/dev.toml] [--config FILE] [--workers 2] \
+        [--family random|sparse]
 """
 
 from __future__ import annotations
@@ -26,7 +27,14 @@ from eea.config import load_config
 from eea.cycle.problem import Problem
 from eea.rollout import make_engine
 from eea.runs.targets import load_target
-from eea.study.random_targets import chain_scores, draw_targets, record_run, summary, trapped
+from eea.study.random_targets import (
+    chain_scores,
+    draw_sparse_targets,
+    draw_targets,
+    record_run,
+    summary,
+    trapped,
+)
 
 
 def _job(args: tuple) -> tuple[str, dict | None]:
@@ -54,13 +62,20 @@ def main() -> None:
     parser.add_argument("--config", help="the robot and settings (default: the paper's)")
     parser.add_argument("--targets", type=int, default=20)
     parser.add_argument("--target-seed", type=int, default=2026)
+    parser.add_argument(
+        "--family",
+        choices=("random", "sparse"),
+        default="random",
+        help="random: every unknown drawn from the prior; sparse: 1-3 of them, the rest as "
+        "the model has them (eea.study.random_targets.draw_sparse_targets)",
+    )
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--passes", type=int, default=10)
-    parser.add_argument("--cycle", default="alternating", help="optimizer of the recorded runs")
+    parser.add_argument("--cycle", default="multistart", help="optimizer of the recorded runs")
     parser.add_argument(
         "--optimizers",
         nargs="+",
-        default=["ga", "alternating"],
+        default=["ga", "multistart"],
         help="[estimation] optimizers; NAME+VALUE... for one with another drive or guide "
         "(multistart+replay+continuous)",
     )
@@ -77,7 +92,8 @@ def main() -> None:
     scores = json.loads(path.read_text()) if path.exists() else {}
     base = load_config(args.config)
     problem = Problem.build(base)
-    randoms = draw_targets(problem, args.targets, args.target_seed)
+    draw = draw_sparse_targets if args.family == "sparse" else draw_targets
+    randoms = draw(problem, args.targets, args.target_seed)
     named = [load_target(t, base.estimation.max_lag) for t in args.extra]
     jobs = [
         (str(out), args.config, spec, seed, args.passes, args.cycle, args.optimizers, set(scores))
@@ -168,8 +184,8 @@ def table(scores: dict, optimizers: list[str], targets: set[str], trials: list[i
         f"after {t}: median / p90 / worst mass error (kg), lags exact, close" for t in trials
     )
     lines = [
-        head + " | trapped runs (passes) | s / pass |",
-        "|---|---|" + "---|" * len(trials) + "---|---|",
+        head + " | trapped runs (passes) | runs with a misfit | s / pass |",
+        "|---|---|" + "---|" * len(trials) + "---|---|---|",
     ]
     for name in optimizers:
         rows = [
@@ -193,7 +209,7 @@ def table(scores: dict, optimizers: list[str], targets: set[str], trials: list[i
         lines.append(
             f"| {name} | {s['runs']} | "
             + " | ".join(cells)
-            + f" | {trap} | {s['seconds_per_pass']:.1f} |"
+            + f" | {trap} | {s['misfit_runs']:.0%} | {s['seconds_per_pass']:.1f} |"
         )
     return "\n".join(lines)
 

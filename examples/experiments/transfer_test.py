@@ -18,21 +18,15 @@ import json
 import numpy as np
 
 from eea.config import load_config
-from eea.cycle.algorithm import (
-    ENSEMBLE,
-    EXPLORATION,
-    PREDICTION,
-    explore,
-    pass_rng,
-    predict,
-)
 from eea.cycle.ensemble import member_source
+from eea.cycle.exploration import explore, predict
 from eea.cycle.metrics import forward_distance
 from eea.cycle.problem import Problem
 from eea.robot.build import build_robot
 from eea.robot.simparams import SimParams
 from eea.rollout import make_engine
 from eea.runs.targets import SimulatedTarget, load_target
+from eea.search.base import ENSEMBLE, EXPLORATION, PREDICTION, pass_rng
 
 
 def main() -> None:

@@ -25,9 +25,9 @@ from pathlib import Path
 import numpy as np
 
 from eea.config import load_config
-from eea.cycle.estimation import estimate, estimation_fitness
+from eea.cycle.estimation import estimate
 from eea.cycle.problem import Problem
-from eea.cycle.scoring import trial_profile
+from eea.cycle.scoring import estimation_fitness, trial_profile
 from eea.rollout import Engine, make_engine
 from eea.runs.ledger import Ledger
 from eea.runs.store import read_passes

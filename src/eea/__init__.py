@@ -12,7 +12,9 @@ imports it.
 from __future__ import annotations
 
 from eea.config import Config, config_toml, load_config
-from eea.cycle.algorithm import PassRecord, estimate, explore, run_cycle
+from eea.cycle.algorithm import PassRecord, run_cycle
+from eea.cycle.estimation import estimate
+from eea.cycle.exploration import explore
 from eea.cycle.metrics import forward_distance, rolling_mean_fitness
 from eea.cycle.problem import Problem
 from eea.cycle.trial import Recording, Target

@@ -6,7 +6,9 @@ import time
 from typing import TextIO
 
 from eea.cycle.algorithm import PassRecord, Progress
+from eea.cycle.problem import Problem
 from eea.robot.quadruped import SENSOR_NAMES
+from eea.robot.start_check import start_report
 
 
 class Display:
@@ -19,12 +21,20 @@ class Display:
         self.live = stream.isatty() and not quiet
         self.start = time.monotonic()
 
+    def started(self, problem: Problem) -> None:
+        """The run is about to start: its notes (warnings, always) and its start (unless quiet)."""
+        for note in problem.notes:
+            self.stream.write(f"eea: warning: {note}\n")
+        if not self.quiet:
+            self.stream.write(f"{start_report(problem.robot).line()}\n")
+        self.stream.flush()
+
     def progress(self, p: Progress) -> None:
         """One generation done: the live status line (on a terminal only)."""
         if self.live:
             self.stream.write(
                 f"\r\033[Kpass {p.pass_index}/{self.passes}  {p.phase:<11} "
-                f"generation {p.generation:>3}/{p.generations}  best {p.best_fitness:.6g}"
+                f"{p.unit} {p.generation:>3}/{p.generations}  best {p.best_fitness:.6g}"
             )
             self.stream.flush()
 
@@ -32,11 +42,13 @@ class Display:
         """One pass done: its line (unless quiet)."""
         if self.quiet:
             return
-        lags = " ".join(f"{n}={int(v)}" for n, v in zip(SENSOR_NAMES, r.lags))
+        names = r.lag_sensors or SENSOR_NAMES
+        lags = " ".join(f"{n}={int(v)}" for n, v in zip(names, r.lags))
+        fell = f" FELL at step {r.target_fell}" if r.target_fell >= 0 else ""
         line = (
             f"pass {r.index:>3}/{self.passes}  sim {r.sim_distance:7.3f} m"
             f"{' (the estimate alone: trusted)' if r.trusted else ''}  target "
-            f"{r.target_distance:7.3f} m  best {r.best_target_distance:7.3f} m (pass "
+            f"{r.target_distance:7.3f} m{fell}  best {r.best_target_distance:7.3f} m (pass "
             f"{r.best_pass}{_retested(r)})  "
             f"estimation {r.estimation.fitness:.5f} {r.estimate_status}  "
             f"lags {lags}  "

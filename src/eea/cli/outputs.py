@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 import mujoco
 
 from eea.config import config_toml, load_config, preset_config
+from eea.cycle.problem import Problem
 from eea.errors import EeaError
-from eea.robot.build import robot_for
+from eea.robot.start_check import start_report
 
 
 def cmd_export(args: argparse.Namespace) -> int:
@@ -48,8 +50,12 @@ def cmd_video(args: argparse.Namespace) -> int:
     target = Path(args.out) if args.out else out / f"video_pass_{p:03d}.mp4"
     if not target.parent.is_dir():
         raise EeaError(f"--out {str(target)!r}: directory {str(target.parent)!r} does not exist")
+    views = "simulator and target" if args.side_by_side else "simulator"
+    print(f"eea: rendering pass {p} ({views}) into {target} ...", file=sys.stderr, flush=True)
+    started = time.monotonic()
     frames = make_video(out, p, target, args.side_by_side)
-    print(f"{frames} frames written to {target}", file=sys.stderr)
+    took = time.monotonic() - started
+    print(f"{frames} frames written to {target} in {took:.0f} s", file=sys.stderr)
     return 0
 
 
@@ -60,9 +66,13 @@ def cmd_config(args: argparse.Namespace) -> int:
 
 
 def cmd_model(args: argparse.Namespace) -> int:
-    """``eea model``: print the robot's MJCF (stdout) and the body its fitness measures."""
-    robot = robot_for(load_config(args.config))
+    """``eea model``: print the robot's MJCF (stdout); its start and fitness (stderr)."""
+    problem = Problem.build(load_config(args.config))
+    robot = problem.robot
     sys.stdout.write(robot.mjcf)
+    for note in problem.notes:
+        print(f"eea: warning: {note}", file=sys.stderr)
+    print(f"eea: {start_report(robot).line()}", file=sys.stderr)
     w = robot.wiring
     body = mujoco.mj_id2name(robot.model, mujoco.mjtObj.mjOBJ_BODY, w.root) or f"body {w.root}"
     direction = ("-" if w.sign < 0 else "+") + "xyz"[w.axis]

@@ -83,8 +83,16 @@ def cmd_report(args: argparse.Namespace) -> int:
     if not path.is_dir():
         raise EeaError(f"{str(path)!r} is not a directory")
     engine = None if args.no_sensitivity else engine_for("auto", 0)
+    parts = ", ".join(
+        ["figures", "claims"]
+        + ([] if args.no_sensitivity else ["sensitivity"])
+        + ([] if args.no_video else ["videos"])
+    )
+    print(f"eea: writing the report of {path} ({parts}) ...", file=sys.stderr, flush=True)
+    started = time.monotonic()
     report = write_report(path, engine=engine, video=not args.no_video)
-    print(f"report written to {report}", file=sys.stderr)
+    took = time.monotonic() - started
+    print(f"report written to {report} in {took:.0f} s", file=sys.stderr)
     return 0
 
 

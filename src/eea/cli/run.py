@@ -38,7 +38,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     engine = engine_for(config.run.engine, config.run.threads, source)
     display = Display(sys.stderr, config.run.passes, args.quiet)
     try:
-        out = start_run(args.out, config, choice, engine, display.progress, display.finished)
+        out = start_run(
+            args.out, config, choice, engine, display.progress, display.finished, display.started
+        )
     except TrialError as err:
         raise trial_failed(err, Path(args.out)) from None
     except WriteError as err:
@@ -70,6 +72,12 @@ def cmd_resume(args: argparse.Namespace) -> int:
             print(
                 f"resuming {out}: {info.passes_done} passes done, {info.trials_in_ledger} "
                 f"target trials in the ledger, engine {info.engine}{extra}",
+                file=sys.stderr,
+            )
+        if info.model_changed:  # a note even with --quiet: the file is not what runs
+            print(
+                f"note: the robot file of {out} has changed since the run began; it goes on "
+                f"with the model it ran ({out / 'robot.xml'})",
                 file=sys.stderr,
             )
         if info.changed:  # a note even with --quiet: the numbers from here on may differ

@@ -25,12 +25,12 @@ from eea.config.presets import (
     preset_config,
     with_legacy,
 )
+from eea.config.retired import RetiredError
 from eea.config.schema import Config, from_dict, to_dict
 from eea.config.sections import (
     AGGREGATES,
     OPTIMIZERS,
     SOURCES,
-    TRIAL_RULES,
     BaselineSettings,
     ControllerSettings,
     EstimationSettings,
@@ -43,6 +43,7 @@ __all__ = [
     "AGGREGATES",
     "PAPER",
     "PRESETS",
+    "RetiredError",
     "legacy_defaults",
     "load_recorded",
     "recorded_with",
@@ -50,7 +51,6 @@ __all__ = [
     "with_legacy",
     "OPTIMIZERS",
     "SOURCES",
-    "TRIAL_RULES",
     "BaselineSettings",
     "Config",
     "ControllerSettings",

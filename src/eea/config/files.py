@@ -11,6 +11,7 @@ from typing import Any
 from eea.config.schema import Config, from_dict, to_dict
 from eea.config.toml_io import dump_toml, read_toml
 from eea.errors import ConfigError
+from eea.robot.spec import QUADRUPED_ONLY
 
 
 def load_config(path: str | Path | None = None) -> Config:
@@ -57,8 +58,9 @@ _COMMENTS = {
     "robust ensemble (1: off)",
     "estimation": "simulator search: GA, rolling-mean header and window, gene ranges",
     "ga": "operators of both GAs; fractions, so that any population size works",
-    "robot": "the quadruped: sizes (m), masses (kg), servo gains, physics timestep (s); "
-    "or an MJCF file (mjcf) with its sensors, actuators, start, forward and scales",
+    "robot": "the quadruped: sizes (m), masses (kg), servo gains, physics timestep (s; 0: "
+    "its own); or an MJCF file (mjcf) with its sensors, actuators, start, forward and scales; "
+    "the health rule (fall_height, max_tilt)",
     "controller": "the network: recurrent hidden neurons (inputs and outputs: the robot's)",
     "trial": "target trials: a program's seconds per trial and retries after a failure; "
     "retests of a controller that may be the champion",
@@ -67,8 +69,15 @@ _COMMENTS = {
 
 
 def config_toml(config: Config) -> str:
-    """The configuration as a complete TOML document (what ``eea config`` prints)."""
-    return dump_toml(to_dict(config), _COMMENTS)
+    """The configuration as a complete TOML document (what ``eea config`` prints).
+
+    For a robot from an MJCF file the quadruped's own fields are left out: they describe
+    no part of it (and a file cannot set them, `eea.config.schema`).
+    """
+    tables = to_dict(config)
+    if config.robot.mjcf:
+        tables["robot"] = {k: v for k, v in tables["robot"].items() if k not in QUADRUPED_ONLY}
+    return dump_toml(tables, _COMMENTS)
 
 
 def recorded_with(path: str | Path, section: str, **values: Any) -> str:

@@ -11,6 +11,7 @@ import typing
 from dataclasses import dataclass, field, fields
 from typing import Any
 
+from eea.config.retired import refuse_retired_key, retired_choice
 from eea.config.sections import (
     AGGREGATES,
     DRIVES,
@@ -19,10 +20,6 @@ from eea.config.sections import (
     OPTIMIZERS,
     SOURCES,
     STARTS,
-    TRIAL_FITS,
-    TRIAL_RULES,
-    TRUST_CHECKS,
-    TRUSTED_STARTS,
     BaselineSettings,
     ControllerSettings,
     EstimationSettings,
@@ -32,7 +29,7 @@ from eea.config.sections import (
 )
 from eea.errors import ConfigError
 from eea.robot.parameters import ENTITY, MAX_MASS, Parameter, parse_parameters
-from eea.robot.spec import RobotSpec
+from eea.robot.spec import QUADRUPED_ONLY, RobotSpec
 from eea.robot.wiring import FORWARDS
 from eea.rollout import ENGINES
 from eea.search.ga import GASettings, brood_sizes
@@ -75,9 +72,6 @@ _CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
     "exploration": {
         "ensemble_source": SOURCES,
         "aggregate": AGGREGATES,
-        "trial_choice": TRIAL_RULES,
-        "trusted_start": TRUSTED_STARTS,
-        "trust_check": TRUST_CHECKS,
     },
     "estimation": {
         "optimizer": OPTIMIZERS,
@@ -85,11 +79,13 @@ _CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
         "metric": METRICS,
         "start": STARTS,
         "guide": GUIDES,
-        "trial_fit": TRIAL_FITS,
     },
     "robot": {"forward": FORWARDS},
 }
-_FREE_STRINGS = {("robot", "mjcf"), ("robot", "start"), ("robot", "root")}
+_FREE_STRINGS = {
+    ("robot", key)
+    for key in ("mjcf", "start", "root", "orientation", "angular_velocity", "servo_range")
+}
 # Allowed closed ranges [low, high]; an open end is marked by a strict flag.
 _RANGES: dict[str, dict[str, tuple[float, float, bool]]] = {
     # name: (low, high, low_is_strict)
@@ -108,11 +104,8 @@ _RANGES: dict[str, dict[str, tuple[float, float, bool]]] = {
         "ensemble_mass_sd": (0, 1000, False),
         "ensemble_lag_jitter": (0, 100_000, False),
         "ensemble_spread_floor": (0, 1, False),
-        "trust_tolerance": (0, 1, False),
         "trust_misfit": (0, 1, False),
-        "aggregate_weight": (0, 1000, False),
         "cvar_fraction": (0, 1, True),
-        "disagreement_models": (2, 10_000, False),
     },
     "estimation": {
         "population": (2, 1_000_000, False),
@@ -133,7 +126,7 @@ _RANGES: dict[str, dict[str, tuple[float, float, bool]]] = {
         "crossover_fraction": (0, 1, False),
     },
     "robot": {
-        "timestep": (0, 0.1, True),
+        "timestep": (0, 0.1, False),
         "substeps": (1, 1000, False),
         "torso_half_size": (0, 10, True),
         "upper_length": (0, 10, True),
@@ -149,6 +142,12 @@ _RANGES: dict[str, dict[str, tuple[float, float, bool]]] = {
         "framepos_scale": (0, 1e6, False),
         "accelerometer_scale": (0, 1e6, False),
         "gyro_scale": (0, 1e6, False),
+        "fall_height": (0, 1, False),
+        "max_tilt": (0, 180, False),
+        "servo_kp": (0, 1e7, False),
+        "servo_kv": (0, 1e7, False),
+        "servo_span": (0, 100, True),
+        "input_scale": (0, 1e6, True),
     },
     "controller": {"hidden": (1, 1000, False)},
     "trial": {"timeout_s": (0, 1e6, True), "retries": (0, 1000, False), "retests": (0, 100, False)},
@@ -193,6 +192,7 @@ def _section(name: str, raw: Any) -> Any:
     known = {f.name for f in fields(cls)}
     for key in raw:
         if key not in known:
+            refuse_retired_key(name, key)
             raise ConfigError(
                 f"config [{name}] has an unknown key {key!r}; allowed: {', '.join(sorted(known))}"
             )
@@ -204,6 +204,13 @@ def _section(name: str, raw: Any) -> Any:
             values[key] = parse_parameters(where, value)
         elif (name, key) == ("estimation", "trial_parameters"):
             values[key] = parse_parameters(where, value, "estimation.trial_parameters")
+        elif kind == tuple[tuple[str, float], ...]:  # a table of names to factors
+            if not isinstance(value, dict) or not all(isinstance(k, str) and k for k in value):
+                raise ConfigError(f"{where} must be a table of sensor names to numbers")
+            values[key] = tuple(
+                (k, _check_number(f"{where}.{k}", v, float, _RANGES[name][key]))
+                for k, v in value.items()
+            )
         elif kind == tuple[str, ...]:
             if not isinstance(value, list) or not all(isinstance(v, str) and v for v in value):
                 raise ConfigError(f"{where} must be a list of names, got {value!r}")
@@ -225,7 +232,10 @@ def _section(name: str, raw: Any) -> Any:
         elif kind is str:
             choices = _CHOICES[name][key]
             if not isinstance(value, str) or value not in choices:
-                raise ConfigError(f"{where} must be one of {', '.join(choices)}, got {value!r}")
+                raise ConfigError(
+                    f"{where} must be one of {', '.join(choices)}, got {value!r}"
+                    + retired_choice(name, key, value)
+                )
             values[key] = value
         else:
             values[key] = _check_number(where, value, kind, _RANGES[name][key])
@@ -254,6 +264,13 @@ def from_dict(raw: dict[str, Any]) -> Config:
 
 def _check_consistency(config: Config) -> None:
     est, exp = config.estimation, config.exploration
+    if config.robot.mjcf:
+        for key in QUADRUPED_ONLY:
+            if getattr(config.robot, key) != getattr(RobotSpec(), key):
+                raise ConfigError(
+                    f"config [robot] {key} describes the built-in quadruped; with [robot] mjcf "
+                    "the file's own values apply: remove it (or change the file)"
+                )
     if est.window % 2 == 0:
         raise ConfigError(f"config [estimation] window must be odd, got {est.window}")
     if est.window > est.header:
@@ -273,6 +290,8 @@ def _check_consistency(config: Config) -> None:
 
 
 def _plain(key: str, value: Any) -> Any:
+    if key == "input_scale":
+        return dict(value)
     if key in ("parameters", "trial_parameters"):
         return [{"kind": p.kind, ENTITY[p.kind]: p.name, "range": _range(p)} for p in value]
     return list(value) if isinstance(value, tuple) else value

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 from eea.robot.parameters import Parameter
 
-OPTIMIZERS = ("ga", "ga_carry", "cmaes", "alternating", "multistart")
+OPTIMIZERS = ("ga", "multistart")
 """``[estimation] optimizer``: the searches of `eea.cycle.estimation`."""
 DRIVES = ("closed_loop", "replay")
 """``[estimation] drive``: what a candidate simulator's network reads (`eea.cycle.estimation`)."""
@@ -18,20 +18,12 @@ METRICS = ("rolling_mean", "smoothed")
 """``[estimation] metric``: how two series are compared (`eea.cycle.metrics`)."""
 GUIDES = ("fitness", "continuous")
 """``[estimation] guide``: what the CMA-ES moves climb (`eea.search.alternating`)."""
-TRIAL_FITS = ("alternate", "profile")
-"""``[estimation] trial_fit``: how the search treats the trial values (`eea.cycle.estimation`)."""
 STARTS = ("recorded", "keyframe")
 """``[estimation] start``: where a candidate's rollouts of a trial start (`eea.cycle`)."""
 SOURCES = ("noise", "estimation", "both", "uncertainty")
 """``[exploration] ensemble_source``: where ensemble members come from (`eea.cycle.ensemble`)."""
-AGGREGATES = ("mean", "mean_minus_std", "cvar")
+AGGREGATES = ("mean", "cvar")
 """``[exploration] aggregate``: how K distances become one fitness (`eea.cycle.ensemble`)."""
-TRIAL_RULES = ("best", "disagreement", "best_informative")
-"""``[exploration] trial_choice``: which controller is tried (`eea.cycle.trial_choice`)."""
-TRUSTED_STARTS = ("random", "champion")
-"""``[exploration] trusted_start``: a trusted pass's first population (`eea.cycle.algorithm`)."""
-TRUST_CHECKS = ("last", "replay", "path", "fit")
-"""``[exploration] trust_check``: which walks decide the trust rule (`eea.cycle.algorithm`)."""
 
 
 @dataclass(frozen=True)
@@ -68,8 +60,7 @@ class ExplorationSettings:
         generations: generations per pass (the initial population is the first).
         steps: control steps of an evaluation (and of a target trial).
         ensemble: K, simulators each controller is scored in (1: the paper, ``--preset
-            paper``; the default 4, with ``uncertainty``, since eea 0.7; see
-            `eea.cycle.ensemble`).
+            paper``; `eea.cycle.ensemble`).
         ensemble_source: where the members come from: ``uncertainty`` (the default: the
             prior before the first estimate, then the estimate's spreads), ``noise``
             (the paper's preset; Gaussian noise around the estimate), ``estimation`` or
@@ -78,40 +69,15 @@ class ExplorationSettings:
         ensemble_lag_jitter: largest jitter of every lag (steps, uniform in -j..j).
         ensemble_spread_floor: smallest SD of an ``uncertainty`` member's parameter, as a
             share of its range (0: a parameter the trials pin exactly is not perturbed).
-        trust_tolerance: explore in the estimate alone (no ensemble) in a pass after one
-            whose trial walked on the target within this share of its distance in the
-            simulator it was explored in: |target - sim| <= tolerance * |sim| (0: never,
-            as before eea 0.14 and in ``--preset paper``; the default 0.001 since eea
-            0.14; `eea.cycle.exploration.explore_pass`). With ``trust_check = "fit"``
-            (the default since eea 0.18) any value > 0 only turns the rule on and
-            ``trust_misfit`` decides.
-        trust_check: what decides the trust: ``fit`` (the default since eea 0.18: the
-            new estimate itself, trusted where its estimation misfit, 1 - fitness over
-            every recorded trial, is at most ``trust_misfit``; ``trust_tolerance`` > 0
-            then only turns the rule on), or a walk: ``last`` (the default before eea
-            0.18: the last trial against the simulator it was explored in), ``replay``
-            (every trial so far, replayed in the new estimate the next pass explores
-            in: trusted where one of them walks its recorded distance there within
-            ``trust_tolerance``; passes.csv ``replay_miss``,
-            `eea.cycle.trust.replay_misses`) or ``path`` (likewise, where one of them
-            follows its whole recorded centre-of-mass path within ``trust_tolerance`` of
-            its distance at every state).
-        trust_misfit: with ``trust_check = "fit"``, the estimation misfit at or below
-            which the estimate is trusted (1e-8: every recorded sensor series
-            reproduced to 1e-8 on average, what an exact estimate scores).
-        trusted_start: the first population of such a trusted pass's exploration:
-            ``random`` (every pass's, the default) or ``champion`` (the champion
-            controller, the farthest walker on the target so far, replaces one random
-            genome: the search goes on from the best verified gait).
-        aggregate: how K distances become one fitness: ``mean``, ``mean_minus_std``,
-            ``cvar``.
-        aggregate_weight: w in mean - w * SD.
+        trust_misfit: explore in the estimate alone (no ensemble) in the pass after an
+            estimation whose misfit, 1 - fitness over every recorded trial, is at most
+            this (1e-8: every recorded sensor series reproduced to 1e-8 on average, what
+            an exact estimate of a deterministic target scores; `eea.cycle.trust`). 0
+            never trusts (``--preset paper``; a noisy robot's estimate never fits so).
+        aggregate: how K distances become one fitness: ``mean`` or ``cvar`` (the mean
+            of the worst ``cvar_fraction`` of the members; ``eea replicate --preset
+            robust``).
         cvar_fraction: share of the worst members that ``cvar`` averages.
-        trial_choice: which controller of the final population is tried on the target:
-            ``best`` (the paper), ``disagreement`` or ``best_informative``
-            (`eea.cycle.trial_choice`).
-        disagreement_models: K, the best distinct estimation models whose predictions of
-            the first ``header`` steps are compared.
     """
 
     population: int = 100
@@ -122,15 +88,9 @@ class ExplorationSettings:
     ensemble_mass_sd: float = 0.0
     ensemble_lag_jitter: int = 0
     ensemble_spread_floor: float = 0.02
-    trust_tolerance: float = 0.001
-    trust_check: str = "fit"
     trust_misfit: float = 1e-8
-    trusted_start: str = "random"
     aggregate: str = "mean"
-    aggregate_weight: float = 1.0
     cvar_fraction: float = 0.5
-    trial_choice: str = "best"
-    disagreement_models: int = 5
 
 
 @dataclass(frozen=True)
@@ -144,14 +104,10 @@ class EstimationSettings:
         window: width of the rolling window (odd).
         max_mass_increase: largest mass increase a gene encodes (kg).
         max_lag: largest sensor lag a gene encodes (steps).
-        optimizer: the search: ``multistart`` (the default: the alternating moves from
-            carried hypotheses and a fresh restart every pass, 1.5 times the GA's
-            evaluations, `eea.search.multistart`), ``ga`` (the paper; ``--preset paper``),
-            ``ga_carry`` (the paper's GA from the previous pass's whole final population),
-            ``cmaes`` (CMA-ES from the previous estimate) or ``alternating`` (sweeps of
-            every lag between CMA-ES runs on the continuous parameters,
-            `eea.search.alternating`), these with the GA's evaluation budget (docs/spec.md
-            §7).
+        optimizer: the search: ``multistart`` (the default: sweeps of every lag between
+            CMA-ES runs on the continuous parameters, from carried hypotheses and a fresh
+            restart every pass, 1.5 times the GA's evaluations, `eea.search.multistart`)
+            or ``ga`` (the paper's GA; ``--preset paper``; docs/spec.md §7).
         drive: what each candidate's network reads over the header: ``replay`` (the
             default: the inputs the target's network recorded, so every candidate makes
             the target's commands and only the physics is compared; a noisy robot's sensor
@@ -183,15 +139,10 @@ class EstimationSettings:
             trial to trial. Each trial's value is fitted on a grid of ``trial_levels``
             values over the range (`eea.cycle.trial_values`, docs/spec.md §14); empty (the
             default): every trial shares one simulator.
-        trial_levels: grid values of each trial parameter's range (25 since eea 0.11: a
-            trial's fit is a step function of a friction, with plateaus ~1% of it wide,
-            that 7 values miss; docs/results/measurements §7).
-        trial_fit: how the search treats the trial values: ``profile`` (the default:
-            every candidate scored at its own best values, ``trial_levels`` rollouts per
-            trial, parameter and candidate) or ``alternate`` (held at their fit to the
-            pass's starting estimate during the search, fitted again to its best: one
-            rollout per trial and candidate, as without them; measured worse,
-            docs/results/measurements §7).
+        trial_levels: grid values of each trial parameter's range (a trial's fit is a
+            step function of a friction, with plateaus ~1% of it wide, that 7 values
+            miss; docs/results/measurements §7); every candidate is scored at its own
+            best values, ``trial_levels`` rollouts per trial, parameter and candidate.
     """
 
     population: int = 100
@@ -209,7 +160,6 @@ class EstimationSettings:
     parameters: tuple[Parameter, ...] = ()
     trial_parameters: tuple[Parameter, ...] = ()
     trial_levels: int = 25
-    trial_fit: str = "profile"
 
 
 @dataclass(frozen=True)

@@ -31,7 +31,7 @@ def read_toml(path: str | Path, what: str) -> dict[str, Any]:
 
 
 def toml_value(value: Any) -> str:
-    """One value in TOML syntax (numbers, booleans, strings and lists of them)."""
+    """One value in TOML syntax (numbers, booleans, strings, lists and inline tables)."""
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, int):
@@ -44,6 +44,12 @@ def toml_value(value: Any) -> str:
         return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):  # an inline table
+        return (
+            "{"
+            + ", ".join(f"{toml_value(str(k))} = {toml_value(v)}" for k, v in value.items())
+            + "}"
+        )
     raise TypeError(f"cannot write {type(value).__name__} as TOML")
 
 

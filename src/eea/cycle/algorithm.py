@@ -2,8 +2,7 @@
 
 No I/O here: the cycle yields one `PassRecord` per pass and reports progress through an
 optional callback; the caller decides what to store and show. The searches live in
-`eea.cycle.exploration` and `eea.cycle.estimation` (re-exported here), what they share
-in `eea.search.base`.
+`eea.cycle.exploration` and `eea.cycle.estimation`, what they share in `eea.search.base`.
 """
 
 from __future__ import annotations
@@ -16,63 +15,23 @@ import numpy as np
 
 from eea.config import Config
 from eea.cycle.champion import champion, spread, worth_retesting
-from eea.cycle.ensemble import ensemble_spec
 from eea.cycle.estimation import (
-    TOP_ESTIMATES,
-    distinct_best,
     estimate,
     estimate_spreads,
     estimate_status,
-    estimation_fitness,
     repeat_fitness,
     top_estimates,
 )
-from eea.cycle.exploration import (
-    Members,
-    PassExploration,
-    choose_trial,
-    ensemble_members,
-    explore,
-    explore_pass,
-    predict,
-)
+from eea.cycle.exploration import explore_pass
 from eea.cycle.metrics import forward_distance, miss
 from eea.cycle.problem import Problem
 from eea.cycle.state import CycleState, mean_of
 from eea.cycle.trial import Recording, Target
-from eea.cycle.trust import replay_misses, replays, smallest_miss, trusts
+from eea.cycle.trust import trusts
 from eea.robot.simparams import SimParams
 from eea.rollout import Engine, RolloutResult
-from eea.search.base import ENSEMBLE, ESTIMATION, EXPLORATION, PREDICTION, SearchResult, pass_rng
-
-__all__ = [
-    "ENSEMBLE",
-    "ESTIMATION",
-    "EXPLORATION",
-    "PREDICTION",
-    "TOP_ESTIMATES",
-    "CycleState",
-    "Members",
-    "PassExploration",
-    "PassRecord",
-    "Problem",
-    "Progress",
-    "SearchResult",
-    "choose_trial",
-    "distinct_best",
-    "ensemble_members",
-    "ensemble_spec",
-    "estimate",
-    "estimate_spreads",
-    "estimation_fitness",
-    "explore",
-    "explore_pass",
-    "miss",
-    "pass_rng",
-    "predict",
-    "run_cycle",
-    "top_estimates",
-]
+from eea.search.base import ESTIMATION, SearchResult, pass_rng
+from eea.search.multistart import STAGES
 
 
 @dataclass(frozen=True)
@@ -82,9 +41,10 @@ class Progress:
     Attributes:
         pass_index: the pass, from 1.
         phase: ``"exploration"`` or ``"estimation"``.
-        generation: the generation just evaluated, from 1.
-        generations: generations in the phase.
+        generation: the generation (or the multistart search's stage) just done, from 1.
+        generations: generations (stages) in the phase.
         best_fitness: the best fitness so far in the phase.
+        unit: what ``generation`` counts: ``generation`` or ``stage``.
     """
 
     pass_index: int
@@ -92,6 +52,7 @@ class Progress:
     generation: int
     generations: int
     best_fitness: float
+    unit: str = "generation"
 
 
 ProgressFn = Callable[[Progress], None]
@@ -103,8 +64,8 @@ class PassRecord:
 
     Attributes:
         index: the pass, from 1.
-        controller: (weights,) C_i, the controller tried on the target (the exploration's best
-            unless ``[exploration] trial_choice`` says otherwise).
+        controller: (weights,) C_i, the controller tried on the target (the exploration's
+            best).
         exploration: that search's outcome (fitness: simulated distance in the GA).
         simulator: the simulator the exploration used (batch 1).
         sim: the rollout of C_i in that simulator (its "simulated twin").
@@ -113,13 +74,12 @@ class PassRecord:
         parameters: (p,) the decoded estimate, one value per estimated parameter.
         names: (p,) their passes.csv columns.
         integer: (p,) True for the whole-numbered ones (lags).
+        lag_sensors: the sensor each lag parameter delays, in column order.
         target_trials: target trials spent so far.
         predicted_distance: the exploration ensemble's mean distance of C_i over a fresh
             draw of K members (m); the simulated distance when K = 1.
         predicted_sd: their SD (m); 0 when K = 1.
         top_estimates: (m, p) the estimation's best distinct genomes, best first.
-        trial_rank: the rank of C_i in the exploration's final population (0: the best;
-            other trial choices may try another, `eea.cycle.trial_choice`).
         spreads: (p,) each parameter's spread around the estimate (kg, steps), from a
             profile of the estimation fitness (`eea.cycle.uncertainty`).
         spread_evaluations: candidates that profile evaluated.
@@ -127,7 +87,8 @@ class PassRecord:
             ``ambiguous`` or ``misfit``.
         best_target_distance: the champion: the farthest any controller tried so far
             walked on the target, this pass's included, as the mean over its trials (m;
-            NaN while no trial measured it; `eea.cycle.champion`).
+            NaN while no trial measured it; a controller with a trial that fell is never
+            the champion; `eea.cycle.champion`).
         best_pass: the pass whose controller that was (0 while there is none).
         retests: the further trials of C_i (``[trial] retests``, where its first trial
             walked farther than the champion), in order; empty otherwise.
@@ -135,11 +96,8 @@ class PassRecord:
         best_target_trials: the champion's trials.
         repeat_fitness: how well this pass's trials of C_i fit each other
             (`eea.cycle.estimation.repeat_fitness`; NaN without retests).
-        trusted: whether the pass explored in the estimate alone because a trial walked
-            what its simulator predicted (``[exploration] trust_tolerance``).
-        replay_miss: the smallest miss of the trials so far, each replayed in this pass's
-            new estimate (``[exploration] trust_check`` ``replay`` or ``path``,
-            `eea.cycle.trust`); NaN where the trust rule does not replay.
+        trusted: whether the pass explored in the estimate alone because the last
+            estimate fitted every trial (``[exploration] trust_misfit``, `eea.cycle.trust`).
     """
 
     index: int
@@ -156,7 +114,6 @@ class PassRecord:
     predicted_distance: float
     predicted_sd: float
     top_estimates: np.ndarray
-    trial_rank: int = 0
     spreads: np.ndarray | None = None
     spread_evaluations: int = 0
     best_target_distance: float = float("nan")
@@ -167,7 +124,7 @@ class PassRecord:
     best_target_trials: int = 0
     repeat_fitness: float = float("nan")
     trusted: bool = False
-    replay_miss: float = float("nan")
+    lag_sensors: tuple[str, ...] = ()
 
     @property
     def increases(self) -> np.ndarray:
@@ -186,8 +143,13 @@ class PassRecord:
 
     @property
     def target_distance(self) -> float:
-        """Forward distance of C_i on the target (m)."""
+        """Forward distance of C_i on the target (m), up to its fall where it fell."""
         return self.recording.distance
+
+    @property
+    def target_fell(self) -> int:
+        """The control step at which C_i's trial fell (-1: it did not)."""
+        return self.recording.fell
 
     @property
     def forward(self) -> tuple[int, float]:
@@ -218,7 +180,6 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
         champion=record.controller if record.best_pass == record.index else state.champion,
         spreads=record.spreads,
         last_gap=last_gap,
-        replay_miss=record.replay_miss if math.isfinite(record.replay_miss) else math.inf,
         last_fitness=fitness,
         **_repeat(state, record.repeat_fitness),
     )
@@ -253,27 +214,25 @@ def run_cycle(
     """
     config, space = problem.config, problem.space
     seed = config.run.seed
-    replay = replays(problem)
     state = start or CycleState()
 
-    def reporter(p: int, phase: str, generations: int) -> Callable[[int, float], None]:
+    def reporter(
+        p: int, phase: str, generations: int, unit: str = "generation"
+    ) -> Callable[[int, float], None]:
         def report(generation: int, best: float) -> None:
             if progress is not None:
-                progress(Progress(p, phase, generation, generations, best))
+                progress(Progress(p, phase, generation, generations, best, unit))
 
         return report
+
+    est = config.estimation
+    stages = (est.generations, "generation") if est.optimizer == "ga" else (STAGES, "stage")
+    lag_sensors = tuple(q.name for q in space.parameters if q.integer)
 
     for p in range(state.passes_done + 1, config.run.passes + 1):
         if state.finished:
             return
         trusted = trusts(problem, state)
-        seeds = None
-        if (
-            trusted
-            and config.exploration.trusted_start == "champion"
-            and state.champion is not None
-        ):
-            seeds = state.champion[None]  # go on from the best gait verified on the target
         explored = explore_pass(
             problem,
             engine,
@@ -283,17 +242,16 @@ def run_cycle(
             state.spreads,
             reporter(p, "exploration", config.exploration.generations),
             plain=trusted,
-            seeds=seeds,
         )
         controller = explored.controller
         recording = target.trial(controller, config.exploration.steps)
         retests: tuple[Recording, ...] = ()
         far, far_pass = state.best_target_distance, state.best_pass
-        if config.trial.retests > 0 and worth_retesting(far, far_pass, recording.distance):
+        if config.trial.retests > 0 and worth_retesting(far, far_pass, recording.walked):
             steps = config.exploration.steps
             retests = tuple(target.trial(controller, steps) for _ in range(config.trial.retests))
         recordings = [*state.recordings, recording, *retests]
-        mean, sd = spread([r.distance for r in (recording, *retests)])
+        mean, sd = spread([r.walked for r in (recording, *retests)])  # a fall: no champion
         best, best_pass = champion(far, far_pass, mean, p)
         best_sd, best_trials = state.best_target_sd, state.best_target_trials
         if best_pass == p:
@@ -304,7 +262,7 @@ def run_cycle(
             recordings,
             pass_rng(seed, p, ESTIMATION),
             state.best_estimate,
-            reporter(p, "estimation", config.estimation.generations),
+            reporter(p, "estimation", *stages),
             state.estimation_population,
         )
         decoded = space.decode(estimated.genome)[0]
@@ -320,9 +278,6 @@ def run_cycle(
         spreads, spread_evaluations = estimate_spreads(
             problem, engine, recordings, estimated.genome
         )
-        replayed = math.nan
-        if replay:
-            replayed = smallest_miss(replay_misses(problem, engine, recordings, estimated.genome))
         record = PassRecord(
             index=p,
             controller=controller,
@@ -338,7 +293,6 @@ def run_cycle(
             predicted_distance=explored.predicted,
             predicted_sd=explored.predicted_sd,
             top_estimates=top_estimates(problem, estimated),
-            trial_rank=explored.rank,
             spreads=spreads,
             spread_evaluations=spread_evaluations,
             best_target_distance=best,
@@ -349,7 +303,7 @@ def run_cycle(
             best_target_trials=best_trials,
             repeat_fitness=repeat,
             trusted=trusted,
-            replay_miss=replayed,
+            lag_sensors=lag_sensors,
         )
         state = _next_state(config, state, record)
         yield record, state

@@ -31,7 +31,6 @@ ensemble never leaves what the estimation thinks possible.
 Aggregates of a controller's K distances d_1..d_K (with d_1 the estimate's own):
 
 * ``mean``: the mean;
-* ``mean_minus_std``: mean - w * SD (population SD, ddof 0), w = ``aggregate_weight``;
 * ``cvar``: the mean of the worst ceil(f * K) distances, f = ``cvar_fraction``.
 
 Each is computed as d_1 + (statistic of d - d_1), so that K identical distances give
@@ -56,15 +55,12 @@ range (``[exploration] ensemble_spread_floor``: a spread of 0 says "locally pinn
 "certain")."""
 
 
-def aggregate(
-    distances: np.ndarray, how: str = "mean", weight: float = 1.0, fraction: float = 0.5
-) -> np.ndarray:
+def aggregate(distances: np.ndarray, how: str = "mean", fraction: float = 0.5) -> np.ndarray:
     """One score per controller from its distances over the ensemble.
 
     Args:
         distances: (n, K) forward distances (m), member 0 the estimate's own.
-        how: ``mean``, ``mean_minus_std`` or ``cvar``.
-        weight: w of ``mean_minus_std``.
+        how: ``mean`` or ``cvar``.
         fraction: f of ``cvar`` (share of the worst members averaged), in (0, 1].
 
     Returns:
@@ -77,8 +73,6 @@ def aggregate(
     rel = d - first  # exactly 0 where every member agrees
     if how == "mean":
         return first[:, 0] + rel.mean(axis=1)
-    if how == "mean_minus_std":
-        return first[:, 0] + rel.mean(axis=1) - weight * rel.std(axis=1)
     if how == "cvar":
         worst = max(1, math.ceil(fraction * d.shape[1] - 1e-12))
         return first[:, 0] + np.sort(rel, axis=1)[:, :worst].mean(axis=1)

@@ -1,8 +1,7 @@
 """Estimation (SPEC §7): simulator changes that reproduce every recording.
 
-Searched by the paper's GA, the GA carrying its population, CMA-ES, or sweeps of the lags
-alternating with CMA-ES on the rest; with the best
-distinct estimates and each parameter's spread.
+Searched by the multistart search (`eea.search.multistart`) or the paper's GA; with the
+best distinct estimates, each parameter's spread and whether the estimate can be trusted.
 """
 
 from __future__ import annotations
@@ -19,30 +18,14 @@ from eea.cycle.scoring import (
     estimation_fitness,
     fit_trial_values,
     guided_fitness,
-    start_poses,
 )
 from eea.cycle.trial import Recording
 from eea.cycle.uncertainty import parameter_spreads
 from eea.robot.simparams import EstimationSpace
 from eea.rollout import Engine
-from eea.search.alternating import alternating_search
 from eea.search.base import Evaluate, GuidedEvaluate, SearchResult, run_search
-from eea.search.cmaes_search import cmaes_budget, cmaes_search
 from eea.search.ga import GeneticAlgorithm, evaluations_per_pass
 from eea.search.multistart import BASIN, BUDGET_FACTOR, multistart_search
-
-__all__ = [
-    "continuous_inputs",
-    "estimate",
-    "estimate_spreads",
-    "estimate_status",
-    "estimation_fitness",
-    "fit_trial_values",
-    "guided_fitness",
-    "repeat_fitness",
-    "start_poses",
-    "top_estimates",
-]
 
 TOP_ESTIMATES = 10
 """Best distinct estimation genomes kept after each pass (at least K of an ensemble)."""
@@ -186,12 +169,11 @@ def _searched(
     engine: Engine,
     recordings: list[Recording],
     evaluate: Evaluate,
-    trial_values: np.ndarray | None = None,
 ) -> Evaluate | GuidedEvaluate:
-    """What the alternating moves evaluate: the fitness, with its guide where one is set."""
+    """What the multistart moves evaluate: the fitness, with its guide where one is set."""
     if problem.config.estimation.guide == "fitness" or continuous_inputs(problem) is None:
         return evaluate
-    return guided_fitness(problem, engine, recordings, trial_values)
+    return guided_fitness(problem, engine, recordings)
 
 
 def _as_rows(genome: np.ndarray | None) -> np.ndarray | None:
@@ -210,12 +192,13 @@ def estimate(
     """Search simulator modifications that reproduce every recording (SPEC §7).
 
     Each candidate runs every tried controller for only ``header`` steps: nothing later
-    enters the rolling mean metric. ``[estimation] optimizer`` picks the search, each with
-    the same evaluation budget: ``ga`` (the paper: random genomes plus one copy of the
-    previous best), ``ga_carry`` (the paper's GA starting from the previous pass's whole
-    final population), ``cmaes`` (`eea.search.cmaes_search`, from the previous best) or
-    ``alternating`` (`eea.search.alternating`: sweeps of the lags between CMA-ES runs on the
-    continuous parameters, from the previous best).
+    enters the rolling mean metric. ``[estimation] optimizer`` picks the search:
+    ``multistart`` (`eea.search.multistart`: hypotheses carried from the previous pass's
+    final population and a fresh restart, 1.5 times the GA's evaluations) or ``ga`` (the
+    paper: random genomes plus one copy of the previous best).
+
+    With ``[[estimation.trial_parameters]]`` every candidate is scored by its profile over
+    each trial's values (`estimation_fitness`) and the search's best gets its fitted values.
 
     Args:
         problem: the configuration resolved on its robot.
@@ -224,44 +207,20 @@ def estimate(
         rng: the phase's generator.
         seed_genome: (p,) the previous pass's best, placed once in the initial population.
         report: called with (generation, best fitness) after each generation.
-        carried: (pop, p) the previous pass's final population (``ga_carry``), or None.
-
-    With ``[[estimation.trial_parameters]]`` and ``trial_fit = "profile"`` (the default)
-    every candidate is scored by its profile over each trial's values (`estimation_fitness`)
-    and the search's best gets its fitted values. With ``"alternate"`` each trial's values
-    are fitted to the previous pass's best (`fit_trial_values`; the nominal values in pass
-    1) and held during the search, then fitted again to the search's best, whose fitness
-    is then the profile; the fits' evaluations (``levels`` per trial parameter each) come
-    out of the budget of ``alternating`` and ``multistart`` and on top of that of ``ga``,
-    ``ga_carry`` and ``cmaes``.
+        carried: (pop, p) the previous pass's final population (``multistart``), or None.
 
     Returns:
         The best estimation genome (p,) and its rolling mean fitness (and each trial's
         fitted values, ``trial_values``, with trial parameters).
     """
     trials, c = problem.trials, len(recordings)
+    found = _search(problem, engine, recordings, rng, seed_genome, report, carried)
     if trials is None:
-        return _search(problem, engine, recordings, rng, seed_genome, report, carried)
+        return found
     per_fit = trials.levels * len(trials.parameters)  # evaluations of one fit of one genome
-    if problem.config.estimation.trial_fit == "profile":  # every candidate at its best values
-        found = _search(problem, engine, recordings, rng, seed_genome, report, carried)
-        values = fit_trial_values(problem, engine, recordings, found.genome[None])[0]
-        rollouts = (found.rollouts + c) * per_fit  # the search's, then the best's own fit
-        return replace(found, rollouts=rollouts, trial_values=values[0])
-    if seed_genome is not None:
-        held = fit_trial_values(problem, engine, recordings, np.atleast_2d(seed_genome))[0][0]
-        cost = 2 * per_fit
-    else:
-        held, cost = trials.initial(c), per_fit
-    found = _search(problem, engine, recordings, rng, seed_genome, report, carried, held, cost)
-    values, per_trial, _, _ = fit_trial_values(problem, engine, recordings, found.genome[None])
-    return replace(
-        found,
-        fitness=float(per_trial[0].mean()),
-        evaluations=found.evaluations + cost,
-        rollouts=found.rollouts + cost * c,
-        trial_values=values[0],
-    )
+    values = fit_trial_values(problem, engine, recordings, found.genome[None])[0]
+    rollouts = (found.rollouts + c) * per_fit  # the search's, then the best's own fit
+    return replace(found, rollouts=rollouts, trial_values=values[0])
 
 
 def _search(
@@ -272,40 +231,22 @@ def _search(
     seed_genome: np.ndarray | None,
     report: Callable[[int, float], None],
     carried: np.ndarray | None,
-    held: np.ndarray | None = None,
-    reserved: int = 0,
 ) -> SearchResult:
-    """`estimate`'s search with the trial values ``held`` (c, t) fixed.
-
-    ``reserved`` evaluations of the budgeted searches are left to the trial-value fits.
-    """
+    """`estimate`'s search."""
     config, space = problem.config, problem.space
     est = config.estimation
     c = len(recordings)
-    evaluate = estimation_fitness(problem, engine, recordings, held)
-    if est.optimizer in ("ga", "ga_carry"):
-        seeds = carried if est.optimizer == "ga_carry" and carried is not None else seed_genome
+    evaluate = estimation_fitness(problem, engine, recordings)
+    if est.optimizer == "ga":
         ga = GeneticAlgorithm(
-            config.ga, space.n_genes, est.population, est.generations, rng, seeds=seeds
+            config.ga, space.n_genes, est.population, est.generations, rng, seeds=seed_genome
         )
         return run_search(ga, evaluate, c, report)
-    if est.optimizer == "cmaes":
-        lam, generations = cmaes_budget(config.ga, est.population, est.generations)
-        found = cmaes_search(
-            evaluate, space, lam, generations, est.population, rng, seed_genome, report
-        )
-    elif est.optimizer == "alternating":
-        budget = evaluations_per_pass(est.population, est.generations, config.ga) - reserved
-        searched = _searched(problem, engine, recordings, evaluate, held)
-        found = alternating_search(
-            searched, space, budget, est.population, rng, seed_genome, report
-        )
-    else:  # multistart: the hypotheses come from the last pass's final population
-        paper = evaluations_per_pass(est.population, est.generations, config.ga)
-        budget = int(paper * BUDGET_FACTOR) - reserved
-        start = carried if carried is not None else _as_rows(seed_genome)
-        searched = _searched(problem, engine, recordings, evaluate, held)
-        found = multistart_search(searched, space, budget, est.population, rng, start, report)
+    # multistart: the hypotheses come from the last pass's final population
+    budget = int(evaluations_per_pass(est.population, est.generations, config.ga) * BUDGET_FACTOR)
+    start = carried if carried is not None else _as_rows(seed_genome)
+    searched = _searched(problem, engine, recordings, evaluate)
+    found = multistart_search(searched, space, budget, est.population, rng, start, report)
     genomes, fitness, evaluations, unstable = found
     return SearchResult(
         genomes[0].copy(),

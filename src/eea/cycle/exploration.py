@@ -1,7 +1,7 @@
 """Exploration (SPEC §5, §12): a controller that walks far in a simulator or an ensemble.
 
-Also its predicted distance, which controller of the final population is tried, and one
-pass's exploration wired from what the estimation knows (`explore_pass`).
+Also its predicted distance, and one pass's exploration wired from what the estimation
+knows (`explore_pass`).
 """
 
 from __future__ import annotations
@@ -12,9 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from eea.cycle.ensemble import EnsembleSpec, aggregate, member_source
-from eea.cycle.metrics import forward_distance
+from eea.cycle.metrics import fallen_score, forward_distance
 from eea.cycle.problem import Problem
-from eea.cycle.trial_choice import disagreement, pick
 from eea.robot.simparams import SimParams
 from eea.rollout import Engine, RolloutResult
 from eea.search.base import ENSEMBLE, EXPLORATION, PREDICTION, SearchResult, pass_rng, run_search
@@ -31,14 +30,14 @@ def explore(
     rng: np.random.Generator,
     report: Callable[[int, float], None] = lambda g, f: None,
     members: Members | None = None,
-    seeds: np.ndarray | None = None,
 ) -> SearchResult:
     """Evolve a controller that walks far in one simulator or an ensemble (SPEC §5).
 
     With an ensemble, each generation's genomes are run in all K members in one batched
     engine call (genome-major: genome i's K rollouts are contiguous) and the K distances
     are aggregated as ``[exploration] aggregate`` says; a genome whose rollout went
-    unstable in any member gets the worst fitness.
+    unstable in any member gets the worst fitness, and one that falls in any member
+    (`eea.robot.health`) scores below every genome that falls in none (`fallen_score`).
 
     Args:
         problem: the configuration resolved on its robot.
@@ -47,8 +46,6 @@ def explore(
         rng: the phase's generator.
         report: called with (generation, best fitness) after each generation.
         members: gives the ensemble for each generation; None: ``simulator`` alone.
-        seeds: (s, weights) genomes that replace the first s random genomes of the
-            initial population (after the random draw: the rest is as without them).
 
     Returns:
         The best controller genome (weights,) and its fitness (m): its forward distance in the
@@ -56,9 +53,7 @@ def explore(
     """
     config, robot = problem.config, problem.robot
     exp = config.exploration
-    ga = GeneticAlgorithm(
-        config.ga, robot.shape.weights, exp.population, exp.generations, rng, seeds
-    )
+    ga = GeneticAlgorithm(config.ga, robot.shape.weights, exp.population, exp.generations, rng)
     draw = members if members is not None else (lambda: simulator)
     k = exp.ensemble if members is not None else 1
 
@@ -66,10 +61,10 @@ def explore(
         sims = draw()
         n = len(genomes)
         result = engine.rollout(robot, sims.tile(n), np.repeat(genomes, k, axis=0), exp.steps)
-        if k == 1:
-            return forward_distance(result.com, robot.forward), result.unstable
         distance = forward_distance(result.com, robot.forward).reshape(n, k)
-        score = aggregate(distance, exp.aggregate, exp.aggregate_weight, exp.cvar_fraction)
+        fell = result.fell.reshape(n, k)
+        walked = distance[:, 0] if k == 1 else aggregate(distance, exp.aggregate, exp.cvar_fraction)
+        score = np.where((fell >= 0).any(axis=1), fallen_score(fell, exp.steps), walked)
         return score, result.unstable.reshape(n, k).any(axis=1)
 
     return run_search(ga, evaluate, k, report)
@@ -92,35 +87,6 @@ def predict(
     result = engine.rollout(robot, sims, np.repeat(controller[None], len(sims), axis=0), steps)
     d = forward_distance(result.com, robot.forward)
     return float(d.mean()), float(d.std())
-
-
-def choose_trial(
-    problem: Problem,
-    engine: Engine,
-    explored: SearchResult,
-    candidates: SimParams | None,
-) -> int:
-    """The rank, in the exploration's final population, of the controller to try.
-
-    Args:
-        problem: the configuration (``[exploration] trial_choice``) on its robot.
-        engine: the engine.
-        explored: the exploration's outcome (population best first).
-        candidates: the last estimation's best distinct simulators, or None in pass 1.
-
-    Returns:
-        0 for the best (always with ``best``, and before the first estimation).
-    """
-    config, robot = problem.config, problem.robot
-    exp = config.exploration
-    if exp.trial_choice == "best" or candidates is None:
-        return 0
-    models = candidates.take(slice(0, exp.disagreement_models))
-    n, k, h = len(explored.population), len(models), config.estimation.header
-    result = engine.rollout(robot, models.tile(n), np.repeat(explored.population, k, 0), h)
-    series = result.sensors.reshape(n, k, h, -1)
-    spread = np.where(result.unstable.reshape(n, k).any(axis=1), -np.inf, disagreement(series))
-    return pick(exp.trial_choice, explored.population_fitness, spread)
 
 
 def ensemble_members(
@@ -148,8 +114,7 @@ class PassExploration:
         simulator: the simulator explored in (batch 1): the default in pass 1, else the
             last estimate.
         candidates: the last estimation's best distinct simulators, None in pass 1.
-        search: the exploration's outcome (population best first).
-        rank: the tried controller's rank in the final population (`choose_trial`).
+        search: the exploration's outcome (population best first; the best is tried).
         sim: the tried controller's rollout in ``simulator`` alone (batch 1).
         predicted: its predicted distance (m): in ``simulator`` for an ensemble of 1,
             else the ensemble's mean over a fresh draw (`predict`).
@@ -159,7 +124,6 @@ class PassExploration:
     simulator: SimParams
     candidates: SimParams | None
     search: SearchResult
-    rank: int
     sim: RolloutResult
     predicted: float
     predicted_sd: float
@@ -167,7 +131,7 @@ class PassExploration:
     @property
     def controller(self) -> np.ndarray:
         """(weights,) the controller to try on the target."""
-        return self.search.population[self.rank]
+        return self.search.population[0]
 
 
 def explore_pass(
@@ -179,7 +143,6 @@ def explore_pass(
     spreads: np.ndarray | None,
     report: Callable[[int, float], None] = lambda g, f: None,
     plain: bool = False,
-    seeds: np.ndarray | None = None,
 ) -> PassExploration:
     """Pass ``p``'s exploration from what the estimation knew after pass ``p - 1``.
 
@@ -198,10 +161,8 @@ def explore_pass(
         spreads: (genes,) the last estimate's per-gene spreads, or None.
         report: called with (generation, best fitness) after each generation.
         plain: explore in ``simulator`` alone whatever ``[exploration] ensemble`` says
-            (the estimate is trusted: ``trust_tolerance``); the prediction is then the
+            (the estimate is trusted: ``trust_misfit``); the prediction is then the
             controller's distance there.
-        seeds: (s, weights) controllers in the exploration's initial population (the
-            champion of a trusted pass: ``[exploration] trusted_start``), or None.
     """
     config, robot, space, spec = problem.config, problem.robot, problem.space, problem.ensemble
     seed = config.run.seed
@@ -218,13 +179,12 @@ def explore_pass(
             spec, simulator, candidates, pass_rng(seed, p, ENSEMBLE), knowledge
         )
     rng = pass_rng(seed, p, EXPLORATION)
-    search = explore(problem, engine, simulator, rng, report, members, seeds)
-    rank = choose_trial(problem, engine, search, candidates)
-    controller = search.population[rank]
+    search = explore(problem, engine, simulator, rng, report, members)
+    controller = search.population[0]
     twin = engine.rollout(robot, simulator, controller[None], config.exploration.steps)
     if members is None:
         predicted = float(forward_distance(twin.com[0], robot.forward)), 0.0
     else:
         draw = member_source(spec, simulator, candidates, pass_rng(seed, p, PREDICTION), knowledge)
         predicted = predict(problem, engine, controller, draw)
-    return PassExploration(simulator, candidates, search, rank, twin, *predicted)
+    return PassExploration(simulator, candidates, search, twin, *predicted)

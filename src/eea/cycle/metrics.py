@@ -29,6 +29,28 @@ def forward_distance(com: np.ndarray, forward: tuple[int, float] = FORWARD_X) ->
     return d if sign > 0 else -d
 
 
+FALL_SCORE = -1.0e6
+"""What a controller that falls scores in a search, plus the share of the rollout it stood
+(`fallen_score`): below any walk, so a controller that falls is never selected over one
+that does not, and among those that fall the one that stood longest leads."""
+
+
+def fallen_score(fell: np.ndarray, steps: int) -> np.ndarray:
+    """The search fitness of controllers that fell in some of their k simulators.
+
+    Args:
+        fell: (n, k) the state index of each rollout's fall (`eea.robot.health`; -1: none).
+        steps: control steps of a rollout.
+
+    Returns:
+        (n,) `FALL_SCORE` plus the mean share of the rollouts stood (a rollout that did not
+        fall stood all of it); use it where ``(fell >= 0).any(axis=1)``.
+    """
+    fell = np.asarray(fell)
+    stood = np.where(fell < 0, steps, fell) / max(steps, 1)
+    return FALL_SCORE + stood.mean(axis=1)
+
+
 def rolling_mean_fitness(
     actual: np.ndarray,
     observed: np.ndarray,
@@ -90,8 +112,7 @@ def miss(target: float, sim: float) -> float:
     """|target - sim| / |sim|: a trial's miss as a share of its prediction.
 
     A prediction of 0 is missed by nothing if the target walked 0 too, else by inf. The early
-    stop (``[run] transfer_tolerance``) and the trust rule (``[exploration] trust_tolerance``)
-    both compare this one number.
+    stop (``[run] transfer_tolerance``) compares this number.
     """
     if target == sim:
         return 0.0

@@ -13,6 +13,7 @@ from eea.config import Config
 from eea.cycle.ensemble import EnsembleSpec, ensemble_spec
 from eea.cycle.trial_values import TrialSpace, trial_space
 from eea.robot.build import robot_for
+from eea.robot.contacts import friction_notes
 from eea.robot.model import Robot
 from eea.robot.simparams import EstimationSpace, estimation_space
 
@@ -50,3 +51,9 @@ class Problem:
         est = config.estimation
         trials = trial_space(est.trial_parameters, est.trial_levels, robot, space.fields)
         return cls(config, robot, space, ensemble_spec(config.exploration, space), trials)
+
+    @property
+    def notes(self) -> tuple[str, ...]:
+        """One-line warnings about the robot and its unknowns (`eea.robot.contacts`)."""
+        fields = [*(self.space.fields or ()), *(self.trials.parameters if self.trials else ())]
+        return (*self.robot.notes, *friction_notes(self.robot.model, fields))

@@ -29,7 +29,8 @@ class CycleState:
         top_estimates: (m, p) the last estimation's best distinct genomes (the first is
             ``best_estimate``), or None before pass 1.
         estimation_population: (pop, p) the last estimation's final population, best
-            first (``ga_carry`` starts from it), or None before pass 1.
+            first (the multistart search carries its hypotheses from it), or None before
+            pass 1.
         best_fitness: the best estimation fitness so far (for the stall criterion).
         stalled: passes since the estimation fitness last improved.
         finished: whether an early-stop criterion ended the cycle.
@@ -42,14 +43,9 @@ class CycleState:
             ``uncertainty`` ensemble draws from them).
         last_gap: |target - sim| / |sim| of the last pass's trial (its miss as a share of
             what the simulator it was explored in predicted; inf before pass 1 or for a
-            prediction of 0 missed; see `miss`): ``[run] transfer_tolerance`` and
-            ``[exploration] trust_tolerance`` compare it.
-        replay_miss: the smallest miss of every trial so far replayed in the last
-            estimate (``[exploration] trust_check`` ``replay`` or ``path``; inf before
-            pass 1, where no replay measured a distance, or where the rule does not
-            replay).
+            prediction of 0 missed; see `miss`): ``[run] transfer_tolerance`` compares it.
         last_fitness: the last pass's estimation fitness (-inf before pass 1;
-            ``[exploration] trust_check = "fit"`` compares 1 - it).
+            ``[exploration] trust_misfit`` bounds 1 - it).
         repeat_sum: the sum of the repeat fitness of the passes with retests so far, in
             pass order, and ``repeat_passes`` their number: their mean is the target's
             repeat fitness (`estimate_status` on a noisy target).
@@ -70,7 +66,6 @@ class CycleState:
     champion: np.ndarray | None = None
     spreads: np.ndarray | None = None
     last_gap: float = math.inf
-    replay_miss: float = math.inf
     last_fitness: float = -math.inf
     repeat_sum: float = 0.0
     repeat_passes: int = 0

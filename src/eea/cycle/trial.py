@@ -28,6 +28,8 @@ class Recording:
         start: (nq,) the pose the trial started from, as the target measured it (MuJoCo
             ``qpos`` of the robot's model), or None where the target starts from the
             start keyframe itself or does not measure its start.
+        fell: the control step at which the robot fell and the trial ended (the health
+            rule, `eea.robot.health`, or the robot's own report), -1 where it did not.
     """
 
     controller: np.ndarray
@@ -35,13 +37,19 @@ class Recording:
     com: np.ndarray | None
     forward: tuple[int, float] = FORWARD_X
     start: np.ndarray | None = None
+    fell: int = -1
 
     @property
     def distance(self) -> float:
-        """Forward distance travelled (m), NaN without a centre-of-mass path."""
+        """Forward distance travelled (m), up to a fall; NaN without a centre-of-mass path."""
         if self.com is None:
             return math.nan
         return float(forward_distance(self.com, self.forward))
+
+    @property
+    def walked(self) -> float:
+        """The distance as a walk: NaN for a trial that fell (a fall is never a walk)."""
+        return math.nan if self.fell >= 0 else self.distance
 
 
 class Target(Protocol):

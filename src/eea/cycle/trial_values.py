@@ -13,12 +13,8 @@ trial values. Since a trial's value changes only that trial's rollout, the trial
 fitted independently, at ``levels`` rollouts per trial and parameter, one parameter after
 the other in declaration order (`eea.cycle.scoring.fit_trial_values`). The estimation's
 fitness of a genome is the mean over the trials of those best per-trial fits, so the truth
-with the trials' own values (when they lie on the grid) scores exactly 1.
-
-With ``[estimation] trial_fit = "profile"`` (the default) the search scores every
-candidate so; with ``"alternate"`` it holds the values fixed, fitted to the pass's
-starting estimate before the search and to its best genome after it
-(`eea.cycle.estimation.estimate`).
+with the trials' own values (when they lie on the grid) scores exactly 1. The search
+scores every candidate so (`eea.cycle.estimation.estimate`).
 """
 
 from __future__ import annotations

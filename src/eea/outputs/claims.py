@@ -34,8 +34,19 @@ def claims(rep: Replication) -> list[Claim]:
     """The paper's claims (SPEC §10), each with its tolerance, the measurement and a verdict.
 
     A claim holds only inside its stated tolerance; otherwise the verdict reads "differs"
-    with the number measured.
+    with the number measured. The claims are about the paper's quadruped: another robot's
+    replication gets one row that says so, and none is judged.
     """
+    if rep.config.robot.mjcf:
+        return [
+            (
+                "The paper's claims",
+                "-",
+                "they are about the paper's quadruped (and its Table 1 target); this robot is "
+                "another, so none is judged",
+                "n/a",
+            )
+        ]
     runs, passes = rep.sim.shape
     p = welch_per_pass(rep.sim, rep.target)
     first = first_pass_not_significant(p)

@@ -28,9 +28,9 @@ from typing import Any
 
 import numpy as np
 
-from eea.cycle.problem import Problem
 from eea.errors import RunDirError
 from eea.robot.wiring import IN_JOINTPOS, IN_TOUCH
+from eea.runs.pinned import run_problem
 from eea.runs.runner import read_run
 from eea.runs.store import finished_pass, load_pass, read_passes
 
@@ -67,7 +67,7 @@ def controller_document(out: Path, pass_index: int | None = None) -> tuple[dict[
     config, meta, _ = read_run(out)
     p = finished_pass(out, pass_index if pass_index is not None else champion_pass(out))
     arrays = load_pass(out, p)
-    robot = Problem.build(config).robot
+    robot = run_problem(out, config, meta).robot
     w, shape, model = robot.wiring, robot.shape, robot.model
     names = {IN_TOUCH: "touch", IN_JOINTPOS: "jointpos"}
     row = read_passes(out)[p - 1]

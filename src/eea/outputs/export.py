@@ -38,7 +38,6 @@ import mujoco
 import numpy as np
 
 from eea.config import config_toml
-from eea.cycle.problem import Problem
 from eea.errors import EeaError
 from eea.robot.controller import Shape
 from eea.robot.model import Robot
@@ -53,6 +52,7 @@ from eea.robot.parameters import (
 from eea.robot.quadruped import SENSOR_NAMES
 from eea.robot.simparams import SimParams
 from eea.robot.wiring import FORWARDS, IN_JOINTPOS, IN_TOUCH, wire
+from eea.runs.pinned import run_problem
 from eea.runs.runner import read_run
 from eea.runs.store import finished_pass, load_pass
 
@@ -205,7 +205,7 @@ def export_pass(out: Path, pass_index: int | None = None) -> tuple[str, int]:
     config, meta, _ = read_run(out)
     p = finished_pass(out, pass_index)
     arrays = load_pass(out, p)
-    problem = Problem.build(config)
+    problem = run_problem(out, config, meta)
     robot, space = problem.robot, problem.space
     sim = space.simulators(arrays["estimate"])
     header = "\n".join(

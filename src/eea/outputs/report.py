@@ -25,8 +25,6 @@ from eea.study.replication import Replication, load_replication
 from eea.study.sensitivity import perturbation_names, run_sensitivity
 from eea.study.stats import lag_recovery, mass_error, mean_sd, welch_per_pass
 
-__all__ = ["Replication", "claims", "load_replication", "write_report"]
-
 SENSITIVITY_SAMPLES = 8
 SENSITIVITY_COLUMN = "mass_1e-03"
 """The perturbation the per-pass table shows."""
@@ -78,7 +76,7 @@ def sensitivity_arrays(
 def inside_band(target: np.ndarray, predicted: np.ndarray, sd: np.ndarray) -> np.ndarray:
     """Share of the runs with a spread whose target distance lies within predicted +-2 SD.
 
-    A pass explored in one simulator (no ensemble, or trusted: ``trust_tolerance``) has no
+    A pass explored in one simulator (no ensemble, or trusted: ``trust_misfit``) has no
     spread (SD 0) and says nothing about the band, so it is left out of its pass's share.
 
     Args:

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from eea.cycle.problem import Problem
 from eea.outputs.controller_file import champion_pass
+from eea.runs.pinned import run_problem
 from eea.runs.runner import read_run
 from eea.runs.store import read_passes
 from eea.runs.targets import read_truth
@@ -40,7 +40,7 @@ def run_summary(out: Path) -> list[str]:
     ]
     truth = read_truth(out)
     if truth is not None:
-        problem = Problem.build(config)
+        problem = run_problem(out, config)
         space = problem.space
         true = truth.truth(problem.robot, space)
         estimate = np.array([last[n] for n in space.names])

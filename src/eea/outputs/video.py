@@ -88,6 +88,9 @@ def _frames(
     camera.distance, camera.elevation, camera.azimuth = 2.4, -20.0, 120.0
     frames: list[np.ndarray] = []
     start: list[float] = []
+    shown = mujoco.MjvOption()
+    if not (model.geom_contype == 0).any():  # no visual geoms (left out): show the colliding
+        shown.geomgroup[:] = 1
     with mujoco.Renderer(model, SIZE[1], SIZE[0]) as renderer:
 
         def on_step(t: int, data: mujoco.MjData) -> None:
@@ -95,7 +98,7 @@ def _frames(
                 start.append(float(data.subtree_com[root][axis]))
             if t % stride:
                 return
-            renderer.update_scene(data, camera)
+            renderer.update_scene(data, camera, scene_option=shown)
             walked = sign * (float(data.subtree_com[root][axis]) - start[0])
             text = [title, f"pass {pass_index}  t = {t * dt:5.2f} s", f"distance {walked:6.2f} m"]
             frames.append(_annotate(renderer.render(), text))
@@ -126,8 +129,8 @@ def make_video(out: Path, pass_index: int | None, path: Path, side_by_side: bool
         RunDirError: for a pass the run does not have.
         EeaError: where no off-screen OpenGL works or the video plugin is missing.
     """
-    from eea.cycle.problem import Problem
     from eea.outputs.export import estimated_mjcf
+    from eea.runs.pinned import run_problem
     from eea.runs.runner import read_run
     from eea.runs.store import finished_pass, load_pass, pass_simulator
     from eea.runs.targets import read_truth
@@ -138,10 +141,10 @@ def make_video(out: Path, pass_index: int | None, path: Path, side_by_side: bool
         raise EeaError(
             "eea video needs imageio and imageio-ffmpeg: pip install 'eea[video]'"
         ) from None
-    config, _, _ = read_run(out)
+    config, meta, _ = read_run(out)
     p = finished_pass(out, pass_index)
     arrays = load_pass(out, p)
-    problem = Problem.build(config)
+    problem = run_problem(out, config, meta)
     robot = problem.robot
     views = [
         {

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 from eea.robot.mjcf import load_mjcf_robot
 from eea.robot.model import Robot
 from eea.robot.quadruped import MOTOR_NAMES, SENSOR_NAMES, robot_mjcf, settled_state
 from eea.robot.spec import RobotSpec
+from eea.robot.start_check import check_start
 
 
 def build_robot(spec: RobotSpec | None = None, hidden: int = 3) -> Robot:
@@ -25,11 +27,13 @@ def build_robot(spec: RobotSpec | None = None, hidden: int = 3) -> Robot:
     """
     spec = spec or RobotSpec()
     if spec.mjcf:
-        return load_mjcf_robot(spec, hidden)
-    robot = Robot(spec=spec, mjcf=robot_mjcf(spec, stand=settled_state(spec)), hidden=hidden)
-    if robot.wiring.sensor_names != SENSOR_NAMES or robot.wiring.actuator_names != MOTOR_NAMES:
-        raise AssertionError("the quadruped's sensors and motors must be declared in order")
-    return robot
+        robot = load_mjcf_robot(spec, hidden)
+    else:
+        robot = Robot(spec=spec, mjcf=robot_mjcf(spec, stand=settled_state(spec)), hidden=hidden)
+        if robot.wiring.sensor_names != SENSOR_NAMES or robot.wiring.actuator_names != MOTOR_NAMES:
+            raise AssertionError("the quadruped's sensors and motors must be declared in order")
+    _, notes = check_start(robot)  # warns of a robot that starts lying on its trunk
+    return dataclasses.replace(robot, notes=robot.notes + tuple(notes)) if notes else robot
 
 
 def robot_for(config: Any) -> Robot:

@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 
 from eea.robot.controller import Shape
+from eea.robot.health import Health, health_rule
 from eea.robot.parameters import Field, Writes, resolve
 from eea.robot.quadruped import BODY_NAMES
 from eea.robot.spec import RobotSpec
@@ -24,12 +25,14 @@ class Robot:
         mjcf: its MJCF document (self-contained: the start state is a keyframe).
         hidden: hidden neurons of its controllers (``[controller] hidden``).
         start_key: the name of the keyframe every rollout starts from.
+        notes: one-line warnings about the model as eea made it (`eea.robot.declared`).
     """
 
     spec: RobotSpec
     mjcf: str
     hidden: int = 3
     start_key: str = "stand"
+    notes: tuple[str, ...] = ()
 
     @cached_property
     def model(self) -> mujoco.MjModel:
@@ -45,7 +48,9 @@ class Robot:
     def wiring(self) -> Wiring:
         """The network's inputs and outputs and the recorded centre of mass."""
         s = self.spec
-        return wire(self.model, s.sensors, s.actuators, s.root, s.forward, s.scales)
+        return wire(
+            self.model, s.sensors, s.actuators, s.root, s.forward, s.scales, dict(s.input_scale)
+        )
 
     @property
     def forward(self) -> tuple[int, float]:
@@ -105,6 +110,12 @@ class Robot:
     def stand_key(self) -> int:
         """Id of the keyframe every rollout starts from."""
         return int(self.model.key(self.start_key).id)
+
+    @cached_property
+    def health(self) -> Health:
+        """The health rule (``[robot] fall_height``, ``max_tilt``) on this robot's start."""
+        s = self.spec
+        return health_rule(self.model, self.start_qpos, self.wiring.root, s.fall_height, s.max_tilt)
 
     @property
     def start_qpos(self) -> np.ndarray:

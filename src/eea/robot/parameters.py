@@ -9,9 +9,12 @@ kind                        names a   value
 ``body_mass``               body      kg added to the body's default mass (inertia scaled
                                       by the same factor: the shape is kept)
 ``sensor_lag``              sensor    control steps the sensor's values are delayed (integer)
-``geom_friction``           geom      sliding friction coefficient, absolute; ``geom = "*"``
-                                      sets every geom, the floor included (MuJoCo takes the
-                                      larger of two touching geoms' coefficients)
+``geom_friction``           geom      sliding friction coefficient, absolute, shared by every
+                                      geom named: a name, a list of names (``["FL", "FR"]``)
+                                      or a pattern (``"*_foot"``; ``"*"``: every geom, the
+                                      floor included). MuJoCo takes the larger of two
+                                      touching geoms' coefficients, or the one of higher
+                                      contact priority (`friction_notes` warns)
 ``actuator_gain``           actuator  a factor on the actuator's gain: kp of a position servo
                                       (its gain and its position bias together), the gear of
                                       any other actuator
@@ -42,6 +45,7 @@ import mujoco
 import numpy as np
 
 from eea.errors import ConfigError
+from eea.robot.contacts import EVERY_GEOM, GEOM_LIST, geom_ids
 
 MAX_MASS = 10_000.0
 """The largest body mass (kg) a configuration or a target file may give."""
@@ -75,9 +79,6 @@ PREFIX: dict[str, str] = {
     "joint_damping": "damping",
 }
 """Column prefix of each kind in passes.csv (``PREFIX_LABEL``)."""
-
-EVERY_GEOM = "*"
-"""The geom name of a friction parameter that sets every geom."""
 
 # Codes of the writes the engines perform (mirrored in rollout/_fastloop.c).
 W_BODY_MASS = 0
@@ -173,10 +174,14 @@ def parse_head(at: str, table: dict, value_key: str) -> tuple[str, str]:
                 f"{at} has an unknown key {k!r}; allowed: {', '.join(sorted(allowed))}"
             )
     name = table.get(key)
+    if kind == "geom_friction" and isinstance(name, list):  # one value over several geoms
+        if not name or not all(isinstance(n, str) and n and GEOM_LIST not in n for n in name):
+            raise ConfigError(f"{at} {key} must be a name or a list of names, got {name!r}")
+        name = GEOM_LIST.join(name)
     if not isinstance(name, str) or not name:
         raise ConfigError(f'{at} needs {key} = "NAME" (what the {kind} changes)')
-    if name == EVERY_GEOM and kind != "geom_friction":
-        raise ConfigError(f'{at} {key} = "*" is only allowed for geom_friction')
+    if kind != "geom_friction" and any(c in name for c in "*?[|"):
+        raise ConfigError(f"{at} {key} = {name!r}: patterns are only allowed for geom_friction")
     return kind, name
 
 
@@ -222,7 +227,8 @@ def parse_parameters(
             raise ConfigError(f"{at} range must have low <= high, got [{rng[0]}, {rng[1]}]")
         if low < lo_ok or high > hi_ok:
             raise ConfigError(f"{at} range must lie in {allowed_range}, got [{rng[0]}, {rng[1]}]")
-        p = Parameter(kind, name, low, high, name if name != EVERY_GEOM else "all")
+        label = "all" if name == EVERY_GEOM else name.replace(GEOM_LIST, "+")
+        p = Parameter(kind, name, low, high, label)
         if any(q.column == p.column for q in out):
             raise ConfigError(f"{at} declares {kind} of {name!r} a second time")
         out.append(p)
@@ -232,7 +238,15 @@ def parse_parameters(
 def _id(model: mujoco.MjModel, obj: mujoco.mjtObj, name: str, what: str) -> int:
     i = mujoco.mj_name2id(model, obj, name)
     if i < 0:
-        raise ValueError(f"{what} {name!r} is not in the robot's model")
+        count = {"body": model.nbody, "actuator": model.nu, "joint": model.njnt}.get(what, 0)
+        names = [mujoco.mj_id2name(model, obj, k) for k in range(count)]
+        shown = [n for n in names if n][:40]
+        more = " ..." if len(shown) == 40 else ""
+        plural = {"body": "bodies"}.get(what, what + "s")
+        raise ValueError(
+            f"{what} {name!r} is not in the robot's model (its {plural}: "
+            f"{', '.join(shown) or 'none named'}{more})"
+        )
     return int(i)
 
 
@@ -265,12 +279,7 @@ def resolve(model: mujoco.MjModel, fields: tuple[Field, ...]) -> Writes:
                 raise ValueError(f"body {f.name!r} has no mass to change (world or massless)")
             add(c, W_BODY_MASS, b)
         elif f.kind == "geom_friction":
-            geoms = (
-                range(model.ngeom)
-                if f.name == EVERY_GEOM
-                else [_id(model, mujoco.mjtObj.mjOBJ_GEOM, f.name, "geom")]
-            )
-            for g in geoms:
+            for g in geom_ids(model, f.name):
                 add(c, W_GEOM_FRICTION, g)
         elif f.kind in ("actuator_gain", "actuator_force_limit"):
             a = _id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f.name, "actuator")
@@ -307,13 +316,14 @@ def default_values(model: mujoco.MjModel, fields: tuple[Field, ...]) -> np.ndarr
     writes = resolve(model, fields)
     out = np.empty(len(fields))
     for f in fields:
-        if f.kind == "geom_friction" and f.name == EVERY_GEOM:
-            values = np.unique(model.geom_friction[:, 0])
+        if f.kind == "geom_friction":
+            values = np.unique(model.geom_friction[geom_ids(model, f.name), 0])
             if len(values) > 1:
                 raise ValueError(
-                    f'geom_friction of geom "*" needs one sliding friction shared by every '
-                    f"geom (the model has {values.min():g} to {values.max():g}); declare one "
-                    "parameter per geom instead"
+                    f"geom_friction of geom {f.name!r} needs one sliding friction shared by "
+                    f"the geoms it names (the model has {values.min():g} to {values.max():g}); "
+                    "name geoms that share one, as a list or a pattern (the feet: "
+                    '["FL", "FR", "RL", "RR"]), or declare one parameter per geom'
                 )
     for c in range(len(fields)):
         k = int(np.flatnonzero(writes.column == c)[0])

@@ -155,12 +155,25 @@ class EstimationSpace:
             lags: a mass parameter is an increase).
         fields: the model fields of the non-lag parameters, in gene order, or None when
             they are exactly the robot's mass table (the paper).
+        model_values: (p,) each parameter's value in the robot's model as it is (no mass
+            added, no lag, the file's friction, ...), or None: 0 for every parameter.
     """
 
     parameters: tuple[Parameter, ...]
     sensors: tuple[str, ...]
     field_defaults: np.ndarray
     fields: tuple[Field, ...] | None
+    model_values: np.ndarray | None = None
+
+    @property
+    def unchanged(self) -> np.ndarray:
+        """(p,) the genome of the model as it is.
+
+        Each gene at the model's value, or at the nearest end of its range where the
+        model's value lies outside it.
+        """
+        values = np.zeros(self.n_genes) if self.model_values is None else self.model_values
+        return self.encode(np.clip(values, self.low, self.high))[0]
 
     @property
     def n_genes(self) -> int:
@@ -330,8 +343,12 @@ def make_space(robot: Robot, parameters: tuple[Parameter, ...]) -> EstimationSpa
         raise ConfigError(f"{where}: {err}") from None
     kinds = [f.kind for f in fields]
     field_defaults = np.where(np.array(kinds) == "body_mass", defaults, 0.0) if fields else defaults
+    model_values = np.zeros(len(parameters))  # masses are increases, lags 0 in the model
+    model_values[[not p.integer for p in parameters]] = np.where(
+        np.array(kinds) == "body_mass", 0.0, defaults
+    )
     return EstimationSpace(
-        parameters, sensors, np.asarray(field_defaults, dtype=np.float64), fields
+        parameters, sensors, np.asarray(field_defaults, dtype=np.float64), fields, model_values
     )
 
 

@@ -15,7 +15,12 @@ kind               network input
 ``framepos``       each of the 3 coordinates x ``[robot] framepos_scale``, clipped
 ``accelerometer``  each of the 3 components x ``[robot] accelerometer_scale``, clipped
 ``gyro``           each of the 3 components x ``[robot] gyro_scale``, clipped
+``framezaxis``     each of the 3 components of the body's up axis (in [-1, 1] as it is)
+``framequat``      each of the 4 components of the body's orientation quaternion
 =================  =======================================================================
+
+``[robot] input_scale`` multiplies a named sensor's inputs by a factor before they are
+clipped (a ``jointpos`` input: its range's middle +- half the range / factor spans [-1, 1]).
 
 Every kind but ``jointpos`` is read from the sensor values MuJoCo computed during the
 previous physics step (from the initial state at t = 0), as the quadruped's touch
@@ -49,6 +54,8 @@ SENSOR_KINDS: dict[int, str] = {
     int(mujoco.mjtSensor.mjSENS_FRAMEPOS): "framepos",
     int(mujoco.mjtSensor.mjSENS_ACCELEROMETER): "accelerometer",
     int(mujoco.mjtSensor.mjSENS_GYRO): "gyro",
+    int(mujoco.mjtSensor.mjSENS_FRAMEZAXIS): "framezaxis",
+    int(mujoco.mjtSensor.mjSENS_FRAMEQUAT): "framequat",
 }
 """Supported sensor kinds by MuJoCo sensor type."""
 
@@ -173,6 +180,7 @@ def wire(
     root: str = "",
     forward: str = "x",
     scales: dict[str, float] | None = None,
+    factors: dict[str, float] | None = None,
 ) -> Wiring:
     """Resolve a robot description against its model.
 
@@ -183,12 +191,19 @@ def wire(
         root: the body whose subtree is the robot ("": the first with a free joint).
         forward: the forward direction, one of `FORWARDS`.
         scales: factor of each scaled kind (jointvel, framepos, accelerometer, gyro).
+        factors: a further factor on the inputs of named sensors (``[robot] input_scale``).
 
     Raises:
         WiringError: one line naming the ``[robot]`` field and what is wrong.
     """
-    scales = scales or {}
+    scales, factors = scales or {}, factors or {}
     sensor_ids, names = _select(model, mujoco.mjtObj.mjOBJ_SENSOR, sensors, "sensor")
+    unknown = [n for n in factors if n not in names]
+    if unknown:
+        raise WiringError(
+            f"config [robot] input_scale: no wired sensor named {unknown[0]!r}; the network "
+            f"reads {', '.join(names)}"
+        )
     kind, adr, owner, offset, scale = [], [], [], [], []
     for s, (name, sid) in enumerate(zip(names, sensor_ids)):
         stype = int(model.sensor_type[sid])
@@ -215,7 +230,7 @@ def wire(
             adr.append(int(model.jnt_qposadr[j]))
             owner.append(s)
             offset.append((lo + hi) / 2)
-            scale.append((hi - lo) / 2)
+            scale.append((hi - lo) / 2 / factors.get(name, 1.0))
             continue
         dim = int(model.sensor_dim[sid])
         for k in range(dim):
@@ -223,7 +238,8 @@ def wire(
             adr.append(int(model.sensor_adr[sid]) + k)
             owner.append(s)
             offset.append(0.0)
-            scale.append(1.0 if label == "touch" else float(scales.get(label, 1.0)))
+            factor = factors.get(name, 1.0)
+            scale.append(1.0 if label == "touch" else float(scales.get(label, 1.0)) * factor)
     act_ids, act_names = _select(model, mujoco.mjtObj.mjOBJ_ACTUATOR, actuators, "actuator")
     ids, centre, half = [], [], []
     for name, aid in zip(act_names, act_ids):

@@ -75,6 +75,14 @@ typedef struct {
    * loop); sensors still receives what the simulation delivered */
   int32_t steps_inputs;
   const double* inputs;
+  /* the health rule (eea.robot.health): where health_on, a state whose root body stands
+   * lower than health_zmin or whose up axis has a z component below health_cos is a fall;
+   * the rollout ends at the first one, fell (n,) its state index (-1: none), its com held
+   * there and its later sensors and motors 0 */
+  int32_t health_on;
+  double health_zmin;
+  double health_cos;
+  int32_t* fell;
 } eea_job;
 
 typedef struct {
@@ -183,6 +191,12 @@ static void initial_state(const mjModel* m, mjData* d, const eea_job* job, doubl
 
 static double clip1(double a) { return a < -1.0 ? -1.0 : (a > 1.0 ? 1.0 : a); }
 
+/* Whether the state d's kinematics describe is a fall (eea.robot.health.Health.fallen). */
+static int is_fall(const mjData* d, const eea_job* job) {
+  const int b = job->root;
+  return d->xpos[3 * b + 2] < job->health_zmin || d->xmat[9 * b + 8] < job->health_cos;
+}
+
 /* scratch: raw (steps * n_in), x (n_in), h, hn (n_hidden), out (n_out) */
 static void run_one(mjModel* m, mjData* d, const eea_job* job, int i, const double* init,
                     const double* state0, const double* q0, double* raw, double* x, double* h, double* hn,
@@ -199,6 +213,7 @@ static void run_one(mjModel* m, mjData* d, const eea_job* job, int i, const doub
 
   restart(m, d, job, state0, q0);
   memcpy(com, init + NI, 3 * sizeof(double));
+  int fell = -1;
   for (int t = 0; t < T; t++) {
     double* r = raw + (size_t)t * NI;
     for (int j = 0; j < NI; j++) {
@@ -225,11 +240,24 @@ static void run_one(mjModel* m, mjData* d, const eea_job* job, int i, const doub
     }
     mj_step(m, d); /* afterwards subtree_com describes the state before the step */
     memcpy(com + 3 * (size_t)t, d->subtree_com + 3 * root, 3 * sizeof(double));
+    if (job->health_on && is_fall(d, job)) { /* s_t fell: the rollout ends there */
+      fell = t;
+      break;
+    }
     for (int s = 1; s < job->substeps; s++) mj_step(m, d);
   }
-  mj_kinematics(m, d);
-  mj_comPos(m, d);
-  memcpy(com + 3 * (size_t)T, d->subtree_com + 3 * root, 3 * sizeof(double));
+  if (fell < 0) {
+    mj_kinematics(m, d);
+    mj_comPos(m, d);
+    memcpy(com + 3 * (size_t)T, d->subtree_com + 3 * root, 3 * sizeof(double));
+    if (job->health_on && is_fall(d, job)) fell = T;
+  } else {
+    for (int t = fell + 1; t <= T; t++) memcpy(com + 3 * (size_t)t, com + 3 * (size_t)fell, 3 * sizeof(double));
+    size_t later = (size_t)(T - fell - 1);
+    memset(sensors + (size_t)(fell + 1) * NI, 0, sizeof(double) * later * (size_t)NI);
+    memset(motors + (size_t)(fell + 1) * NO, 0, sizeof(double) * later * (size_t)NO);
+  }
+  job->fell[i] = fell;
   int warned = 0;
   for (int k = 0; k < mjNWARNING; k++) warned |= d->warning[k].number > 0;
   int finite = 1;
@@ -340,6 +368,7 @@ static int job_fits_model(const mjModel* m, const eea_job* job) {
       if (!isfinite(job->start[k])) return 0;
   }
   if (job->inputs && job->steps_inputs < job->steps) return 0;
+  if (!job->fell) return 0;
   return 1;
 }
 

@@ -22,7 +22,8 @@ and are what the rollout records.
 
 The centre of mass of the root's subtree (for the quadruped: all nine bodies, mass
 weighted) is recorded for the states s_0 ... s_steps, so the path has ``steps + 1``
-points.
+points. A rollout ends at its first state that is a fall (the health rule,
+`eea.robot.health`): what follows it is held, as a stopped robot's.
 """
 
 from __future__ import annotations
@@ -47,12 +48,16 @@ class RolloutResult:
         motors: (batch, steps, outputs) motor neuron outputs in [-1, 1].
         unstable: (batch,) True where the physics went non-finite or MuJoCo warned
             (such a rollout's series are not meaningful and must get the worst fitness).
+        fell: (batch,) int, the first state s_t that was a fall (`eea.robot.health`), or
+            -1 where none was. A rollout ends at its fall: its centre of mass stays at
+            s_t's, its later sensors and motors are 0, and warnings after it do not count.
     """
 
     sensors: np.ndarray
     com: np.ndarray
     motors: np.ndarray
     unstable: np.ndarray
+    fell: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -73,11 +78,14 @@ class Perturbation:
             (1 - value); False everywhere else.
         motor_add: (steps, outputs) added to each motor neuron's value before it becomes a
             command, the sum clipped to [-1, 1] (the recorded motors stay the network's).
+        sensor_set: (inputs,) the value a stuck sensor's inputs deliver at every step (after
+            the other terms), NaN for the inputs that are free (a damaged robot's sensor).
     """
 
     sensor_add: np.ndarray | None = None
     touch_flip: np.ndarray | None = None
     motor_add: np.ndarray | None = None
+    sensor_set: np.ndarray | None = None
 
 
 class Engine(Protocol):

@@ -81,6 +81,10 @@ class _Job(ctypes.Structure):
         ("start", _F64),
         ("steps_inputs", ctypes.c_int32),
         ("inputs", _F64),
+        ("health_on", ctypes.c_int32),
+        ("health_zmin", ctypes.c_double),
+        ("health_cos", ctypes.c_double),
+        ("fell", _I32),
     ]
 
 
@@ -188,7 +192,8 @@ class CEngine:
                 closed loop.
 
         Returns:
-            The rollouts' delivered sensors, centre-of-mass paths and instability flags.
+            The rollouts' delivered sensors, centre-of-mass paths, instability flags and
+            falls (each ends at its first fall, `eea.robot.health`).
         """
         weights = check_batch(robot, params, controllers)
         n = len(params)
@@ -202,6 +207,8 @@ class CEngine:
         motors = np.empty((n, steps, shape.outputs))
         com = np.empty((n, steps + 1, 3))
         unstable = np.zeros(n, dtype=np.int8)
+        fell = np.full(n, -1, dtype=np.int32)
+        health = robot.health
         model = robot.model
         keep = [  # the arrays the job points into live until the call returns
             np.ascontiguousarray(a, dtype=t)
@@ -261,6 +268,10 @@ class CEngine:
             start=_ptr(q0, f64) if q0 is not None else None,
             steps_inputs=given.shape[1] if given is not None else 0,
             inputs=_ptr(given, f64) if given is not None else None,
+            health_on=int(health.on),
+            health_zmin=health.z_min,
+            health_cos=health.cos_tilt,
+            fell=_ptr(fell, i32),
         )
         code = self._lib.eea_rollout(model._address, ctypes.byref(job), self.threads) if n else 0
         if code == _BADJOB:
@@ -271,4 +282,6 @@ class CEngine:
             )
         if code != 0:
             raise MemoryError("the compiled engine could not allocate its MuJoCo data")
-        return RolloutResult(sensors=sensors, com=com, motors=motors, unstable=unstable > 0)
+        return RolloutResult(
+            sensors=sensors, com=com, motors=motors, unstable=unstable > 0, fell=fell
+        )

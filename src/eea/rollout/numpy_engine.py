@@ -89,6 +89,8 @@ class NumpyEngine:
         ctrl = batch.bind("ctrl")
         sensordata = batch.bind("sensordata")
         subtree_com = batch.bind("subtree_com")
+        xpos = batch.bind("xpos")
+        xmat = batch.bind("xmat")
         # The start keyframe, then mj_forward with zero commands: step-0 sensors.
         batch.reset(keyframe=robot.stand_key)
         if q0 is not None:
@@ -110,6 +112,10 @@ class NumpyEngine:
         com[:, 0] = subtree_com[:, root]
         h = np.zeros((n, shape.hidden))
         motors = np.empty((n, steps, shape.outputs))
+        health = robot.health
+        height = np.empty((n, steps + 1))  # the root's, and its up axis's z: states s_t
+        upright = np.empty((n, steps + 1))
+        warned = np.zeros((n, steps + 1), dtype=np.int64)  # warnings up to each state's check
         for t in range(steps):
             raw[:, t, touch] = sensordata[:, adr[touch]] > 0.0
             raw[:, t, pos] = np.clip((qpos[:, adr[pos]] - offset[pos]) / scale[pos], -1.0, 1.0)
@@ -131,12 +137,50 @@ class NumpyEngine:
             # one single substep first makes subtree_com that of s_t.
             batch.step()
             com[:, t] = subtree_com[:, root]
+            height[:, t], upright[:, t] = xpos[:, root, 2], xmat[:, root, 8]
+            warned[:, t] = batch.warning[:, :, 1].sum(axis=1)
             if substeps > 1:
                 batch.step(nstep=substeps - 1)
         batch.forward(stage=mujoco.mjtStage.mjSTAGE_POS)  # kinematics of the final state
         com[:, steps] = subtree_com[:, root]
-        unstable = (batch.warning[:, :, 1].sum(axis=1) > 0) | ~np.isfinite(com).all(axis=(1, 2))
-        return RolloutResult(sensors=delivered, com=com, motors=motors, unstable=unstable)
+        height[:, steps], upright[:, steps] = xpos[:, root, 2], xmat[:, root, 8]
+        warned[:, steps] = batch.warning[:, :, 1].sum(axis=1)
+        fell = end_at_falls(health.fallen(height, upright), delivered, com, motors, warned)
+        unstable = (warned[:, -1] > 0) | ~np.isfinite(com).all(axis=(1, 2))
+        return RolloutResult(
+            sensors=delivered, com=com, motors=motors, unstable=unstable, fell=fell
+        )
+
+
+def end_at_falls(
+    fallen: np.ndarray,
+    sensors: np.ndarray,
+    com: np.ndarray,
+    motors: np.ndarray,
+    warned: np.ndarray,
+) -> np.ndarray:
+    """End each rollout at its first fall, in place, as the compiled engine stops there.
+
+    Args:
+        fallen: (n, steps + 1) where each state was a fall.
+        sensors: (n, steps, inputs) delivered inputs: 0 after the fall.
+        com: (n, steps + 1, 3) centre of mass: held at the fall's state after it.
+        motors: (n, steps, outputs) motor outputs: 0 after the fall.
+        warned: (n, steps + 1) MuJoCo's warnings up to each state's check: those after a
+            fall are dropped (the last column is then what the rollout counts).
+
+    Returns:
+        (n,) int32 the fall's state index, -1 where there was none.
+    """
+    any_fall = fallen.any(axis=1)
+    fell = np.where(any_fall, fallen.argmax(axis=1), -1).astype(np.int32)
+    for i in np.flatnonzero(any_fall):
+        t = int(fell[i])
+        com[i, t + 1 :] = com[i, t]
+        sensors[i, t + 1 :] = 0.0
+        motors[i, t + 1 :] = 0.0
+        warned[i, -1] = warned[i, t]
+    return fell
 
 
 def _perturbed(x: np.ndarray, t: int, touch: np.ndarray, perturb: Perturbation) -> np.ndarray:
@@ -145,6 +189,8 @@ def _perturbed(x: np.ndarray, t: int, touch: np.ndarray, perturb: Perturbation) 
         x = np.where(touch & perturb.touch_flip[t], 1.0 - x, x)
     if perturb.sensor_add is not None:
         x = np.where(touch, x, np.clip(x + perturb.sensor_add[t], -1.0, 1.0))
+    if perturb.sensor_set is not None:
+        x = np.where(np.isnan(perturb.sensor_set), x, perturb.sensor_set)
     return x
 
 

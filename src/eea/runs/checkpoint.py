@@ -19,8 +19,9 @@ from typing import Any
 
 import numpy as np
 
-from eea.cycle.algorithm import CycleState, miss
 from eea.cycle.champion import champion
+from eea.cycle.metrics import miss
+from eea.cycle.state import CycleState
 from eea.errors import EeaError
 from eea.runs.store import atomic_write, fault, load_pass, read_passes
 from eea.version import __version__
@@ -158,16 +159,9 @@ def resume_state(out: Path, doc: dict[str, Any]) -> CycleState:
         best_target_trials=far_trials,
         spreads=row_spreads(rows[-1]) if rows else None,
         last_gap=miss(rows[-1]["target_distance"], rows[-1]["sim_distance"]) if rows else math.inf,
-        replay_miss=_replay_miss(rows),
         last_fitness=float(rows[-1]["estimation_fitness"]) if rows else -math.inf,
         **_repeat(rows),
     )
-
-
-def _replay_miss(rows: list[dict[str, Any]]) -> float:
-    """The last row's ``replay_miss``; inf without one (NaN, or a run begun before it)."""
-    value = rows[-1].get("replay_miss", math.inf) if rows else math.inf
-    return value if math.isfinite(value) else math.inf
 
 
 def _repeat(rows: list[dict[str, Any]]) -> dict[str, float | int]:

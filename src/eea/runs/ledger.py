@@ -3,7 +3,9 @@
 ``DIR/trials/trial_NNN.npz`` holds trial N: the controller sent (``controller``, (weights,)),
 the steps asked for (``steps``), the delivered sensors received (``sensors``,
 (steps, 8)) and, where the target measured them, the centre-of-mass path (``com``,
-(steps + 1, 3)) and the start pose (``start``, (nq,)). A resumed run reuses the trials
+(steps + 1, 3)) and the start pose (``start``, (nq,)), and the step at which it fell
+(``fell``; absent: it did not, or a run begun before falls were recorded). A resumed run
+reuses the trials
 already in the ledger instead of repeating them: on a real robot, a trial is a person's
 time and wear on hardware.
 """
@@ -60,6 +62,8 @@ class Ledger:
             arrays["com"] = recording.com
         if recording.start is not None:
             arrays["start"] = recording.start
+        if recording.fell >= 0:
+            arrays["fell"] = np.array(recording.fell)
         buf = io.BytesIO()
         np.savez(buf, **arrays)
         atomic_write(self.path(index), buf.getvalue())
@@ -80,6 +84,7 @@ class Ledger:
             steps = int(arrays["steps"])
             controller, sensors = arrays["controller"], arrays["sensors"]
             com, start = arrays.get("com"), arrays.get("start")
+            fell = int(arrays["fell"]) if "fell" in arrays else -1
         except KeyError as err:
             raise LedgerError(f"target trial {path} lacks {err}") from None
         ok = controller.ndim == 1 and sensors.ndim == 2 and sensors.shape[0] == steps
@@ -87,7 +92,9 @@ class Ledger:
             raise LedgerError(f"target trial {path} has arrays of the wrong shape")
         if start is not None and (start.ndim != 1 or not np.isfinite(start).all()):
             raise LedgerError(f"target trial {path} has a start pose that is not a finite vector")
-        return Recording(controller, sensors, com, self.forward, start), steps
+        if not -1 <= fell <= steps:
+            raise LedgerError(f"target trial {path} fell at step {fell}, outside the trial")
+        return Recording(controller, sensors, com, self.forward, start, fell), steps
 
 
 class LedgeredTarget:

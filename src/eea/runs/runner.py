@@ -20,14 +20,18 @@ from typing import Any
 
 from eea.config import Config, config_toml, load_recorded, recorded_with
 from eea.config.toml_io import read_toml
-from eea.cycle.algorithm import CycleState, PassRecord, Progress, run_cycle
+from eea.cycle.algorithm import PassRecord, Progress, run_cycle
 from eea.cycle.problem import Problem
+from eea.cycle.state import CycleState
 from eea.cycle.trial import Target
 from eea.errors import ConfigError, EeaError, RunDirError
+from eea.robot.model import Robot
 from eea.rollout import Engine
 from eea.runs.checkpoint import read_checkpoint, resume_state, write_checkpoint
+from eea.runs.events import stuck_inputs
 from eea.runs.ledger import Ledger, LedgeredTarget
 from eea.runs.lock import locked
+from eea.runs.pinned import file_changed, pin_robot, run_robot
 from eea.runs.store import (
     RunWriter,
     atomic_write,
@@ -39,7 +43,7 @@ from eea.runs.store import (
 )
 from eea.runs.target_noise import draw_noise
 from eea.runs.target_program import CommandTarget, check_command
-from eea.runs.targets import SimulatedTarget, TargetSpec, parse_target
+from eea.runs.targets import SimulatedTarget, TargetSpec, check_in_prior, parse_target
 from eea.version import __version__, environment
 
 RUN_META = "run.json"
@@ -76,19 +80,39 @@ class TargetChoice:
         return SimulatedTarget(robot, self.spec, engine)
 
 
-def checked_problem(config: Config, choice: TargetChoice | None = None) -> Problem:
+def checked_problem(
+    config: Config, choice: TargetChoice | None = None, robot: Robot | None = None
+) -> Problem:
     """The configuration resolved on its robot, with the target checked against it.
+
+    Args:
+        config: the configuration.
+        choice: the target, checked against the robot where it is simulated.
+        robot: the robot (None: the one the configuration describes).
 
     Raises:
         ConfigError: one line, for a robot, an unknown or a simulated target that does
             not fit (nothing has been written yet).
     """
-    problem = Problem.build(config)
+    problem = Problem.build(config, robot)
     if choice is not None and choice.spec is not None:
         target = choice.spec.simulator(problem.robot)  # raises ConfigError naming the field
+        check_in_prior(choice.spec, problem.robot, problem.space)
+        choice.spec.robot_of(problem.robot)  # its undeclared changes, named in the model
+        if choice.spec.events:  # and its events, every one as it happens
+            last = max(e.after for e in choice.spec.events) + 1
+            choice.spec.simulator(problem.robot, last)
+            stuck_inputs(problem.robot, list(choice.spec.events), f"target {choice.spec.name!r}")
         if choice.spec.noise is not None:
             draw_noise(choice.spec.noise, problem.robot, target, 1, 1)  # the same for noise
     return problem
+
+
+def physics(robot: Robot) -> dict[str, float | int]:
+    """The physics a run uses, as run.json records it: timestep, substeps, control step."""
+    timestep = float(robot.model.opt.timestep)
+    substeps = robot.spec.substeps
+    return {"timestep": timestep, "substeps": substeps, "control_step": timestep * substeps}
 
 
 PassFn = Callable[[PassRecord], None]
@@ -131,8 +155,12 @@ def start_run(
     engine: Engine,
     progress: Callable[[Progress], None] | None = None,
     on_pass: PassFn | None = None,
+    on_start: Callable[[Problem], None] | None = None,
 ) -> Path:
     """Create a run directory and run the cycle in it.
+
+    ``on_start`` is told the resolved problem before anything is written (its notes, its
+    robot's start).
 
     Raises:
         RunDirError: if the directory cannot be used.
@@ -141,6 +169,8 @@ def start_run(
         EeaError: if a target trial fails (everything so far is kept; resume later).
     """
     problem = checked_problem(config, choice)
+    if on_start is not None:
+        on_start(problem)
     out = prepare_run_dir(out_arg)
     with locked(out, "run directory"):
         prepare_run_dir(out_arg)  # another writer may have started it meanwhile
@@ -163,6 +193,8 @@ def _start(
         writer.write_text("truth.toml", choice.spec.to_toml())
     meta = {"format": 1, "eea": __version__, "engine": engine.name, "target": choice.describe()}
     meta["versions"] = environment()
+    meta["robot"] = pin_robot(out, problem.robot)
+    meta["physics"] = physics(problem.robot)
     atomic_write(out / RUN_META, json.dumps(meta, indent=1).encode())
     writer.begin()
     write_checkpoint(out, CycleState(), engine.name)
@@ -182,6 +214,8 @@ class ResumeInfo:
         config: the run's configuration.
         changed: each library (or Python) whose version differs from the one the run was
             started with: (recorded, now); empty for a run whose run.json records none.
+        model_changed: whether the robot file the configuration names no longer builds the
+            robot the run is pinned to (the run goes on with its copy, `eea.runs.pinned`).
     """
 
     passes_done: int
@@ -190,6 +224,7 @@ class ResumeInfo:
     engine: str
     config: Config
     changed: dict[str, tuple[str, str]] = dataclasses.field(default_factory=dict)
+    model_changed: bool = False
 
 
 def read_run(out: Path) -> tuple[Config, dict[str, Any], dict[str, Any]]:
@@ -325,7 +360,7 @@ def _resume(
         choice = TargetChoice(spec=spec)
     else:
         choice = TargetChoice(command=target_cmd or described["command"])
-    problem = checked_problem(config, choice)
+    problem = checked_problem(config, choice, run_robot(out, config, meta))
     state = resume_state(out, doc)
     ledger = Ledger(out, problem.robot.forward)
     used = trials_through(out, state.passes_done)
@@ -334,7 +369,10 @@ def _resume(
     if on_resume is not None:
         now, recorded = environment(), meta.get("versions") or {}
         changed = {k: (v, now[k]) for k, v in recorded.items() if k in now and v != now[k]}
-        info = ResumeInfo(state.passes_done, ledger.count(), cleaned, engine.name, config, changed)
+        moved = file_changed(out, config, meta)
+        info = ResumeInfo(
+            state.passes_done, ledger.count(), cleaned, engine.name, config, changed, moved
+        )
         on_resume(info)
     writer = RunWriter(out, state.passes_done, pass_columns(problem.space.names))
     return _drive(out, problem, engine, target, writer, state, progress, on_pass)

@@ -43,16 +43,15 @@ _HEAD: tuple[str, ...] = (
     "estimation_rollouts",
     "sim_distance",
     "target_distance",
+    "target_fell",
     "best_target_distance",
     "best_pass",
     "best_target_sd",
     "best_target_trials",
     "predicted_distance",
     "predicted_sd",
-    "trial_rank",
     "estimation_fitness",
     "repeat_fitness",
-    "replay_miss",
     "estimate_status",
     "unstable_exploration",
     "unstable_estimation",
@@ -64,10 +63,12 @@ evaluated in simulation during the pass (both phases); the estimate columns hold
 decoded best estimate after the pass. ``predicted_distance`` and ``predicted_sd`` are the
 exploration ensemble's mean and SD of C_i's distance (``sim_distance`` and 0 without an
 ensemble); ``NAME_sd`` the spread of each estimated parameter (`eea.cycle.uncertainty`),
-``spread_evaluations`` the candidates its profile cost; ``replay_miss`` the smallest
-miss of the trials so far replayed in the new estimate (``[exploration] trust_check``
-``replay``: of their distances; ``path``: of their centre-of-mass paths; `eea.cycle.trust`;
-NaN where the trust rule does not replay)."""
+``spread_evaluations`` the candidates its profile cost."""
+
+RETIRED_COLUMNS: dict[str, object] = {"trial_rank": 0, "replay_miss": float("nan")}
+"""Columns of runs made by eea 0.18 and earlier whose settings are retired
+(`eea.config.retired`): a resumed run keeps its columns and writes these values, which
+are what every run that can still be resumed had in them."""
 
 PASS_ARRAYS: dict[str, str] = {
     "controller": "(weights,) genome of C_i, the pass's controller (68 for the quadruped)",
@@ -198,6 +199,7 @@ def pass_row(record: PassRecord) -> dict[str, object]:
     """One passes.csv row for a pass."""
     exp, est = record.exploration, record.estimation
     row: dict[str, object] = {
+        **RETIRED_COLUMNS,
         "pass": record.index,
         "target_trials": record.target_trials,
         "sim_evaluations": exp.evaluations + est.evaluations,
@@ -206,16 +208,15 @@ def pass_row(record: PassRecord) -> dict[str, object]:
         "estimation_rollouts": est.rollouts,
         "sim_distance": record.sim_distance,
         "target_distance": record.target_distance,
+        "target_fell": record.target_fell,
         "best_target_distance": record.best_target_distance,
         "best_pass": record.best_pass,
         "best_target_sd": record.best_target_sd,
         "best_target_trials": record.best_target_trials,
         "predicted_distance": record.predicted_distance,
         "predicted_sd": record.predicted_sd,
-        "trial_rank": record.trial_rank,
         "estimation_fitness": est.fitness,
         "repeat_fitness": record.repeat_fitness,
-        "replay_miss": record.replay_miss,
         "estimate_status": record.estimate_status,
         "unstable_exploration": exp.unstable,
         "unstable_estimation": est.unstable,
@@ -355,7 +356,7 @@ class RunWriter:
         if passes_done:
             with open(out / "passes.csv", newline="") as fh:
                 rows = list(csv.reader(fh))
-            known = bool(rows) and set(rows[0]) <= set(columns)
+            known = bool(rows) and set(rows[0]) <= {*columns, *RETIRED_COLUMNS}
             if not known or len(rows) < passes_done + 1:
                 raise RunDirError(f"{str(out / 'passes.csv')!r} does not match this eea")
             self.columns = tuple(rows[0])

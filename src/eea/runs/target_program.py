@@ -18,12 +18,17 @@ Recording (schema ``eea.recording/1``)::
     {"schema": "eea.recording/1",
      "sensors": [[8 numbers] x steps],          # delivered values, sensor order as asked
      "com": [[x, y, z] x (steps + 1)],          # optional: centre-of-mass path (m)
-     "start": [nq numbers]}                     # optional: the measured start pose
+     "start": [nq numbers],                     # optional: the measured start pose
+     "fell": 412}                               # optional: the step at which it fell
 
 ``start`` is the pose the robot started the trial from, as the positions (``qpos``) of
 the robot's MuJoCo model (a free joint: x, y, z, then a unit quaternion w, x, y, z); the
 estimation then starts every candidate simulator of that trial from it (docs/spec.md
-§14). Without it, trials are taken to start from the model's start keyframe.
+§14). Without it, trials are taken to start from the model's start keyframe. ``fell`` is
+the control step at which the robot fell and the trial was stopped (its own fall
+detection: eea cannot see a real robot's orientation); its sensors and ``com`` then cover
+the steps asked for, what follows the fall held or zero. A fall is never a walk: its
+controller is never the champion.
 
 That is the quadruped's request; for any other robot ``sensors`` and ``motors`` name its
 wired sensors and actuators, and the layout has its sizes (`eea.robot.controller.Shape`); the
@@ -171,9 +176,17 @@ def parse_recording(
         if nq is None:
             raise TrialError("recording start: this target's recordings cannot carry a start pose")
         start = _numbers(doc["start"], (nq,), "recording start")
+    fell = doc.get("fell", -1)
+    if fell is None:
+        fell = -1
+    if isinstance(fell, bool) or not isinstance(fell, int) or not -1 <= fell <= steps:
+        raise TrialError(
+            f"recording fell must be a whole number in [0, {steps}] (the step of the fall) "
+            f"or absent, got {fell!r}"
+        )
     forward = (0, 1.0) if wiring is None else (wiring.axis, wiring.sign)
     controller = np.asarray(controller, dtype=np.float64).copy()
-    return Recording(controller, sensors, com, forward, start)
+    return Recording(controller, sensors, com, forward, start, fell)
 
 
 def recording_json(recording: Recording) -> dict[str, Any]:
@@ -183,6 +196,8 @@ def recording_json(recording: Recording) -> dict[str, Any]:
         doc["com"] = recording.com.tolist()
     if recording.start is not None:
         doc["start"] = recording.start.tolist()
+    if recording.fell >= 0:
+        doc["fell"] = recording.fell
     return doc
 
 

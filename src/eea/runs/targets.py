@@ -14,6 +14,7 @@ package.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from importlib import resources
@@ -28,6 +29,9 @@ from eea.robot.model import Robot
 from eea.robot.parameters import ENTITY, MAX_MASS, Field, default_values, parse_head
 from eea.robot.simparams import EstimationSpace, SimParams
 from eea.rollout import Engine, NumpyEngine
+from eea.rollout.base import Perturbation
+from eea.runs.events import STUCK, Event, happened, parse_events, stuck_inputs
+from eea.runs.reality import Change, parse_changes, reality
 from eea.runs.target_noise import NoiseSpec, draw_noise, parse_noise
 
 BUILTIN_TARGETS = ("paper",)
@@ -47,6 +51,10 @@ class TargetSpec:
             after ``masses`` and ``lags``; they may change things the estimation does not
             model.
         noise: trial-to-trial variation (`eea.runs.target_noise`), or None for none.
+        changes: differences no unknown kind can say (``[[target.model]]``,
+            `eea.runs.reality`): the target is then a robot of its own.
+        events: changes scheduled after given trials (``[[target.events]]``,
+            `eea.runs.events`): damage in the middle of a run.
     """
 
     name: str
@@ -54,6 +62,12 @@ class TargetSpec:
     lags: np.ndarray | None
     parameters: tuple[tuple[str, str, float], ...] = ()
     noise: NoiseSpec | None = None
+    changes: tuple[Change, ...] = ()
+    events: tuple[Event, ...] = ()
+
+    def robot_of(self, robot: Robot) -> Robot:
+        """The robot the target is: ``robot``, or its copy with the undeclared changes."""
+        return reality(robot, self.changes, f"target {self.name!r}")
 
     def to_toml(self) -> str:
         """The spec as a target file."""
@@ -71,10 +85,17 @@ class TargetSpec:
             )
         if self.noise is not None:
             text += self.noise.to_toml(ENTITY)
-        return text
+        return (
+            text
+            + "".join(c.table() for c in self.changes)
+            + "".join(e.table() for e in self.events)
+        )
 
-    def simulator(self, robot: Robot) -> SimParams:
-        """The hidden robot as a simulator (batch 1) of ``robot``.
+    def simulator(self, robot: Robot, trial: int = 1) -> SimParams:
+        """The hidden robot as a simulator (batch 1) of ``robot``, as trial ``trial`` finds it.
+
+        Its table holds every field an event changes (before its trial, at the target's
+        value), so that it is the same table at every trial.
 
         Raises:
             ConfigError: for a value that does not fit the robot (one line, naming it).
@@ -97,8 +118,23 @@ class TargetSpec:
                     f"numbers, one per sensor of {', '.join(wiring.sensor_names)}"
                 )
             lags[:] = self.lags
-        for i, (kind, name, value) in enumerate(self.parameters):
+        scheduled = [(e.kind, e.name, e.value, e.after) for e in self.events if e.kind != STUCK]
+        steps = [(k, n, v, 0) for k, n, v in self.parameters] + scheduled
+        for i, (kind, name, value, after) in enumerate(steps):
             at = f"{where} [[target.parameters]] {i + 1}"
+            if after:  # an event: its field in the table from the start, its value after
+                at = f"{where} [[target.events]] after trial {after}"
+            if after and after >= trial:
+                if kind != "sensor_lag":
+                    field = Field(kind, name)
+                    try:
+                        default = float(default_values(robot.model, (field,))[0])
+                    except ValueError as err:
+                        raise ConfigError(f"{at}: {err}") from None
+                    values.setdefault(field, default)
+                elif name not in wiring.sensor_names:
+                    raise ConfigError(f"{at}: sensor {name!r} is not read by the network")
+                continue
             if kind == "sensor_lag":
                 if name not in wiring.sensor_names:
                     raise ConfigError(f"{at}: sensor {name!r} is not read by the network")
@@ -131,6 +167,25 @@ class TargetSpec:
             value = float(sim.values[0, table.index(p.field)]) if p.field in table else default
             out[k] = value - default if p.kind == "body_mass" else value
         return out
+
+
+def check_in_prior(spec: TargetSpec, robot: Robot, space: EstimationSpace) -> None:
+    """Refuse a target whose hidden value of an unknown lies outside that unknown's range.
+
+    The estimation could never find it (its genes cover the range alone).
+
+    Raises:
+        ConfigError: one line naming the unknown, its hidden value and its range.
+    """
+    truth = spec.truth(robot, space)
+    for p, value in zip(space.parameters, truth):
+        if not p.low - 1e-12 <= value <= p.high + 1e-12:
+            unit = " kg added" if p.kind == "body_mass" else ""
+            raise ConfigError(
+                f"target {spec.name!r}: the hidden {p.kind} of {p.name!r} is {value:g}{unit}, "
+                f"outside its unknown's range [{p.low:g}, {p.high:g}] in "
+                "[[estimation.parameters]]: widen the range, or change the target"
+            )
 
 
 def _number(where: str, value: object, low: float, high: float, integer: bool = False) -> float:
@@ -183,12 +238,15 @@ def parse_target(raw: object, name: str, max_lag: int = 20) -> TargetSpec:
         raise ConfigError(f"{where} must hold exactly one table [target] with masses and lags")
     table = raw["target"]
     for key in table:
-        if key not in ("masses", "lags", "noise", "parameters"):
+        if key not in ("masses", "lags", "noise", "parameters", "model", "events"):
             raise ConfigError(
-                f"{where} has an unknown key {key!r}; allowed: lags, masses, noise, parameters"
+                f"{where} has an unknown key {key!r}; allowed: events, lags, masses, model, "
+                "noise, parameters"
             )
     parameters = _parameters(where, table["parameters"], max_lag) if "parameters" in table else ()
-    if "parameters" not in table:
+    changes = parse_changes(where, table["model"]) if "model" in table else ()
+    events = parse_events(where, table["events"], max_lag) if "events" in table else ()
+    if "parameters" not in table and not changes:
         for key in ("masses", "lags"):
             if key not in table:
                 raise ConfigError(f"{where} is missing [target] {key}")
@@ -217,7 +275,7 @@ def parse_target(raw: object, name: str, max_lag: int = 20) -> TargetSpec:
                 )
         lags = np.array(lags, dtype=np.int64)
     noise = parse_noise(where, table["noise"], max_lag) if "noise" in table else None
-    return TargetSpec(name, masses, lags, parameters, noise)
+    return TargetSpec(name, masses, lags, parameters, noise, changes, events)
 
 
 def load_target(name_or_path: str, max_lag: int = 20) -> TargetSpec:
@@ -267,26 +325,39 @@ class SimulatedTarget:
     """
 
     def __init__(self, robot: Robot, spec: TargetSpec, engine: Engine) -> None:
-        self.robot = robot
+        self.robot = spec.robot_of(robot)  # the target's own robot where it has changes
         self.spec = spec
         self.engine = engine
         self.trials = 0
-        self._params = spec.simulator(robot)
+        self._params = spec.simulator(self.robot)
 
     def trial(self, controller: np.ndarray, steps: int) -> Recording:
         """Run one controller (weights,) for ``steps`` steps on the hidden robot."""
         controller = np.asarray(controller, dtype=np.float64).reshape(1, -1)
         index = self.trials + 1
-        noise = self.spec.noise
-        if noise is not None and noise.active:
-            params, start, perturb = draw_noise(noise, self.robot, self._params, index, steps)
+        noise, params = self.spec.noise, self._params
+        events = happened(self.spec.events, index)
+        if events:
+            params = self.spec.simulator(self.robot, index)
+        held = stuck_inputs(self.robot, events, f"target {self.spec.name!r}")
+        if (noise is not None and noise.active) or held is not None:
+            start, perturb = None, Perturbation()
+            if noise is not None and noise.active:
+                params, start, perturb = draw_noise(noise, self.robot, params, index, steps)
+            if held is not None:
+                perturb = dataclasses.replace(perturb, sensor_set=held)
             q0 = None if start is None else start[None]
             result = NumpyEngine(1).rollout(
                 self.robot, params, controller, steps, start=q0, perturb=perturb
             )
         else:
-            start, result = None, self.engine.rollout(self.robot, self._params, controller, steps)
+            start, result = None, self.engine.rollout(self.robot, params, controller, steps)
         self.trials = index
         return Recording(
-            controller[0].copy(), result.sensors[0], result.com[0], self.robot.forward, start
+            controller[0].copy(),
+            result.sensors[0],
+            result.com[0],
+            self.robot.forward,
+            start,
+            int(result.fell[0]),
         )

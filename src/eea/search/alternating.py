@@ -1,4 +1,4 @@
-"""Alternating search for the estimation (``[estimation] optimizer = "alternating"``).
+"""The alternating moves of the estimation's multistart search (`eea.search.multistart`).
 
 Why (docs/spec.md §7, measured in docs/results/measurements §5): the lags change the
 closed loop, so a search that moves lags and masses together (the GA, CMA-ES with its
@@ -15,13 +15,11 @@ two thousand evaluations. So each pass alternates two moves on one estimate ``x`
   ones held at ``x``'s values: mean ``x``, step size 0.3 gene units (0.5 in pass 1, from
   the middle of every range), population 20; ``x`` takes every better genome it finds.
 
-A pass: evaluate ``x`` on the pass's recordings (1), sweep, CMA-ES on half of what is
-left, sweep, CMA-ES on the rest (the same one going on, or a fresh one from ``x`` where the
-sweep moved it; its last, partial generation drawn but not told): exactly the budget, the
-GA's evaluations per pass (1550). Only the estimate is carried to the next pass, so a
-resumed run needs nothing more than the checkpoint already holds. The pass's "final
-population" (for the next estimates, the spreads and the ensembles) is the best ``keep``
-genomes evaluated, best first.
+One hypothesis's share of a pass (`alternate`): evaluate ``x`` on the pass's recordings,
+sweep, CMA-ES on half of what is left, sweep, CMA-ES on the rest (the same one going on,
+or a fresh one from ``x`` where the sweep moved it; its last, partial generation drawn but
+not told): exactly its budget. On one estimate alone these moves stay in a wrong basin
+where the multistart search's restarts leave it (docs/spec.md §7).
 """
 
 from __future__ import annotations
@@ -33,8 +31,6 @@ from cmaes import CMA
 
 from eea.robot.simparams import EstimationSpace
 from eea.search.base import Evaluate, GuidedEvaluate
-from eea.search.cmaes_search import to_minimise
-from eea.search.ga import rank
 
 STEP_SIZE = 0.3
 """CMA-ES's initial step size around an estimate (gene units; each range is 2 wide)."""
@@ -44,6 +40,21 @@ LAMBDA = 20
 """CMA-ES's genomes per generation."""
 SWEEP_SHARE = 4
 """A sweep spends at most 1 / SWEEP_SHARE of the pass's budget."""
+
+
+def to_minimise(fitness: np.ndarray) -> list[float]:
+    """What CMA-ES is told (it minimises): -fitness, a non-finite one just below the worst.
+
+    Args:
+        fitness: (k,) fitness, higher is better; -inf or NaN for unstable candidates.
+
+    Returns:
+        k finite values.
+    """
+    f = np.asarray(fitness, dtype=np.float64)
+    finite = np.isfinite(f)
+    worst = float(np.min(f[finite])) - 1.0 if finite.any() else -1.0
+    return [-float(v) for v in np.where(finite, f, worst)]
 
 
 def snap(space: EstimationSpace, genomes: np.ndarray) -> np.ndarray:
@@ -188,44 +199,6 @@ class PassSearch:
             f = self.score(trial)
             if size == lam:
                 self.optimizer.tell(list(zip(z, to_minimise(f))))
-
-
-def alternating_search(
-    evaluate: Evaluate | GuidedEvaluate,
-    space: EstimationSpace,
-    budget: int,
-    keep: int,
-    rng: np.random.Generator,
-    start: np.ndarray | None = None,
-    report: Callable[[int, float], None] = lambda g, f: None,
-) -> tuple[np.ndarray, np.ndarray, int, int]:
-    """Maximise ``evaluate`` by sweeps of the whole-numbered genes and CMA-ES on the rest.
-
-    Args:
-        evaluate: (k, n) genomes -> ((k,) fitness, (k,) unstable flags), higher is better,
-            and optionally (k,) a guide for CMA-ES (`PassSearch`).
-        space: the parameters; whole-numbered ones (lags) are swept on their grid.
-        budget: evaluations this pass may spend (at least 1).
-        keep: how many of the best evaluated genomes to return.
-        rng: the pass's generator (seeds CMA-ES).
-        start: (n,) the previous estimate, or None (pass 1: the middle of every range).
-        report: called with (stage, best fitness) after each of the five stages.
-
-    Returns:
-        ``(genomes, fitness, evaluations, unstable)``: the best ``keep`` genomes evaluated,
-        (keep', n) best first, their fitness, evaluations spent (<= budget) and how many of
-        them were unstable.
-    """
-    n = space.n_genes
-    x = np.zeros(n) if start is None else np.clip(np.asarray(start, dtype=np.float64), -1, 1)
-    step = FIRST_STEP_SIZE if start is None else STEP_SIZE
-    seeds = rng.integers(0, 2**31 - 1, size=2)
-    run = PassSearch(evaluate, snap(space, x), budget)
-    report(1, run.fx)
-    alternate(run, space, step, (int(seeds[0]), int(seeds[1])), report)
-    all_g, all_f = np.concatenate(run.genomes), np.concatenate(run.fitness)
-    order = rank(all_f)[:keep]
-    return all_g[order], all_f[order], run.spent, run.unstable
 
 
 def alternate(

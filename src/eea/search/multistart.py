@@ -42,6 +42,9 @@ from eea.search.ga import rank
 
 BUDGET_FACTOR = 1.5
 """Evaluations per pass, as a multiple of the paper GA's (1550): 2325 at the defaults."""
+STAGES = 4
+"""Progress stages a pass reports: the candidates scored, the lead's moves, the others',
+the restart's (fewer candidates merge stages)."""
 HYPOTHESES = 3
 """Distinct estimates carried from pass to pass."""
 LEAD_SHARE = 0.5
@@ -165,7 +168,7 @@ def multistart_search(
         else:
             alternate(run, space, steps[i], tuple(seeds[i]))
         best = max(best, run.fx)
-        report(min(stage, 4), best)
+        report(min(stage, STAGES), best)
     heads: list[PassSearch] = []
     for r in sorted(runs, key=lambda r: -r.fx):  # stable: ties keep the candidates' order
         if len(heads) < HYPOTHESES and not any(same_basin(space, r.x, h.x) for h in heads):

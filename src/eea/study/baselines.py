@@ -22,11 +22,14 @@ distance it reached:
 
 ``no_estimation`` (``no_estimation_trials`` controllers), ``domain_randomisation`` and
 ``oracle`` (``[baselines] best_of`` each) are best-of-N baselines: after n trials each has
-the farthest of its first n target distances, the EEA its champion after n passes.
+the farthest of its first n target distances, the EEA its champion after n passes. A
+target trial that fell (`eea.robot.health`) counts as no walk: NaN among the target
+distances, never the best of N.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from typing import Any
 
@@ -34,9 +37,10 @@ import numpy as np
 
 from eea.config import BaselineSettings
 from eea.cycle.exploration import explore
-from eea.cycle.metrics import forward_distance
+from eea.cycle.metrics import fallen_score, forward_distance
 from eea.cycle.problem import Problem
 from eea.cycle.trial import Target
+from eea.robot.model import Robot
 from eea.robot.simparams import EstimationSpace, SimParams
 from eea.rollout import Engine
 from eea.search.base import pass_rng
@@ -95,7 +99,7 @@ def no_estimation(
         default = SimParams.default(robot, fields=problem.space.fields)
         found = explore(problem, engine, default, rng)
         sim.append(found.fitness)
-        real.append(target.trial(found.genome, config.exploration.steps).distance)
+        real.append(target.trial(found.genome, config.exploration.steps).walked)
     return {"trials": len(real), "sim_distances": sim, "target_distances": real}
 
 
@@ -119,9 +123,12 @@ def target_evolution(problem: Problem, target: Target, goal: float) -> dict[str,
         genomes = ga.ask()
         fitness = []
         for genome in genomes:
-            distance = target.trial(genome, exp.steps).distance
-            fitness.append(distance)
-            best = max(best, distance)
+            trial = target.trial(genome, exp.steps)
+            distance = trial.walked  # NaN for a fall, which scores below every walk
+            fitness.append(
+                distance if trial.fell < 0 else fallen_score([[trial.fell]], exp.steps)[0]
+            )
+            best = max(best, distance) if trial.fell < 0 else best
             if first:  # trial by trial through the first generation
                 curve.append((target.trials, best))
             if distance >= goal:
@@ -159,15 +166,17 @@ def _randomised(problem: Problem, engine: Engine, stream: int) -> tuple[np.ndarr
         n = len(genomes)
         result = engine.rollout(robot, sims.tile(n), np.repeat(genomes, k, axis=0), exp.steps)
         distance = forward_distance(result.com, robot.forward).reshape(n, k)
+        fell = result.fell.reshape(n, k)
+        score = np.where((fell >= 0).any(axis=1), fallen_score(fell, exp.steps), distance.mean(1))
         bad = result.unstable.reshape(n, k).any(axis=1)
-        ga.tell(np.where(bad, -np.inf, distance.mean(axis=1)))
+        ga.tell(np.where(bad, -np.inf, score))
     return ga.best_genome, float(ga.best_fitness)
 
 
 def noise_injection(problem: Problem, engine: Engine, target: Target) -> dict[str, Any]:
     """Evolve for the mean distance over K prior simulators, transfer the best."""
     genome, sim = _randomised(problem, engine, _NOISE)
-    real = target.trial(genome, problem.config.exploration.steps).distance
+    real = target.trial(genome, problem.config.exploration.steps).walked
     k = problem.config.baselines.noise_simulators
     return {"trials": 1, "sim_distance": sim, "target_distance": real, "simulators": k}
 
@@ -201,7 +210,7 @@ def domain_randomisation(
             continue
         genome, distance = _randomised(problem, engine, _NOISE + k)
         sim.append(distance)
-        real.append(target.trial(genome, steps).distance)
+        real.append(target.trial(genome, steps).walked)
     return {
         "trials": len(real),
         "sim_distances": sim,
@@ -226,14 +235,18 @@ def oracle(
     for k in range(len(real), config.baselines.best_of):
         found = explore(problem, engine, truth, pass_rng(config.run.seed, _ORACLE + k, 0))
         sim.append(found.fitness)
-        real.append(target.trial(found.genome, config.exploration.steps).distance)
+        real.append(target.trial(found.genome, config.exploration.steps).walked)
     return {"trials": len(real), "sim_distances": sim, "target_distances": real}
 
 
 def best_so_far(distances: list[float], n: int) -> np.ndarray:
-    """(n,) the farthest of the first 1..n distances (NaN past the ones there are)."""
+    """(n,) the farthest of the first 1..n distances (NaN past the ones there are).
+
+    A trial that fell walked nowhere (NaN): the best so far skips it, and is NaN only while
+    every trial so far fell.
+    """
     d = np.full(n, np.nan)
-    have = np.maximum.accumulate(np.asarray(distances, dtype=np.float64)[:n])
+    have = np.fmax.accumulate(np.asarray(distances, dtype=np.float64)[:n])
     d[: len(have)] = have
     return d
 
@@ -243,7 +256,7 @@ def random_prior(problem: Problem, engine: Engine, target: Target) -> dict[str, 
     config = problem.config
     sim = prior_simulators(problem.space, pass_rng(config.run.seed, _PRIOR, 1), 1)
     found = explore(problem, engine, sim, pass_rng(config.run.seed, _PRIOR, 0))
-    real = target.trial(found.genome, config.exploration.steps).distance
+    real = target.trial(found.genome, config.exploration.steps).walked
     return {
         "trials": 1,
         "sim_distance": found.fitness,
@@ -304,6 +317,7 @@ def run_baselines(
     goal: float,
     truth: SimParams | None = None,
     done: dict[str, Any] | None = None,
+    truth_robot: Robot | None = None,
 ) -> dict[str, Any]:
     """Every baseline for one run; ``make_target()`` gives a fresh target (trials from 0).
 
@@ -320,6 +334,8 @@ def run_baselines(
             run, a best-of-N baseline with fewer controllers than the configuration asks
             for is extended (its first ones stay as they are), and evolution on the target
             made for another goal is run again.
+        truth_robot: the robot the target is, where it differs from ``problem.robot`` in
+            ways no unknown says (`eea.runs.reality`): the oracle explores in it.
 
     Returns:
         ``{name: result}``, plain JSON-ready values.
@@ -345,6 +361,7 @@ def run_baselines(
             short.get("domain_randomisation"),
         )
     if truth is not None and "oracle" not in out:
-        out["oracle"] = oracle(problem, engine, truth, make_target(), short.get("oracle"))
+        real = problem if truth_robot is None else dataclasses.replace(problem, robot=truth_robot)
+        out["oracle"] = oracle(real, engine, truth, make_target(), short.get("oracle"))
     ordered = {k: out[k] for k in BASELINE_NAMES if k in out}  # as a whole run writes them
     return ordered | {k: v for k, v in out.items() if k not in ordered}

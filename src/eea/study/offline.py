@@ -4,7 +4,7 @@ The benchmark every estimation change is compared on: the same recordings (the r
 ledger, no new target trial), the same budget, another optimizer or setting. With the
 run's own configuration, seed and engine it reproduces the run's estimate of that pass bit
 for bit: pass N's estimation draws from ``SeedSequence(seed, (N, 1))``, starts from pass
-N - 1's estimate (and, for ``ga_carry``, its final population) and sees trials 1..N.
+N - 1's estimate and final population and sees trials 1..N.
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ from eea.cycle.problem import Problem
 from eea.errors import ConfigError
 from eea.rollout import Engine
 from eea.runs.ledger import Ledger
+from eea.runs.pinned import run_robot
 from eea.runs.runner import read_run
 from eea.runs.store import finished_pass, load_pass, trials_through
 from eea.runs.targets import read_truth
@@ -127,7 +128,7 @@ def estimate_offline(
     header = config.estimation.header
     if any(len(r.sensors) < header for r in recordings):
         raise ConfigError(f"config [estimation] header {header} is longer than the recordings")
-    problem = Problem.build(config)
+    problem = Problem.build(config, run_robot(out, run_config))
     robot, space = problem.robot, problem.space
     s = run_config.run.seed if seed is None else seed
     started = time.perf_counter()

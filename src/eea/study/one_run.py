@@ -18,11 +18,11 @@ import numpy as np
 
 from eea.config import Config, from_dict, recorded_with, to_dict
 from eea.config.toml_io import read_toml
-from eea.cycle.problem import Problem
 from eea.errors import EeaError
 from eea.rollout import Engine, make_engine
 from eea.runs.checkpoint import read_checkpoint
 from eea.runs.lock import LOCK_NAME, locked
+from eea.runs.pinned import run_problem
 from eea.runs.runner import TargetChoice, resume_run, start_run
 from eea.runs.store import atomic_write, read_passes
 from eea.runs.targets import SimulatedTarget, TargetSpec, parse_target
@@ -108,13 +108,15 @@ def ensure_baselines(run: Path, config: Config, spec: TargetSpec, engine: Engine
     goal = read_passes(run)[-1]["target_distance"]
     if baselines_complete(done, config.baselines, truth=True, goal=goal):
         return False
-    problem = Problem.build(config)
+    problem = run_problem(run, config)
+    real = spec.robot_of(problem.robot)  # the target's own robot, where it has changes
     results = run_baselines(
         problem,
         engine,
         lambda: SimulatedTarget(problem.robot, spec, engine),
         goal,
-        truth=spec.simulator(problem.robot),
+        truth=spec.simulator(real),
+        truth_robot=real if spec.changes else None,
         done=done,  # baselines.json of an earlier eea: only the new baselines are run
     )
     results["seed"] = config.run.seed

@@ -21,8 +21,9 @@ from typing import Any
 import numpy as np
 
 from eea.config.sections import DRIVES, GUIDES
-from eea.cycle.estimation import estimate, estimation_fitness
+from eea.cycle.estimation import STATUS_TOLERANCE, estimate
 from eea.cycle.problem import Problem
+from eea.cycle.scoring import estimation_fitness
 from eea.cycle.trial import Recording
 from eea.rollout import Engine
 from eea.runs.checkpoint import read_checkpoint
@@ -73,6 +74,53 @@ def draw_targets(problem: Problem, n: int, seed: int) -> list[TargetSpec]:
         values = space.decode(rng.uniform(-1.0, 1.0, space.n_genes))[0]
         out.append(target_from_values(problem, values, f"random_{seed}_{k:03d}"))
     return out
+
+
+SPARSE_CHANGED = (1, 3)
+"""How many unknowns a sparse target changes: 1 to 3, drawn (the rest keep their defaults)."""
+
+
+def draw_sparse_targets(problem: Problem, n: int, seed: int) -> list[TargetSpec]:
+    """``n`` hidden targets that differ from the robot's model in 1 to 3 unknowns.
+
+    A real robot's model is mostly right: most masses are, one payload is not. Target k
+    draws, from ``SeedSequence(seed, spawn_key=(k,))``, how many unknowns it changes
+    (`SPARSE_CHANGED`), which (without repeats) and their values (uniform over each
+    range); every other unknown keeps the unchanged model's value (no mass added, no lag,
+    the file's friction, a gain factor of 1, ...), which must lie in its range.
+
+    Returns:
+        Targets named ``sparse_{seed}_{k:03d}``, target k the same whatever ``n``.
+
+    Raises:
+        ValueError: where an unknown's unchanged value lies outside its range.
+    """
+    space = problem.space
+    defaults = _unchanged(problem)
+    low, high = SPARSE_CHANGED
+    out = []
+    for k in range(n):
+        rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(k,)))
+        count = int(rng.integers(low, min(high, space.n_genes) + 1))
+        which = rng.choice(space.n_genes, size=count, replace=False)
+        drawn = space.decode(rng.uniform(-1.0, 1.0, space.n_genes))[0]
+        values = defaults.copy()
+        values[which] = drawn[which]
+        out.append(target_from_values(problem, values, f"sparse_{seed}_{k:03d}"))
+    return out
+
+
+def _unchanged(problem: Problem) -> np.ndarray:
+    """(p,) each unknown's value in the unchanged model, in the estimation's units."""
+    space = problem.space
+    values = np.zeros(space.n_genes) if space.model_values is None else space.model_values
+    for p, value in zip(space.parameters, values):
+        if not p.low <= value <= p.high:
+            raise ValueError(
+                f"{p.kind} of {p.name!r}: the model's value {value:g} lies outside its "
+                f"range [{p.low:g}, {p.high:g}], so no target can keep it"
+            )
+    return values.copy()
 
 
 def record_run(out: Path, problem: Problem, spec: TargetSpec, engine: Engine) -> Path:
@@ -206,6 +254,19 @@ def trapped(row: dict[str, Any], closed_loop: bool = False) -> bool:
     return row["fitness"] < row["truth_fitness"] - TRAP_TOLERANCE
 
 
+def misfits(rows: list[dict[str, Any]]) -> list[bool]:
+    """Per chained pass, whether a run would call its estimate a ``misfit``.
+
+    As `eea.cycle.estimation.estimate_status` on a noise-free target: its fitness more than
+    `STATUS_TOLERANCE` below the best an earlier pass's estimate had on its own trials.
+    """
+    best, out = -np.inf, []
+    for r in rows:
+        out.append(bool(np.isfinite(best) and r["fitness"] < best - STATUS_TOLERANCE))
+        best = max(best, r["fitness"])
+    return out
+
+
 def summary(
     scores: list[dict[str, Any]],
     trials: tuple[int, ...] = (3, 5, 10),
@@ -227,7 +288,8 @@ def summary(
         its range); ``trapped_runs`` (share of runs with a trapped pass from ``trap_from``
         on), ``trapped_passes`` (share of those passes), the same two by the closed-loop
         fitness (``trapped_runs_closed_loop``, ``trapped_passes_closed_loop``: where the
-        search's own fitness is another drive's) and ``seconds_per_pass``.
+        search's own fitness is another drive's), ``misfit_runs`` (share of runs with a
+        pass the run would have called ``misfit``, `misfits`) and ``seconds_per_pass``.
     """
     out: dict[str, Any] = {"runs": len(scores)}
     for t in trials:
@@ -256,6 +318,7 @@ def summary(
         out[f"trapped_passes{suffix}"] = (
             float(np.mean([v for x in late for v in x])) if late else 0.0
         )
+    out["misfit_runs"] = float(np.mean([any(misfits(s["passes"])) for s in scores]))
     npass = sum(len(s["passes"]) for s in scores)
     out["seconds_per_pass"] = sum(s["seconds"] for s in scores) / max(npass, 1)
     return out

@@ -28,6 +28,7 @@ from typing import Any
 from eea.config import (
     PAPER,
     Config,
+    RetiredError,
     config_toml,
     from_dict,
     overlay_file,
@@ -166,7 +167,7 @@ def _same_config(found: Any, config: Config, version: str | None = None) -> bool
     """
     try:
         return _extension(found, config, version) is False
-    except RunDirError:  # fewer passes or controllers
+    except (RunDirError, RetiredError):  # fewer passes or controllers; a retired setting
         return False
 
 
@@ -184,7 +185,9 @@ def _extension(found: Any, config: Config, version: str | None) -> bool | None:
         RunDirError: if ``config`` asks fewer passes or controllers than were recorded.
     """
     try:
-        old = from_dict(with_legacy(found, version))
+        old = from_dict(with_legacy(found, version, "this replication"))
+    except RetiredError:
+        raise
     except (ConfigError, TypeError, AttributeError):
         return None
     grown = old

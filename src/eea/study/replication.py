@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 
 from eea.config import Config
-from eea.cycle.problem import Problem
 from eea.errors import RunDirError
 from eea.robot.simparams import LAG_NAMES, MASS_NAMES
+from eea.runs.pinned import run_problem
 from eea.runs.runner import run_config
 from eea.runs.store import read_passes
 from eea.runs.targets import read_truth
@@ -109,7 +109,7 @@ def load_replication(path: Path) -> Replication:
         return np.array([[row[name] for row in r[:n]] for r in rows])
 
     header = tuple(rows[0][0])
-    problem = Problem.build(config)
+    problem = run_problem(dirs[0], config)  # every run ran the same robot
     robot, space = problem.robot, problem.space
     names = tuple(c for c in space.names if c in header)
     masses = tuple(c for c in names if c.startswith("mass_increase_"))

@@ -21,11 +21,11 @@ from typing import Any
 import numpy as np
 
 from eea.cycle.metrics import forward_distance
-from eea.cycle.problem import Problem
 from eea.errors import RunDirError
 from eea.robot.model import Robot
 from eea.robot.simparams import SimParams, concat
 from eea.rollout import Engine
+from eea.runs.pinned import run_problem
 from eea.runs.runner import run_config
 from eea.runs.store import atomic_write, load_pass, pass_simulator, read_passes
 
@@ -187,7 +187,7 @@ def run_sensitivity(
         if str(p) in stored:
             result[p] = [Spread(name, **v) for name, v in stored[str(p)].items()]
             continue
-        problem = problem or Problem.build(config)
+        problem = problem or run_problem(out, config)
         arrays = load_pass(out, p)
         sim = pass_simulator(arrays, problem.space)
         result[p] = distance_spread(
