@@ -160,3 +160,40 @@ def test_hidden_masses_and_lags_of_the_quadruped_are_recovered(optimizer, hidden
     assert found.evaluations == budget
     assert (t2, a1) == hidden_lags
     assert abs(torso - 1.3) < 0.02 and abs(leg - 0.4) < 0.02
+
+
+def test_the_sparse_search_recovers_a_sparse_truth_of_the_quadruped_exactly():
+    """Known answer on the physics: of five unknowns only the torso (+1.3 kg) and one lag
+    (A1 4 steps) differ from the model, the other two masses at their range's bound (0 kg
+    added). The sparse search finds them there exactly; the plain one stops near them."""
+    unknowns = [
+        {"kind": "body_mass", "body": b, "range": [0.0, 3.0]}
+        for b in ("torso", "lower_left", "upper_right")
+    ] + [{"kind": "sensor_lag", "sensor": s, "range": [0, 20]} for s in ("T2", "A1")]
+    hidden = [
+        {"kind": "body_mass", "body": "torso", "value": 1.3},
+        {"kind": "sensor_lag", "sensor": "A1", "value": 4},
+    ]
+    found = {}
+    for optimizer in ("multistart_sparse", "multistart"):
+        est = {"population": 20, "generations": 60, "optimizer": optimizer}
+        config = from_dict({"run": {"threads": 1}, "estimation": est | {"parameters": unknowns}})
+        robot = robot_for(config)
+        engine = make_engine("auto", 1)
+        target = SimulatedTarget(
+            robot, parse_target({"target": {"parameters": hidden}}, "h"), engine
+        )
+        rng = np.random.default_rng(2)
+        recordings = [target.trial(rng.uniform(-1, 1, robot.shape.weights), 20) for _ in range(3)]
+        result = estimate(
+            Problem.build(config, robot), engine, recordings, np.random.default_rng(0)
+        )
+        found[optimizer] = (
+            result.fitness,
+            estimation_space(config, robot).decode(result.genome)[0],
+        )
+    fitness, (torso, lower_left, upper_right, t2, a1) = found["multistart_sparse"]
+    assert lower_left == 0.0 and upper_right == 0.0 and (t2, a1) == (0, 4)
+    assert abs(torso - 1.3) < 0.005 and fitness > 0.9999
+    plain_fitness, plain = found["multistart"]
+    assert plain_fitness < fitness and plain[1:3].max() > 0.0

@@ -54,7 +54,7 @@ def test_the_reference_says_what_the_schema_allows():
     rows = {(r.section, r.key): r for r in reference_rows()}
     assert rows[("run", "passes")].allowed == "[1, 9999]"
     assert rows[("exploration", "cvar_fraction")].allowed == "(0, 1]"
-    assert rows[("estimation", "optimizer")].allowed == "`ga`, `multistart`"
+    assert rows[("estimation", "optimizer")].allowed == "`ga`, `multistart`, `multistart_sparse`"
     assert rows[("exploration", "ensemble")].paper == "1"  # what --preset paper sets
     assert rows[("exploration", "trust_misfit")].default == "1e-08"
 

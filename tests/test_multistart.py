@@ -141,3 +141,33 @@ def test_estimate_status_says_when_an_estimate_cannot_be_trusted():
     assert estimate_status(SPACE, noisy, best_before=0.96, repeat=0.94) == "ok"
     assert estimate_status(SPACE, noisy, best_before=0.96, repeat=0.9505) == "ok"
     assert estimate_status(SPACE, noisy, best_before=0.90, repeat=0.952) == "misfit"
+
+
+SPARSE = _space(masses=9, lags=0)
+SPARSE_TRUTH = np.r_[np.full(7, -1.0), -0.2, 0.5]  # 7 masses as the model has them (0 kg)
+
+
+def sparse_fit(g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A peaked landscape (as the recorded sensor series make it: a gene a quarter of its
+    range off costs a few hundredths) whose best, 1.0, has 7 of its 9 genes at the
+    model's value, the lower bound."""
+    return 1.0 - 0.03 * np.sqrt(np.abs(g - SPARSE_TRUTH)).sum(axis=1), np.zeros(len(g), bool)
+
+
+def _sparse_chain(seed: int, sparse: bool) -> tuple[np.ndarray, float]:
+    g = None
+    for p in range(3):  # three passes, chained
+        rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(p,)))
+        g, f, spent, _ = multistart_search(sparse_fit, SPARSE, 2325, 10, rng, g, sparse=sparse)
+        assert spent == 2325
+    return g[0], float(f[0])
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_sparse_search_finds_a_truth_mostly_at_the_models_values_exactly(seed):
+    best, f = _sparse_chain(seed, sparse=True)
+    masses = SPARSE.decode(best)[0]
+    assert (masses[:7] == 0.0).all()  # exactly 0 kg added, not near it
+    assert np.abs(best - SPARSE_TRUTH).max() < 0.01 and f > 0.99
+    plain, f_plain = _sparse_chain(seed, sparse=False)  # trapped: its CMA-ES never reaches
+    assert (SPARSE.decode(plain)[0][:7] > 0.0).all() and f_plain < f  # the bound

@@ -78,16 +78,19 @@ def test_bad_optimizer_in_a_config_is_one_line():
     from eea.config import from_dict
     from eea.errors import ConfigError
 
-    with pytest.raises(ConfigError, match="optimizer must be one of ga, multistart, got 'sgd'$"):
+    with pytest.raises(
+        ConfigError, match="optimizer must be one of ga, multistart, multistart_sparse, got 'sgd'$"
+    ):
         from_dict({"estimation": {"optimizer": "sgd"}})
 
 
 @pytest.mark.slow
-def test_a_resumed_run_carries_the_population_as_an_uninterrupted_one(tmp_path):
+@pytest.mark.parametrize("optimizer", ["multistart", "multistart_sparse"])
+def test_a_resumed_run_carries_the_population_as_an_uninterrupted_one(tmp_path, optimizer):
     from tests.helpers import eea, killed_run
 
     cfg = tmp_path / "c.toml"
-    cfg.write_text(TINY.replace('optimizer = "ga"', 'optimizer = "multistart"'))
+    cfg.write_text(TINY.replace('optimizer = "ga"', f'optimizer = "{optimizer}"'))
     whole, cut = tmp_path / "whole", tmp_path / "cut"
     assert main(["run", "--out", str(whole), "--config", str(cfg), "--quiet"]) == 0
     killed_run("written:2", "--out", str(cut), "--config", str(cfg))

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 from eea.robot.parameters import Parameter
 
-OPTIMIZERS = ("ga", "multistart")
+OPTIMIZERS = ("ga", "multistart", "multistart_sparse")
 """``[estimation] optimizer``: the searches of `eea.cycle.estimation`."""
 DRIVES = ("closed_loop", "replay")
 """``[estimation] drive``: what a candidate simulator's network reads (`eea.cycle.estimation`)."""
@@ -106,8 +106,12 @@ class EstimationSettings:
         max_lag: largest sensor lag a gene encodes (steps).
         optimizer: the search: ``multistart`` (the default: sweeps of every lag between
             CMA-ES runs on the continuous parameters, from carried hypotheses and a fresh
-            restart every pass, 1.5 times the GA's evaluations, `eea.search.multistart`)
-            or ``ga`` (the paper's GA; ``--preset paper``; docs/spec.md §7).
+            restart every pass, 1.5 times the GA's evaluations, `eea.search.multistart`),
+            ``multistart_sparse`` (the same with one more candidate for a truth that is
+            mostly the model, most unknowns at the model's values and on their range's
+            bound: the model as it is, its unknowns freed one at a time,
+            `eea.search.sparse`; being measured, docs/spec.md §7) or ``ga`` (the paper's
+            GA; ``--preset paper``; docs/spec.md §7).
         drive: what each candidate's network reads over the header: ``replay`` (the
             default: the inputs the target's network recorded, so every candidate makes
             the target's commands and only the physics is compared; a noisy robot's sensor

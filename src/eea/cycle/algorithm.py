@@ -226,7 +226,9 @@ def run_cycle(
         return report
 
     est = config.estimation
-    stages = (est.generations, "generation") if est.optimizer == "ga" else (STAGES, "stage")
+    sparse = int(est.optimizer == "multistart_sparse")  # one more stage: its candidate
+    ga = est.optimizer == "ga"
+    stages = (est.generations, "generation") if ga else (STAGES + sparse, "stage")
     lag_sensors = tuple(q.name for q in space.parameters if q.integer)
 
     for p in range(state.passes_done + 1, config.run.passes + 1):

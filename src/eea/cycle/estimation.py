@@ -246,7 +246,10 @@ def _search(
     budget = int(evaluations_per_pass(est.population, est.generations, config.ga) * BUDGET_FACTOR)
     start = carried if carried is not None else _as_rows(seed_genome)
     searched = _searched(problem, engine, recordings, evaluate)
-    found = multistart_search(searched, space, budget, est.population, rng, start, report)
+    sparse = est.optimizer == "multistart_sparse"
+    found = multistart_search(
+        searched, space, budget, est.population, rng, start, report, sparse=sparse
+    )
     genomes, fitness, evaluations, unstable = found
     return SearchResult(
         genomes[0].copy(),

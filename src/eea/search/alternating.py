@@ -14,6 +14,11 @@ two thousand evaluations. So each pass alternates two moves on one estimate ``x`
 * **CMA-ES** (the `cmaes` library's CMA) over the continuous genes only, the whole-numbered
   ones held at ``x``'s values: mean ``x``, step size 0.3 gene units (0.5 in pass 1, from
   the middle of every range), population 20; ``x`` takes every better genome it finds.
+  Its genomes stay inside [-1, 1] by the `cmaes` library's bounds (it redraws a genome
+  until it lies inside), or, with ``reach_bounds`` (`PassSearch`, the sparse multistart
+  search), by clipping: a genome drawn outside is evaluated on the bound and told to
+  CMA-ES there, so a best that lies on a bound (a mass the model has right, 0 kg added)
+  is reached exactly, where redrawing never reaches it and pushes the mean away from it.
 
 One hypothesis's share of a pass (`alternate`): evaluate ``x`` on the pass's recordings,
 sweep, CMA-ES on half of what is left, sweep, CMA-ES on the rest (the same one going on,
@@ -109,11 +114,19 @@ class PassSearch:
 
     ``evaluate`` returns the fitness and the unstable flags, and may return a guide too
     (`GuidedEvaluate`): CMA-ES then ranks genomes by the guide, while the estimate ``x``
-    is always the genome of best fitness.
+    is always the genome of best fitness. With ``reach_bounds`` CMA-ES's genomes are
+    clipped onto [-1, 1] instead of redrawn inside it (see the module's notes).
     """
 
-    def __init__(self, evaluate: Evaluate | GuidedEvaluate, x: np.ndarray, budget: int) -> None:
+    def __init__(
+        self,
+        evaluate: Evaluate | GuidedEvaluate,
+        x: np.ndarray,
+        budget: int,
+        reach_bounds: bool = False,
+    ) -> None:
         self.evaluate = evaluate
+        self.reach_bounds = reach_bounds
         self.budget = budget
         self.spent = 0
         self.unstable = 0
@@ -182,18 +195,17 @@ class PassSearch:
             return
         if new:
             self.held = self.x.copy()
+            bounds = None if self.reach_bounds else np.tile([-1.0, 1.0], (len(cont), 1))
             self.optimizer = CMA(
-                mean=self.held[cont],
-                sigma=step,
-                bounds=np.tile([-1.0, 1.0], (len(cont), 1)),
-                seed=seed,
-                population_size=lam,
+                mean=self.held[cont], sigma=step, bounds=bounds, seed=seed, population_size=lam
             )
         lam = self.optimizer.population_size
         generations, rest = divmod(evaluations, lam)
         for g in range(generations + (1 if use_rest and rest else 0)):
             size = lam if g < generations else rest
-            z = np.array([self.optimizer.ask() for _ in range(size)])
+            z = np.array([self.optimizer.ask() for _ in range(size)])  # (size, c)
+            if self.reach_bounds:  # told where they are evaluated: on the bound
+                z = np.clip(z, -1.0, 1.0)
             trial = np.tile(self.held, (size, 1))
             trial[:, cont] = np.clip(z, -1.0, 1.0)
             f = self.score(trial)

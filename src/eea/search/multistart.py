@@ -27,6 +27,9 @@ resumed run is bit-identical) holds the hypotheses first, best first, then the b
 genomes evaluated: the estimate is its first row, the next pass's hypotheses its first
 distinct rows. Works for every parameter kind: lags are swept, everything else is moved
 by CMA-ES in gene space.
+
+``optimizer = "multistart_sparse"`` adds a fifth candidate for truths that are mostly the
+model (`eea.search.sparse`, `SPARSE_SHARE` of B) and lets every CMA-ES reach the bounds.
 """
 
 from __future__ import annotations
@@ -39,18 +42,23 @@ from eea.robot.simparams import EstimationSpace
 from eea.search.alternating import FIRST_STEP_SIZE, STEP_SIZE, PassSearch, alternate, snap
 from eea.search.base import Evaluate, GuidedEvaluate
 from eea.search.ga import rank
+from eea.search.sparse import forward_select, sparse_start
 
 BUDGET_FACTOR = 1.5
 """Evaluations per pass, as a multiple of the paper GA's (1550): 2325 at the defaults."""
 STAGES = 4
 """Progress stages a pass reports: the candidates scored, the lead's moves, the others',
-the restart's (fewer candidates merge stages)."""
+the restart's (fewer candidates merge stages); the sparse search reports one more, its
+sparse candidate's."""
 HYPOTHESES = 3
 """Distinct estimates carried from pass to pass."""
 LEAD_SHARE = 0.5
 """Share of the pass's budget for refining the best candidate."""
 RESTART_SHARE = 0.3
 """Share for the restart (the rest goes to the other carried hypotheses, or the lead)."""
+SPARSE_SHARE = 0.2
+"""Share of the sparse search's candidate (`eea.search.sparse`: the model as it is, its
+genes freed one at a time), taken from the other carried hypotheses' share."""
 RESTART_STEP = 0.5
 """CMA-ES's initial step size from a restart (gene units; each range is 2 wide)."""
 RESTART_POPULATION = 40
@@ -108,14 +116,20 @@ def local_step(space: EstimationSpace, hypothesis: np.ndarray, carried: np.ndarr
     return float(np.clip(STEP_FACTOR * np.median(d), MIN_STEP, STEP_SIZE))
 
 
-def _shares(budget: int, n_carried: int, spent: int) -> list[int]:
-    """Evaluations each candidate may spend after its first: lead, other carried, restart."""
+def _shares(budget: int, n_carried: int, spent: int, sparse: bool = False) -> list[int]:
+    """Evaluations each candidate may spend after its first.
+
+    In order: the lead, each other carried hypothesis, the restart and, with ``sparse``,
+    the sparse candidate.
+    """
     left = budget - spent
     restart = int(left * RESTART_SHARE)
+    model = int(left * SPARSE_SHARE) if sparse else 0
     others = n_carried - 1
-    other = int(left * (1.0 - LEAD_SHARE - RESTART_SHARE)) // others if others else 0
-    lead = left - restart - other * others
-    return [lead] + [other] * others + [restart]
+    rest = 1.0 - LEAD_SHARE - RESTART_SHARE - (SPARSE_SHARE if sparse else 0.0)
+    other = int(left * rest) // others if others else 0
+    lead = left - restart - model - other * others
+    return [lead] + [other] * others + [restart] + ([model] if sparse else [])
 
 
 def multistart_search(
@@ -126,8 +140,14 @@ def multistart_search(
     rng: np.random.Generator,
     carried: np.ndarray | None = None,
     report: Callable[[int, float], None] = lambda g, f: None,
+    sparse: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, int, int]:
     """Maximise ``evaluate`` from several carried hypotheses and a fresh restart.
+
+    With ``sparse`` (``[estimation] optimizer = "multistart_sparse"``) a fifth candidate
+    starts from the model as it is and frees its genes one at a time
+    (`eea.search.sparse`), and every CMA-ES reaches the bounds of [-1, 1] (clipped, not
+    redrawn: `eea.search.alternating.PassSearch`).
 
     Args:
         evaluate: (k, n) genomes -> ((k,) fitness, (k,) unstable flags), higher is better,
@@ -139,7 +159,9 @@ def multistart_search(
         carried: (m, n) the last pass's final population (hypotheses first), or None in
             pass 1 (the middle of every range).
         report: called with (stage, best fitness): 1 once the candidates are scored, 2-4
-            after the lead, the other carried hypotheses and the restart are refined.
+            after the lead, the other carried hypotheses and the restart are refined (5
+            after the sparse candidate).
+        sparse: whether to add the sparse candidate and reach the bounds.
 
     Returns:
         ``(genomes, fitness, evaluations, unstable)``: the hypotheses then the best other
@@ -154,21 +176,30 @@ def multistart_search(
     cont = ~space.is_lag
     restart[cont] = rng.uniform(-1.0, 1.0, int(cont.sum()))
     seeds = rng.integers(0, 2**31 - 1, size=(HYPOTHESES + 1, 2))
-    runs = [PassSearch(evaluate, x, budget) for x in (*starts, restart)]
+    candidates = [*starts, restart]
+    sparse = sparse and bool(cont.any()) and budget >= len(candidates) + 1
+    runs = [PassSearch(evaluate, x, budget, reach_bounds=sparse) for x in candidates]
     order = sorted(range(len(starts)), key=lambda i: -runs[i].fx)  # lead first
+    if sparse:  # the model as it is, with the lags of the best carried hypothesis
+        model = sparse_start(space, pool, starts[order[0]])
+        runs.append(PassSearch(evaluate, model, budget, reach_bounds=True))
+        sparse_seed = int(rng.integers(0, 2**31 - 1))
     best = max(r.fx for r in runs)
     report(1, best)
-    shares = _shares(budget, len(starts), len(runs))
+    shares = _shares(budget, len(starts), len(runs), sparse)
     steps = [FIRST_STEP_SIZE if first else local_step(space, s, pool) for s in starts]
-    for stage, (i, share) in enumerate(zip([*order, len(starts)], shares), start=2):
+    refined = [*order, len(starts)] + ([len(starts) + 1] if sparse else [])
+    for stage, (i, share) in enumerate(zip(refined, shares), start=2):
         run = runs[i]
         run.budget = run.spent + share
-        if i == len(starts):  # the restart
+        if i == len(starts) + 1:  # the sparse candidate
+            forward_select(run, space, sparse_seed)
+        elif i == len(starts):  # the restart
             alternate(run, space, RESTART_STEP, tuple(seeds[i]), population=RESTART_POPULATION)
         else:
             alternate(run, space, steps[i], tuple(seeds[i]))
         best = max(best, run.fx)
-        report(min(stage, STAGES), best)
+        report(min(stage, STAGES + sparse), best)
     heads: list[PassSearch] = []
     for r in sorted(runs, key=lambda r: -r.fx):  # stable: ties keep the candidates' order
         if len(heads) < HYPOTHESES and not any(same_basin(space, r.x, h.x) for h in heads):

@@ -1,0 +1,143 @@
+"""A hypothesis that most of the model is right: the multistart search's sparse candidate.
+
+Why (docs/results/measurements §6, sparse targets): most of a real robot's model is right
+(its masses, but for a payload; its lags, but for one sensor), so most of the truth lies at
+the model's own values, which for a mass (0 kg added) or a lag (0 steps) is the end of its
+range. There the estimation's fitness is a narrow peak: one gene a quarter of its range
+off costs more than the other genes' whole errors, so a search that moves every gene at
+once (CMA-ES from the middle of the ranges, or from a uniform restart) stays a few tenths
+of a kilogram off on every body, at a fitness 0.97-0.99 where the truth scores 1, and
+`estimate_status` calls it a misfit.
+
+This candidate starts from the model as it is (`EstimationSpace.unchanged`), the lags of
+the best carried hypothesis, or, from pass 2, from the best carried genome that is mostly
+the model (`sparse_start`: as a rule where the last pass's candidate ended), and frees its
+continuous genes one at a time (forward selection, `forward_select`):
+
+1. the model's lags where they fit better than the carried ones; CMA-ES on the genes
+   already freed, each of them put back at the model's value while that improves the
+   estimate (backward elimination); lag sweeps (`eea.search.alternating.PassSearch.sweep`)
+   while one moves a lag, at most `SWEEPS`;
+2. a **stage**: for every continuous gene still at the model's value, each of `GRID`
+   values across its range with every other gene held; the best frees its gene where it
+   beats the candidate; CMA-ES then moves the freed genes alone (`STAGE_EVALUATIONS`,
+   step `STEP`);
+3. stages until none improves the candidate or its share of the pass is spent; the rest
+   of the share refines the freed genes (every continuous gene, where none was freed).
+
+A gene never freed keeps the model's value exactly, so a truth that is mostly the model is
+found as such; where the truth differs everywhere, the other candidates win.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from eea.robot.simparams import EstimationSpace
+from eea.search.alternating import SWEEP_SHARE, PassSearch
+
+GRID = 9
+"""Values a stage tries for each gene still at the model's value (ends included)."""
+STAGE_EVALUATIONS = 60
+"""CMA-ES evaluations on the freed genes after each stage."""
+SWEEPS = 3
+"""Lag sweeps at most, while one moves a lag (coupled lags need more than one)."""
+STEP = 0.15
+"""CMA-ES's initial step size on the freed genes (gene units; each range is 2 wide)."""
+
+
+def sparse_start(space: EstimationSpace, pool: np.ndarray, lags: np.ndarray) -> np.ndarray:
+    """Where the sparse candidate starts.
+
+    The best carried genome that is mostly the model (at least half its continuous genes
+    exactly at the model's values: as a rule the last pass's sparse candidate), or else
+    the model itself with the whole-numbered genes of ``lags``.
+
+    Args:
+        space: the parameters.
+        pool: (m, n) the last pass's final population, best first (may be empty).
+        lags: (n,) a genome whose whole-numbered genes the model takes.
+
+    Returns:
+        (n,) the start.
+    """
+    cont, model = ~space.is_lag, space.unchanged
+    if len(pool):
+        held = (pool[:, cont] == model[cont]).sum(axis=1)
+        mostly = np.flatnonzero(2 * held >= cont.sum())
+        if len(mostly):
+            return pool[mostly[0]].copy()
+    return np.where(space.is_lag, lags, model)
+
+
+def forward_select(run: PassSearch, space: EstimationSpace, seed: int) -> list[int]:
+    """Free the continuous genes of ``run``'s estimate one at a time, within its budget.
+
+    The genes already off the model's values count as freed: they are refined first.
+
+    Args:
+        run: the candidate's search (`sparsest`).
+        space: the parameters.
+        seed: the seed of its CMA-ES runs (stage k uses ``seed + k``).
+
+    Returns:
+        The freed genes, those it started with first.
+    """
+    cont = np.flatnonzero(~space.is_lag)
+    model = space.unchanged
+    cap = max(run.budget // SWEEP_SHARE, 1)
+    lags = space.is_lag
+    if lags.any() and (run.x[lags] != model[lags]).any() and run.left > 0:
+        run.score(np.where(lags, model, run.x)[None])  # the model's lags too, if better
+    freed = [int(j) for j in cont if run.x[j] != model[j]]
+    if freed:
+        run.cma(np.array(freed), STEP, min(STAGE_EVALUATIONS, run.left), seed)
+        freed = _eliminate(run, model, freed)
+    for _ in range(SWEEPS):
+        if not run.sweep(space, min(cap, run.left)):
+            break
+    grid = np.linspace(-1.0, 1.0, GRID)
+    while True:
+        held = [int(j) for j in cont if j not in freed]
+        if not held or run.left < len(held) * GRID:
+            break
+        trial = np.repeat(run.x[None], len(held) * GRID, axis=0)
+        for k, j in enumerate(held):
+            trial[k * GRID : (k + 1) * GRID, j] = grid
+        before = run.x.copy()
+        run.score(trial)
+        moved = [j for j in held if run.x[j] != before[j]]
+        if not moved:
+            break
+        freed.append(moved[0])
+        run.cma(np.array(freed), STEP, min(STAGE_EVALUATIONS, run.left), seed + len(freed))
+    genes = np.array(freed) if freed else cont  # the rest refines the freed genes
+    if run.left > 0 and len(genes):
+        run.cma(genes, STEP, run.left, seed, use_rest=True)
+    if run.left > 0:  # too few for a CMA-ES generation: around the estimate
+        near = np.repeat(run.x[None], run.left, axis=0)
+        noise = np.random.default_rng(seed).normal(0.0, STEP, (run.left, len(genes)))
+        near[:, genes] = np.clip(near[:, genes] + noise, -1.0, 1.0)
+        run.score(near)
+    return freed
+
+
+def _eliminate(run: PassSearch, model: np.ndarray, freed: list[int]) -> list[int]:
+    """Put freed genes back at the model's values while that improves the estimate.
+
+    Each round scores the estimate with each freed gene in turn at the model's value and
+    keeps the best if it beats the estimate.
+
+    Returns:
+        The genes still freed, in their order.
+    """
+    while freed and run.left >= len(freed):
+        trial = np.repeat(run.x[None], len(freed), axis=0)
+        trial[np.arange(len(freed)), freed] = model[freed]
+        before = run.x.copy()
+        run.score(trial)
+        back = [j for j in freed if run.x[j] != before[j]]
+        if not back:
+            break
+        freed = [j for j in freed if j not in back]
+    return freed
