@@ -65,6 +65,7 @@ def test_the_summary_counts_what_the_goals_ask_for():
     assert s["3"]["median"] == 0.04 and s["3"]["worst"] == 0.8
     assert s["5"]["median"] == 0.01 and np.isclose(s["5"]["p90"], 0.01 + 0.8 * (0.7 - 0.01))
     assert s["5"]["close"] == 2 / 3  # within 5% of the 3-kg range: 0.15 kg
+    assert s["3"]["within"] == 2 / 3 and s["5"]["within"] == 2 / 3  # 0.04 kg counts, 0.8 not
     assert s["trapped_runs"] == 1 / 3 and s["trapped_passes"] == 2 / 6
     assert s["seconds_per_pass"] == 2.0
 

@@ -181,7 +181,8 @@ def plot(scores: dict, optimizers: list[str], targets: set[str], path: str) -> N
 def table(scores: dict, optimizers: list[str], targets: set[str], trials: list[int]) -> str:
     """The benchmark's table over the runs of ``targets``, one row per optimizer."""
     head = "| optimizer | runs | " + " | ".join(
-        f"after {t}: median / p90 / worst mass error (kg), lags exact, close" for t in trials
+        f"after {t}: median / p90 / worst mass error (kg), within 0.05 kg, lags exact, close"
+        for t in trials
     )
     lines = [
         head + " | trapped runs (passes) | runs with a misfit | s / pass |",
@@ -198,7 +199,9 @@ def table(scores: dict, optimizers: list[str], targets: set[str], trials: list[i
         for t in trials:
             c = s.get(str(t), {})
             mass = (
-                f"{c['median']:.3f} / {c['p90']:.3f} / {c['worst']:.3f}" if "median" in c else "-"
+                f"{c['median']:.3f} / {c['p90']:.3f} / {c['worst']:.3f}, {c['within']:.0%}"
+                if "median" in c
+                else "-"
             )
             close = f", {c['close']:.0%}" if "close" in c else ""
             cells.append(f"{mass}, {c.get('lags_exact', 0):.0%}{close}")

@@ -58,7 +58,10 @@ RESTART_SHARE = 0.3
 """Share for the restart (the rest goes to the other carried hypotheses, or the lead)."""
 SPARSE_SHARE = 0.2
 """Share of the sparse search's candidate (`eea.search.sparse`: the model as it is, its
-genes freed one at a time), taken from the other carried hypotheses' share."""
+genes freed one at a time), taken from the other shares in proportion. It spends half
+first; the other half goes to the lead unless the candidate then fits at least as well as
+the best carried hypothesis did when scored (a truth that is not mostly the model costs
+it a tenth of the pass)."""
 RESTART_STEP = 0.5
 """CMA-ES's initial step size from a restart (gene units; each range is 2 wide)."""
 RESTART_POPULATION = 40
@@ -123,13 +126,16 @@ def _shares(budget: int, n_carried: int, spent: int, sparse: bool = False) -> li
     the sparse candidate.
     """
     left = budget - spent
-    restart = int(left * RESTART_SHARE)
-    model = int(left * SPARSE_SHARE) if sparse else 0
     others = n_carried - 1
-    rest = 1.0 - LEAD_SHARE - RESTART_SHARE - (SPARSE_SHARE if sparse else 0.0)
-    other = int(left * rest) // others if others else 0
+    if not sparse:
+        restart = int(left * RESTART_SHARE)
+        other = int(left * (1.0 - LEAD_SHARE - RESTART_SHARE)) // others if others else 0
+        return [left - restart - other * others] + [other] * others + [restart]
+    model, scale = int(left * SPARSE_SHARE), 1.0 - SPARSE_SHARE
+    restart = int(left * RESTART_SHARE * scale)
+    other = int(left * (1.0 - LEAD_SHARE - RESTART_SHARE) * scale) // others if others else 0
     lead = left - restart - model - other * others
-    return [lead] + [other] * others + [restart] + ([model] if sparse else [])
+    return [lead] + [other] * others + [restart, model]
 
 
 def multistart_search(
@@ -188,13 +194,21 @@ def multistart_search(
     report(1, best)
     shares = _shares(budget, len(starts), len(runs), sparse)
     steps = [FIRST_STEP_SIZE if first else local_step(space, s, pool) for s in starts]
-    refined = [*order, len(starts)] + ([len(starts) + 1] if sparse else [])
-    for stage, (i, share) in enumerate(zip(refined, shares), start=2):
+    if sparse:  # first, so that what it does not need goes to the lead
+        run, share = runs[-1], shares.pop()
+        run.budget = run.spent + share // 2
+        forward_select(run, space, sparse_seed)
+        if run.fx >= max(runs[i].fx for i in range(len(starts))):
+            run.budget += share - share // 2
+            forward_select(run, space, sparse_seed + 1)  # goes on from where it is
+        else:
+            shares[0] += share - share // 2
+        best = max(best, run.fx)
+        report(2, best)
+    for stage, (i, share) in enumerate(zip([*order, len(starts)], shares), start=2 + sparse):
         run = runs[i]
         run.budget = run.spent + share
-        if i == len(starts) + 1:  # the sparse candidate
-            forward_select(run, space, sparse_seed)
-        elif i == len(starts):  # the restart
+        if i == len(starts):  # the restart
             alternate(run, space, RESTART_STEP, tuple(seeds[i]), population=RESTART_POPULATION)
         else:
             alternate(run, space, steps[i], tuple(seeds[i]))

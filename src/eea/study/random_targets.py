@@ -36,6 +36,8 @@ from eea.study.offline import offline_config
 
 TRAP_TOLERANCE = 1e-3
 """A pass is trapped where its estimate scores this far or more below the truth."""
+MASS_GOAL = 0.05
+"""A run's mean mass error (kg) counts as found within this (``within`` of `summary`)."""
 
 
 def target_from_values(problem: Problem, values: np.ndarray, name: str) -> TargetSpec:
@@ -283,7 +285,8 @@ def summary(
 
     Returns:
         ``runs``; per trial count ``t`` (as a string): the mean mass error's ``median``,
-        ``p90`` and ``worst`` (kg) over runs, ``lags_exact`` (share of runs),
+        ``p90`` and ``worst`` (kg) over runs, ``within`` (share of runs at most
+        `MASS_GOAL` off), ``lags_exact`` (share of runs),
         ``close`` (share of runs with every continuous unknown within ``relative_share`` of
         its range); ``trapped_runs`` (share of runs with a trapped pass from ``trap_from``
         on), ``trapped_passes`` (share of those passes), the same two by the closed-loop
@@ -305,6 +308,7 @@ def summary(
                 "median": float(np.median(mass)),
                 "p90": float(np.quantile(mass, 0.9)),
                 "worst": float(mass.max()),
+                "within": float(np.mean(mass <= MASS_GOAL)),
             }
         if "max_relative_error" in rows[0]:
             rel = np.array([r["max_relative_error"] for r in rows])
