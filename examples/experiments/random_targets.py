@@ -126,14 +126,16 @@ def main() -> None:
         }
         Path(args.summary).write_text(json.dumps(doc, indent=1) + "\n")
     if args.plot:
-        plot(scores, args.optimizers, random_names, args.plot)
+        plot(scores, args.optimizers, random_names, args.plot, args.family)
 
 
 def _rows(scores: dict, targets: set[str], name: str) -> list[dict]:
     return [v for k, v in scores.items() if k.split("/")[0] in targets and k.endswith(f"/{name}")]
 
 
-def plot(scores: dict, optimizers: list[str], targets: set[str], path: str) -> None:
+def plot(
+    scores: dict, optimizers: list[str], targets: set[str], path: str, family: str = "random"
+) -> None:
     """Mean mass error (or the largest relative error) over trials: median and 10-90% band."""
     import numpy as np
     from matplotlib.figure import Figure
@@ -165,14 +167,14 @@ def plot(scores: dict, optimizers: list[str], targets: set[str], path: str) -> N
         yscale="log",
         xlabel="target trials",
         ylabel=label,
-        title="random targets: median, band 10-90% of runs",
+        title=f"{family} targets: median, band 10-90% of runs",
     )
     err_ax.axhline(0.05, color="grey", lw=0.8, ls="--")
     trap_ax.set(
         xlabel="target trials",
         ylabel="share of runs",
         title="trapped: closed-loop fitness > 1e-3 below the truth's",
-        ylim=(0, 1),
+        ylim=(0, 1.05),
     )
     err_ax.legend(fontsize=8)
     fig.savefig(path, dpi=120)
