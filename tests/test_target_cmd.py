@@ -70,8 +70,9 @@ print(json.dumps(doc))
 def setup(tmp_path):
     def make(mode: str, fail_at: int = 2, retries: int = 0) -> tuple[Path, str]:
         config = tmp_path / f"tiny-{mode}-{retries}.toml"
-        # 5 s where the robot hangs; elsewhere room for a loaded machine to start the robot
-        # program (a Python process importing MuJoCo), whose trial 1 must not time out
+        # 5 s where the robot hangs (from its first trial on, so that no trial has to
+        # answer within 5 s on a loaded machine); elsewhere room for a loaded machine to
+        # start the robot program (a Python process importing MuJoCo)
         config.write_text(TINY.format(retries=retries, timeout=5.0 if mode == "hang" else 60.0))
         script = tmp_path / "robot.py"
         script.write_text(ROBOT)
@@ -115,36 +116,41 @@ def test_eea_target_refuses_a_bad_request():
 
 
 @pytest.mark.parametrize(
-    ("mode", "message"),
+    ("mode", "message", "fail_at"),
     [
-        ("hang", "timed out after 5 s"),
-        ("exit", "exited with status 1: motor driver fault"),
-        ("garbage", "malformed JSON"),
-        ("nan", "NaN or infinite"),
-        ("shape", "must have shape [40, 8], got [39, 8]"),
-        ("range", "touch values (T1, T2, T3, T4) must lie in [0, 1]"),
+        ("hang", "timed out after 5 s", 1),
+        ("exit", "exited with status 1: motor driver fault", 2),
+        ("garbage", "malformed JSON", 2),
+        ("nan", "NaN or infinite", 2),
+        ("shape", "must have shape [40, 8], got [39, 8]", 2),
+        ("range", "touch values (T1, T2, T3, T4) must lie in [0, 1]", 2),
     ],
 )
 @pytest.mark.slow
-def test_a_failing_robot_stops_the_run_cleanly_keeping_what_it_had(tmp_path, setup, mode, message):
-    config, cmd = setup(mode)
+def test_a_failing_robot_stops_the_run_cleanly_keeping_what_it_had(
+    tmp_path, setup, mode, message, fail_at
+):
+    config, cmd = setup(mode, fail_at)
     out = tmp_path / "run"
     result = eea("run", "--out", str(out), "--config", str(config), "--target-cmd", cmd)
     assert result.returncode == 2
-    assert "target trial 2 failed" in result.stderr and message in result.stderr
+    assert f"target trial {fail_at} failed" in result.stderr and message in result.stderr
     assert f"eea resume {out}" in result.stderr
     assert "Traceback" not in result.stderr
-    # pass 1 and its trial are kept, checkpointed; nothing of trial 2 was stored
-    assert (out / "pass_001.npz").exists() and (out / "trials" / "trial_001.npz").exists()
-    assert not (out / "trials" / "trial_002.npz").exists()
-    lines = (out / "passes.csv").read_text().splitlines()
-    assert len(lines) == 2
+    # the passes before it and their trials are kept, checkpointed; nothing of the failed one
+    kept = fail_at - 1
+    assert (out / "pass_001.npz").exists() == (kept > 0)
+    assert (out / "trials" / "trial_001.npz").exists() == (kept > 0)
+    assert not (out / "trials" / f"trial_{fail_at:03d}.npz").exists()
+    csv_file = out / "passes.csv"
+    lines = csv_file.read_text().splitlines() if csv_file.exists() else []
+    assert len(lines[1:]) == kept
     # the robot is repaired: resume finishes the run from where it stopped
     _, fixed = setup("ok")
     resumed = eea("resume", str(out), "--target-cmd", fixed, "--quiet")
     assert resumed.returncode == 0, resumed.stderr
-    assert len((out / "passes.csv").read_text().splitlines()) == 3
-    assert (out / "passes.csv").read_text().splitlines()[1] == lines[1]
+    assert len(csv_file.read_text().splitlines()) == 3
+    assert csv_file.read_text().splitlines()[1 : 1 + kept] == lines[1:]
 
 
 def test_retries_recover_from_a_flaky_robot(tmp_path, setup):

@@ -110,8 +110,8 @@ class EstimationSettings:
             ``multistart_sparse`` (the same with one more candidate for a truth that is
             mostly the model, most unknowns at the model's values and on their range's
             bound: the model as it is, its unknowns freed one at a time,
-            `eea.search.sparse`; being measured, docs/spec.md §7) or ``ga`` (the paper's
-            GA; ``--preset paper``; docs/spec.md §7).
+            `eea.search.sparse`; docs/spec.md §7, measured in docs/results/measurements
+            §6) or ``ga`` (the paper's GA; ``--preset paper``; docs/spec.md §7).
         drive: what each candidate's network reads over the header: ``replay`` (the
             default: the inputs the target's network recorded, so every candidate makes
             the target's commands and only the physics is compared; a noisy robot's sensor
