@@ -111,7 +111,7 @@ def main() -> None:
                 print(f"{run}: scored {', '.join(found) or 'nothing new'}", flush=True)
     random_names = {Path(s.name).stem for s in randoms}
     print(table(scores, args.optimizers, random_names, args.trials))
-    groups = {"random": random_names} | {Path(s.name).stem: {Path(s.name).stem} for s in named}
+    groups = {args.family: random_names} | {Path(s.name).stem: {Path(s.name).stem} for s in named}
     for stem in list(groups)[1:]:
         print(f"\n{stem}:")
         print(table(scores, args.optimizers, groups[stem], args.trials))
