@@ -118,6 +118,22 @@ def test_an_unstable_candidate_never_becomes_the_estimate():
     assert np.isneginf(f[-unstable:]).all()
 
 
+def _quadruped_estimate(optimizer: str, unknowns: list[dict], hidden: list[dict]):
+    """The quadruped's estimation of ``unknowns`` from 3 random controllers' trials on a
+    target with the ``hidden`` values: (the estimate's fitness, (p,) its decoded values,
+    its evaluations)."""
+    est = {"population": 20, "generations": 60, "optimizer": optimizer}
+    config = from_dict({"run": {"threads": 1}, "estimation": est | {"parameters": unknowns}})
+    robot = robot_for(config)
+    engine = make_engine("auto", 1)
+    target = SimulatedTarget(robot, parse_target({"target": {"parameters": hidden}}, "h"), engine)
+    rng = np.random.default_rng(2)
+    recordings = [target.trial(rng.uniform(-1, 1, robot.shape.weights), 20) for _ in range(3)]
+    found = estimate(Problem.build(config, robot), engine, recordings, np.random.default_rng(0))
+    values = estimation_space(config, robot).decode(found.genome)[0]
+    return found.fitness, values, found.evaluations
+
+
 @pytest.mark.parametrize(
     ("optimizer", "hidden_lags", "budget"),
     [
@@ -133,31 +149,14 @@ def test_hidden_masses_and_lags_of_the_quadruped_are_recovered(optimizer, hidden
         {"kind": "sensor_lag", "sensor": "T2", "range": [0, 20]},
         {"kind": "sensor_lag", "sensor": "A1", "range": [0, 20]},
     ]
-    config = from_dict(
-        {
-            "run": {"threads": 1},
-            "estimation": {
-                "population": 20,
-                "generations": 60,
-                "optimizer": optimizer,
-                "parameters": unknowns,
-            },
-        }
-    )
-    robot = robot_for(config)
     hidden = [
         {"kind": "body_mass", "body": "torso", "value": 1.3},
         {"kind": "body_mass", "body": "lower_left", "value": 0.4},
         {"kind": "sensor_lag", "sensor": "T2", "value": hidden_lags[0]},
         {"kind": "sensor_lag", "sensor": "A1", "value": hidden_lags[1]},
     ]
-    engine = make_engine("auto", 1)
-    target = SimulatedTarget(robot, parse_target({"target": {"parameters": hidden}}, "h"), engine)
-    rng = np.random.default_rng(2)
-    recordings = [target.trial(rng.uniform(-1, 1, robot.shape.weights), 20) for _ in range(3)]
-    found = estimate(Problem.build(config, robot), engine, recordings, np.random.default_rng(0))
-    torso, leg, t2, a1 = estimation_space(config, robot).decode(found.genome)[0]
-    assert found.evaluations == budget
+    _, (torso, leg, t2, a1), evaluations = _quadruped_estimate(optimizer, unknowns, hidden)
+    assert evaluations == budget
     assert (t2, a1) == hidden_lags
     assert abs(torso - 1.3) < 0.02 and abs(leg - 0.4) < 0.02
 
@@ -174,26 +173,10 @@ def test_the_sparse_search_recovers_a_sparse_truth_of_the_quadruped_exactly():
         {"kind": "body_mass", "body": "torso", "value": 1.3},
         {"kind": "sensor_lag", "sensor": "A1", "value": 4},
     ]
-    found = {}
-    for optimizer in ("multistart_sparse", "multistart"):
-        est = {"population": 20, "generations": 60, "optimizer": optimizer}
-        config = from_dict({"run": {"threads": 1}, "estimation": est | {"parameters": unknowns}})
-        robot = robot_for(config)
-        engine = make_engine("auto", 1)
-        target = SimulatedTarget(
-            robot, parse_target({"target": {"parameters": hidden}}, "h"), engine
-        )
-        rng = np.random.default_rng(2)
-        recordings = [target.trial(rng.uniform(-1, 1, robot.shape.weights), 20) for _ in range(3)]
-        result = estimate(
-            Problem.build(config, robot), engine, recordings, np.random.default_rng(0)
-        )
-        found[optimizer] = (
-            result.fitness,
-            estimation_space(config, robot).decode(result.genome)[0],
-        )
-    fitness, (torso, lower_left, upper_right, t2, a1) = found["multistart_sparse"]
+    fitness, (torso, lower_left, upper_right, t2, a1), _ = _quadruped_estimate(
+        "multistart_sparse", unknowns, hidden
+    )
     assert lower_left == 0.0 and upper_right == 0.0 and (t2, a1) == (0, 4)
     assert abs(torso - 1.3) < 0.005 and fitness > 0.9999
-    plain_fitness, plain = found["multistart"]
+    plain_fitness, plain, _ = _quadruped_estimate("multistart", unknowns, hidden)
     assert plain_fitness < fitness and plain[1:3].max() > 0.0

@@ -46,7 +46,7 @@ from eea.runs.targets import load_target
 from eea.study.baselines import best_so_far
 from eea.study.kept_results import keep, kept, with_trials
 from eea.study.one_run import ensure_baselines
-from eea.study.random_targets import draw_sparse_targets, draw_targets, record_run
+from eea.study.random_targets import FAMILIES, record_run
 from eea.study.stats import welch
 
 METHODS = ("domain_randomisation", "no_estimation", "oracle")
@@ -93,10 +93,9 @@ def main() -> None:
     parser.add_argument("--target-seed", type=int, default=2026)
     parser.add_argument(
         "--family",
-        choices=("random", "sparse"),
+        choices=tuple(FAMILIES),
         default="random",
-        help="random: every unknown drawn from the prior; sparse: 1-3 of them, the rest as "
-        "the model has them (eea.study.random_targets.draw_sparse_targets)",
+        help="the hidden targets' family (eea.study.random_targets.FAMILIES)",
     )
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--extra", nargs="*", default=[])
@@ -125,7 +124,7 @@ def main() -> None:
         )
     base = with_trials(load_config(args.config), args.trials)
     problem = Problem.build(base)
-    draw = draw_sparse_targets if args.family == "sparse" else draw_targets
+    draw = FAMILIES[args.family]
     randoms = draw(problem, args.targets, args.target_seed)
     named = [load_target(t, base.estimation.max_lag) for t in args.extra]
     named = [replace(s, name=Path(s.name).stem) for s in named]  # all else kept

@@ -28,9 +28,8 @@ from eea.cycle.problem import Problem
 from eea.rollout import make_engine
 from eea.runs.targets import load_target
 from eea.study.random_targets import (
+    FAMILIES,
     chain_scores,
-    draw_sparse_targets,
-    draw_targets,
     record_run,
     summary,
     trapped,
@@ -64,10 +63,9 @@ def main() -> None:
     parser.add_argument("--target-seed", type=int, default=2026)
     parser.add_argument(
         "--family",
-        choices=("random", "sparse"),
+        choices=tuple(FAMILIES),
         default="random",
-        help="random: every unknown drawn from the prior; sparse: 1-3 of them, the rest as "
-        "the model has them (eea.study.random_targets.draw_sparse_targets)",
+        help="the hidden targets' family (eea.study.random_targets.FAMILIES)",
     )
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--passes", type=int, default=10)
@@ -92,7 +90,7 @@ def main() -> None:
     scores = json.loads(path.read_text()) if path.exists() else {}
     base = load_config(args.config)
     problem = Problem.build(base)
-    draw = draw_sparse_targets if args.family == "sparse" else draw_targets
+    draw = FAMILIES[args.family]
     randoms = draw(problem, args.targets, args.target_seed)
     named = [load_target(t, base.estimation.max_lag) for t in args.extra]
     jobs = [

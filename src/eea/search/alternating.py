@@ -204,13 +204,13 @@ class PassSearch:
         for g in range(generations + (1 if use_rest and rest else 0)):
             size = lam if g < generations else rest
             z = np.array([self.optimizer.ask() for _ in range(size)])  # (size, c)
-            if self.reach_bounds:  # told where they are evaluated: on the bound
-                z = np.clip(z, -1.0, 1.0)
+            inside = np.clip(z, -1.0, 1.0)
             trial = np.tile(self.held, (size, 1))
-            trial[:, cont] = np.clip(z, -1.0, 1.0)
+            trial[:, cont] = inside
             f = self.score(trial)
-            if size == lam:
-                self.optimizer.tell(list(zip(z, to_minimise(f))))
+            if size == lam:  # with reach_bounds, told where they were evaluated
+                told = inside if self.reach_bounds else z
+                self.optimizer.tell(list(zip(told, to_minimise(f))))
 
 
 def alternate(

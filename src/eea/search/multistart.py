@@ -127,15 +127,12 @@ def _shares(budget: int, n_carried: int, spent: int, sparse: bool = False) -> li
     """
     left = budget - spent
     others = n_carried - 1
-    if not sparse:
-        restart = int(left * RESTART_SHARE)
-        other = int(left * (1.0 - LEAD_SHARE - RESTART_SHARE)) // others if others else 0
-        return [left - restart - other * others] + [other] * others + [restart]
-    model, scale = int(left * SPARSE_SHARE), 1.0 - SPARSE_SHARE
+    model = int(left * SPARSE_SHARE) if sparse else 0
+    scale = 1.0 - SPARSE_SHARE if sparse else 1.0  # x * 1.0 == x: the plain shares exactly
     restart = int(left * RESTART_SHARE * scale)
     other = int(left * (1.0 - LEAD_SHARE - RESTART_SHARE) * scale) // others if others else 0
     lead = left - restart - model - other * others
-    return [lead] + [other] * others + [restart, model]
+    return [lead] + [other] * others + [restart] + ([model] if sparse else [])
 
 
 def multistart_search(
