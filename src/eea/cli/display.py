@@ -45,6 +45,8 @@ class Display:
         names = r.lag_sensors or SENSOR_NAMES
         lags = " ".join(f"{n}={int(v)}" for n, v in zip(names, r.lags))
         fell = f" FELL at step {r.target_fell}" if r.target_fell >= 0 else ""
+        if r.change_detected:
+            fell += f"  CHANGED (the champion's retest scored {r.change_score:.3g})"
         line = (
             f"pass {r.index:>3}/{self.passes}  sim {r.sim_distance:7.3f} m"
             f"{' (the estimate alone: trusted)' if r.trusted else ''}  target "

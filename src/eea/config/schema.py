@@ -14,6 +14,7 @@ from typing import Any
 from eea.config.retired import refuse_retired_key, retired_choice
 from eea.config.sections import (
     AGGREGATES,
+    CHANGE_CHECKS,
     DRIVES,
     GUIDES,
     METRICS,
@@ -81,6 +82,7 @@ _CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
         "guide": GUIDES,
     },
     "robot": {"forward": FORWARDS},
+    "trial": {"change_check": CHANGE_CHECKS},
 }
 _FREE_STRINGS = {
     ("robot", key)

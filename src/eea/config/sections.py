@@ -21,6 +21,8 @@ GUIDES = ("fitness", "continuous")
 STARTS = ("recorded", "keyframe")
 """``[estimation] start``: where a candidate's rollouts of a trial start (`eea.cycle`)."""
 SOURCES = ("noise", "estimation", "both", "uncertainty")
+CHANGE_CHECKS = ("off", "retest")
+"""The values of ``[trial] change_check`` (`eea.cycle.change`)."""
 """``[exploration] ensemble_source``: where ensemble members come from (`eea.cycle.ensemble`)."""
 AGGREGATES = ("mean", "cvar")
 """``[exploration] aggregate``: how K distances become one fitness (`eea.cycle.ensemble`)."""
@@ -190,11 +192,17 @@ class TrialSettings:
             farther than the champion so far: the champion is then the controller with the
             farthest mean over its trials (each retest is a target trial, and a recording
             the estimation uses; 0: one trial per pass, as in the paper).
+        change_check: ``off`` (the paper: the target never changes) or ``retest``: from
+            pass 2 on, each pass ends by trying the champion again, and a retest that does
+            not repeat the champion's latest trial (beyond the target's own noise) is a
+            change of the target: the cycle then forgets the trials before it
+            (`eea.cycle.change`; one more target trial per pass).
     """
 
     timeout_s: float = 600.0
     retries: int = 0
     retests: int = 0
+    change_check: str = "off"
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,7 @@ import numpy as np
 
 from eea.config import Config
 from eea.cycle.champion import champion, spread, worth_retesting
+from eea.cycle.change import check_change, fitted
 from eea.cycle.estimation import (
     estimate,
     estimate_spreads,
@@ -98,6 +99,15 @@ class PassRecord:
             (`eea.cycle.estimation.repeat_fitness`; NaN without retests).
         trusted: whether the pass explored in the estimate alone because the last
             estimate fitted every trial (``[exploration] trust_misfit``, `eea.cycle.trust`).
+        change_retest: the champion's retest at the pass's end (``[trial] change_check
+            = "retest"``, `eea.cycle.change`; the pass's last trial), or None.
+        change_score: its `change_score` against the champion's latest trial (NaN: none).
+        change_detected: whether it says the target changed.
+        change_since: the first trial the estimation fitted (1 until a change; then the
+            retest that found it).
+        change_skipped: the trials left out as retests finding no change (1-based).
+        change_noise: the largest score of the unchanged retests so far (NaN: none).
+        champion_trial: the champion's latest trial after the pass (0: no champion).
     """
 
     index: int
@@ -125,6 +135,13 @@ class PassRecord:
     repeat_fitness: float = float("nan")
     trusted: bool = False
     lag_sensors: tuple[str, ...] = ()
+    change_retest: Recording | None = None
+    change_score: float = float("nan")
+    change_detected: bool = False
+    change_since: int = 1
+    change_skipped: frozenset[int] = frozenset()
+    change_noise: float = float("nan")
+    champion_trial: int = 0
 
     @property
     def increases(self) -> np.ndarray:
@@ -159,18 +176,19 @@ class PassRecord:
 
 def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleState:
     fitness = record.estimation.fitness
-    stalled = state.stalled + 1 if fitness <= state.best_fitness else 0
+    before = -np.inf if record.change_detected else state.best_fitness  # a new robot
+    stalled = state.stalled + 1 if fitness <= before else 0
     tol = config.run.transfer_tolerance
     last_gap = miss(record.target_distance, record.sim_distance)
     transferred = tol > 0 and last_gap <= tol
     stall = config.run.stall_passes
     return CycleState(
         passes_done=record.index,
-        recordings=(*state.recordings, record.recording, *record.retests),
+        recordings=(*state.recordings, record.recording, *record.retests, *_retested(record)),
         best_estimate=record.estimation.genome,
         top_estimates=record.top_estimates,
         estimation_population=record.estimation.population,
-        best_fitness=max(state.best_fitness, fitness),
+        best_fitness=max(before, fitness),
         stalled=stalled,
         finished=transferred or (stall > 0 and stalled >= stall),
         best_target_distance=record.best_target_distance,
@@ -182,7 +200,15 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
         last_gap=last_gap,
         last_fitness=fitness,
         **_repeat(state, record.repeat_fitness),
+        since=record.change_since,
+        skipped=record.change_skipped,
+        champion_trial=record.champion_trial,
+        change_noise=record.change_noise,
     )
+
+
+def _retested(record: PassRecord) -> tuple[Recording, ...]:
+    return () if record.change_retest is None else (record.change_retest,)
 
 
 def _repeat(state: CycleState, value: float) -> dict[str, float | int]:
@@ -252,12 +278,17 @@ def run_cycle(
         if config.trial.retests > 0 and worth_retesting(far, far_pass, recording.walked):
             steps = config.exploration.steps
             retests = tuple(target.trial(controller, steps) for _ in range(config.trial.retests))
-        recordings = [*state.recordings, recording, *retests]
+        check = check_change(config, state, target, 1 + len(retests))
+        retested = () if check.retest is None else (check.retest,)
+        every = (*state.recordings, recording, *retests, *retested)
+        recordings = fitted(every, check.since, check.skipped)
         mean, sd = spread([r.walked for r in (recording, *retests)])  # a fall: no champion
+        far, far_pass, best_sd, best_trials = check.champion
         best, best_pass = champion(far, far_pass, mean, p)
-        best_sd, best_trials = state.best_target_sd, state.best_target_trials
+        champion_trial = check.champion_trial
         if best_pass == p:
             best_sd, best_trials = sd, 1 + len(retests)
+            champion_trial = len(state.recordings) + 1 + len(retests)
         estimated = estimate(
             problem,
             engine,
@@ -273,7 +304,7 @@ def run_cycle(
         status = estimate_status(
             space,
             estimated,
-            state.best_fitness,
+            -np.inf if check.found else state.best_fitness,
             consistent=config.estimation.uncertainty_tolerance,
             repeat=mean_of(float(repeats["repeat_sum"]), int(repeats["repeat_passes"])),
         )
@@ -306,6 +337,13 @@ def run_cycle(
             repeat_fitness=repeat,
             trusted=trusted,
             lag_sensors=lag_sensors,
+            change_retest=check.retest,
+            change_score=check.score,
+            change_detected=check.found,
+            change_since=check.since,
+            change_skipped=check.skipped,
+            change_noise=check.noise,
+            champion_trial=champion_trial,
         )
         state = _next_state(config, state, record)
         yield record, state

@@ -49,6 +49,12 @@ class CycleState:
         repeat_sum: the sum of the repeat fitness of the passes with retests so far, in
             pass order, and ``repeat_passes`` their number: their mean is the target's
             repeat fitness (`estimate_status` on a noisy target).
+        since: the first trial after the latest change ``[trial] change_check`` detected
+            (1: none; the estimation fits the trials from it on, `eea.cycle.change`).
+        skipped: the (1-based) trials that were change retests finding no change (copies
+            of a fitted trial, left out of the estimation).
+        champion_trial: the champion's latest trial (1-based; 0: no champion).
+        change_noise: the largest score of the unchanged change retests (NaN: none yet).
     """
 
     passes_done: int = 0
@@ -69,6 +75,10 @@ class CycleState:
     last_fitness: float = -math.inf
     repeat_sum: float = 0.0
     repeat_passes: int = 0
+    since: int = 1
+    skipped: frozenset[int] = frozenset()
+    champion_trial: int = 0
+    change_noise: float = float("nan")
 
     @property
     def repeat_fitness(self) -> float:

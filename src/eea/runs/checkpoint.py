@@ -161,7 +161,26 @@ def resume_state(out: Path, doc: dict[str, Any]) -> CycleState:
         last_gap=miss(rows[-1]["target_distance"], rows[-1]["sim_distance"]) if rows else math.inf,
         last_fitness=float(rows[-1]["estimation_fitness"]) if rows else -math.inf,
         **_repeat(rows),
+        **_change(rows),
     )
+
+
+def _change(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """The change check's state (`eea.cycle.change`) as the rows leave it (none: defaults)."""
+    if not rows or "change_score" not in rows[-1]:
+        return {}
+    skipped, scores = set(), []
+    for row in rows:
+        score = row["change_score"]
+        if math.isfinite(score) and not row["change_detected"]:
+            skipped.add(int(row["target_trials"]))  # the retest: the pass's last trial
+            scores.append(score)
+    return {
+        "since": int(rows[-1]["change_since"]),
+        "skipped": frozenset(skipped),
+        "champion_trial": int(rows[-1]["champion_trial"]),
+        "change_noise": max(scores) if scores else math.nan,
+    }
 
 
 def _repeat(rows: list[dict[str, Any]]) -> dict[str, float | int]:

@@ -187,7 +187,8 @@ def _start(
     progress: Callable[[Progress], None] | None,
     on_pass: PassFn | None,
 ) -> None:
-    writer = RunWriter(out, columns=pass_columns(problem.space.names))
+    change = config.trial.change_check != "off"
+    writer = RunWriter(out, columns=pass_columns(problem.space.names, change))
     writer.write_text("config.toml", config_toml(config))
     if choice.spec is not None:
         writer.write_text("truth.toml", choice.spec.to_toml())
@@ -374,5 +375,6 @@ def _resume(
             state.passes_done, ledger.count(), cleaned, engine.name, config, changed, moved
         )
         on_resume(info)
-    writer = RunWriter(out, state.passes_done, pass_columns(problem.space.names))
+    change = config.trial.change_check != "off"
+    writer = RunWriter(out, state.passes_done, pass_columns(problem.space.names, change))
     return _drive(out, problem, engine, target, writer, state, progress, on_pass)

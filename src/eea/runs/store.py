@@ -29,9 +29,20 @@ from eea.errors import RunDirError, WriteError
 from eea.robot.simparams import LAG_NAMES, MASS_NAMES, EstimationSpace, SimParams
 
 
-def pass_columns(names: tuple[str, ...]) -> tuple[str, ...]:
-    """Columns of passes.csv for estimated parameters with these names (gene order)."""
-    return (*_HEAD, *names, "spread_evaluations", *(f"{n}_sd" for n in names))
+def pass_columns(names: tuple[str, ...], change: bool = False) -> tuple[str, ...]:
+    """Columns of passes.csv for estimated parameters with these names (gene order).
+
+    With ``change`` (``[trial] change_check`` on) the change check's columns follow the
+    status (`CHANGE_COLUMNS`); a run without the check has none of them.
+    """
+    head = (*_HEAD, *CHANGE_COLUMNS) if change else _HEAD
+    return (*head, *names, "spread_evaluations", *(f"{n}_sd" for n in names))
+
+
+CHANGE_COLUMNS = ("change_score", "change_detected", "change_since", "champion_trial")
+"""passes.csv's columns of ``[trial] change_check`` (`eea.cycle.change`): the retest's
+score (NaN: no retest), 1 where it found a change, the first trial the estimation fitted
+after the pass, and the champion's latest trial (0: none)."""
 
 
 _HEAD: tuple[str, ...] = (
@@ -220,6 +231,10 @@ def pass_row(record: PassRecord) -> dict[str, object]:
         "estimate_status": record.estimate_status,
         "unstable_exploration": exp.unstable,
         "unstable_estimation": est.unstable,
+        "change_score": record.change_score,
+        "change_detected": int(record.change_detected),
+        "change_since": record.change_since,
+        "champion_trial": record.champion_trial,
     }
     for name, value, integer in zip(record.names, record.parameters, record.integer):
         row[name] = int(value) if integer else float(value)
@@ -356,7 +371,7 @@ class RunWriter:
         if passes_done:
             with open(out / "passes.csv", newline="") as fh:
                 rows = list(csv.reader(fh))
-            known = bool(rows) and set(rows[0]) <= {*columns, *RETIRED_COLUMNS}
+            known = bool(rows) and set(rows[0]) <= {*columns, *RETIRED_COLUMNS, *CHANGE_COLUMNS}
             if not known or len(rows) < passes_done + 1:
                 raise RunDirError(f"{str(out / 'passes.csv')!r} does not match this eea")
             self.columns = tuple(rows[0])
