@@ -1,0 +1,122 @@
+"""The change check (``[trial] change_check = "retest"``): a target that breaks is noticed."""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+
+from eea.cli import main
+from eea.config import load_config
+from eea.cycle.change import CHANGE_MARGIN, change_score, detected, fitted
+from eea.cycle.problem import Problem
+from eea.cycle.scoring import estimation_fitness
+from eea.cycle.trial import Recording
+from eea.rollout import make_engine
+from eea.runs.ledger import Ledger
+from eea.runs.store import load_pass, read_passes
+from eea.runs.targets import parse_target
+from tests.helpers import killed_run, refused_config
+
+MASSES = {"masses": [5.5] + [1.2] * 8, "lags": [1, 0, 2, 0, 0, 1, 0, 0]}
+CONFIG = (
+    "[run]\npasses = 5\nseed = 2\nthreads = 1\n[exploration]\npopulation = 8\ngenerations = 2\n"
+    "steps = 60\nensemble = 1\n[estimation]\npopulation = 8\ngenerations = 2\n"
+)
+CHECKED = CONFIG + '[trial]\nchange_check = "retest"\n'
+DEAD_KNEE = {"after_trial": 3, "kind": "actuator_gain", "actuator": "knee_back", "value": 0.0}
+
+
+def _run(tmp_path, name, config, events=(), noise=None):
+    table = {**MASSES, "events": list(events)}
+    spec = parse_target({"target": table if noise is None else {**table, "noise": noise}}, name)
+    (tmp_path / f"{name}.toml").write_text(spec.to_toml())
+    (tmp_path / f"{name}_c.toml").write_text(config)
+    out = tmp_path / name
+    args = ["--config", str(tmp_path / f"{name}_c.toml"), "--target", str(tmp_path / f"{name}.toml")]
+    assert main(["run", "--out", str(out), *args, "--quiet"]) == 0
+    return out, args
+
+
+def _rows(out):
+    return list(csv.DictReader(open(out / "passes.csv", newline="")))
+
+
+def _recording(sensors, fell=-1):
+    return Recording(np.zeros(3), np.asarray(sensors, float), None, fell=fell)
+
+
+def test_the_score_is_zero_for_a_repeat_and_the_first_retest_only_measures_the_noise():
+    rng = np.random.default_rng(0)
+    a = rng.uniform(-1, 1, (50, 4))
+    assert change_score(_recording(a), _recording(a.copy())) == 0.0
+    b = a + 0.1
+    assert math.isclose(change_score(_recording(a), _recording(b)), 0.1, rel_tol=1e-9)
+    assert change_score(_recording(a), _recording(a[:30], fell=29)) >= 1.0  # it fell now
+    assert not detected(0.5, math.nan)  # nothing yet says how noisy the target is
+    assert detected(1e-6, 0.0) and not detected(0.0, 0.0)  # a deterministic target
+    assert not detected(CHANGE_MARGIN * 0.2, 0.2) and detected(CHANGE_MARGIN * 0.2 + 1e-6, 0.2)
+    r = [_recording(a) for _ in range(5)]
+    assert fitted(tuple(r), 2, frozenset({3})) == [r[1], r[3], r[4]]
+
+
+def test_an_unchanged_deterministic_target_runs_exactly_as_without_the_check(tmp_path):
+    plain, _ = _run(tmp_path, "plain", CONFIG)
+    checked, _ = _run(tmp_path, "checked", CHECKED)
+    new = {"target_trials", "change_score", "change_detected", "change_since", "champion_trial"}
+    for p, (a, b) in enumerate(zip(_rows(plain), _rows(checked), strict=True), start=1):
+        assert {k: v for k, v in b.items() if k not in new} == {
+            k: v for k, v in a.items() if k != "target_trials"
+        }
+        assert int(b["target_trials"]) == 2 * p - 1  # one retest per pass from pass 2
+        assert b["change_detected"] == "0" and b["change_since"] == "1"
+        assert (p == 1 and b["change_score"] == "nan") or float(b["change_score"]) == 0.0
+    assert "change_score" not in _rows(plain)[0]  # no check, no columns
+
+
+def test_a_dead_knee_is_found_in_the_pass_of_its_first_trial_and_the_trials_before_forgotten(
+    tmp_path,
+):
+    out, _ = _run(tmp_path, "dead", CHECKED, [DEAD_KNEE])
+    rows = read_passes(out)
+    assert [int(r["change_detected"]) for r in rows] == [0, 0, 1, 0, 0]
+    third = rows[2]  # trials 4 (its controller, the first with the dead knee) and 5 (retest)
+    since = int(third["change_since"])
+    assert 2 <= since <= 4 and int(rows[-1]["change_since"]) == since
+    assert third["change_score"] > 0 and all(r["change_score"] == 0 for r in rows[3:])
+    ledger = Ledger(out)
+    trials = tuple(ledger.read(i)[0] for i in range(1, ledger.count() + 1))
+    skipped = frozenset(int(r["target_trials"]) for r in rows[1:] if not r["change_detected"])
+    kept = fitted(trials[:5], since, skipped)
+    assert len(kept) == 5 - since + 1 - sum(s < 5 and s >= since for s in skipped)
+    problem = Problem.build(load_config(tmp_path / "dead_c.toml"))
+    fit = estimation_fitness(problem, make_engine("auto", 1), kept)
+    genome = np.asarray(load_pass(out, 3)["estimate"])[None]
+    assert float(np.asarray(fit(genome)[0]).ravel()[0]) == third["estimation_fitness"]
+    after = [t.walked for t in trials[since - 1 : 5] if math.isfinite(t.walked)]
+    assert third["best_target_distance"] in after  # the champion is one of the trials after it
+    assert third["best_target_distance"] == max(
+        trials[3].walked if math.isfinite(trials[3].walked) else -math.inf, trials[4].walked
+    )
+
+
+def test_a_run_with_the_check_resumes_bit_for_bit_across_the_change(tmp_path):
+    out, args = _run(tmp_path, "whole", CHECKED, [DEAD_KNEE])
+    half = tmp_path / "half"
+    killed_run("written:4", "--out", str(half), *args)  # between the change and its retest
+    assert main(["resume", str(half), "--quiet"]) == 0
+    assert (half / "passes.csv").read_bytes() == (out / "passes.csv").read_bytes()
+
+
+def test_a_noisy_unchanged_target_raises_no_change(tmp_path):
+    noise = {"seed": 3, "sensor_sd": 0.02, "touch_flip": 0.01, "start_qpos_sd": 0.002}
+    out, _ = _run(tmp_path, "noisy", CHECKED, noise=noise)
+    rows = read_passes(out)
+    assert all(r["change_score"] > 0 for r in rows[1:])  # the noise is seen...
+    assert not any(r["change_detected"] for r in rows)  # ...and not taken for a change
+
+
+def test_a_bad_change_check_is_refused_in_one_line(tmp_path, capsys):
+    err = refused_config(tmp_path, capsys, '[trial]\nchange_check = "sometimes"\n')
+    assert "change_check" in err and "off, retest" in err
