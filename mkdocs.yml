@@ -58,7 +58,7 @@ nav:
       - "§6: random targets": results/measurements/random_targets/README.md
       - "§7: noisy targets": results/measurements/noisy_targets/README.md
       - "§8: at equal target trials": results/measurements/equal_trials/README.md
-      - "§9: a target that breaks (groundwork)": results/measurements/damage/README.md
+      - "§9: a target that breaks": results/measurements/damage/README.md
       - "The paper's algorithm: 10 runs": results/README.md
       - "Its report": results/paper/report.md
       - "The robust preset's report": results/robust/report.md

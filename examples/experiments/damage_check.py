@@ -1,0 +1,102 @@
+"""Damage runs with and without the change check: when the change is found, what it costs.
+
+For each finished run of a target whose truth.toml schedules a ``[[target.events]]``
+change: the passes whose change check fired (passes.csv ``change_detected``, runs with
+``[trial] change_check = "retest"``), whether the first of them is the pass of the first
+trial after the change, any detection before it (false), and after every pass the
+*champion on the damaged robot*: the walk of the controller the run reports as its
+champion, tried on the target as it is after the change (a measurement trial the run never
+sees; a fall walks 0), against the target trials spent after the change. A run without the
+check keeps the intact robot's champion; with it, the champion is chosen among the trials
+after the change.
+
+    python examples/experiments/damage_check.py --out FILE.json RUN ...
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from eea.rollout import make_engine
+from eea.runs.pinned import run_robot
+from eea.runs.runner import read_run
+from eea.runs.store import load_pass, read_passes
+from eea.runs.targets import SimulatedTarget, read_truth
+
+AFTER = 10**6
+"""The trial number a measurement trial gets: past the run's, so every event has happened."""
+
+
+def check(run: Path) -> dict:
+    """One run's detections and its champion's walk on the damaged robot after each pass."""
+    config, _, _ = read_run(run)
+    spec = read_truth(run)
+    after = min(e.after for e in spec.events)
+    target = SimulatedTarget(run_robot(run, config), spec, make_engine("auto", 1))
+    rows = read_passes(run)
+    passes = []
+    for row in rows:
+        best = int(row["best_pass"])
+        walk = math.nan
+        if best:
+            target.trials = AFTER
+            trial = target.trial(np.asarray(load_pass(run, best)["controller"]), 1000)
+            walk = 0.0 if trial.fell >= 0 else trial.distance
+        passes.append(
+            {
+                "pass": int(row["pass"]),
+                "trials": int(row["target_trials"]),
+                "after_change": max(0, int(row["target_trials"]) - after),
+                "detected": bool(row.get("change_detected", 0)),
+                "champion_damaged_walk": walk,
+                "best_target_distance": row["best_target_distance"],
+            }
+        )
+    first_changed = next(p["pass"] for p in passes if p["trials"] > after)
+    found = [p["pass"] for p in passes if p["detected"]]
+    return {
+        "after_trial": after,
+        "first_changed_pass": first_changed,
+        "detected": found,
+        "in_time": bool(found) and found[0] == first_changed,
+        "false": [q for q in found if q < first_changed],
+        "passes": passes,
+    }
+
+
+def main() -> None:
+    """Measure every run given (resumable: runs in FILE are kept), then print the table."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", required=True)
+    parser.add_argument("runs", nargs="+")
+    args = parser.parse_args()
+    path = Path(args.out)
+    results = json.loads(path.read_text()) if path.exists() else {}
+    for run in map(Path, args.runs):
+        key = f"{run.parent.name}/{run.name}"
+        if key not in results and (run / "passes.csv").exists():
+            results[key] = check(run)
+            path.write_text(json.dumps(results, indent=1))
+    print(
+        "| run | found in pass | in the pass of the first changed trial | false | champion "
+        "on the damaged robot after 1, 2, 3, 5, 7 trials after the change (m) |"
+    )
+    print("|---|---|---|---|---|")
+    for key, v in sorted(results.items()):
+        walks = []
+        for k in (1, 2, 3, 5, 7):
+            done = [p for p in v["passes"] if p["after_change"] >= k]
+            walks.append(f"{done[0]['champion_damaged_walk']:.2f}" if done else "-")
+        print(
+            f"| {key} | {v['detected'][:1] or '-'} | {v['in_time']} | {len(v['false'])} | "
+            f"{' / '.join(walks)} |"
+        )
+
+
+if __name__ == "__main__":
+    main()
