@@ -8,15 +8,16 @@ import math
 import numpy as np
 
 from eea.cli import main
-from eea.config import load_config
+from eea.config import Config, load_config
 from eea.cycle.change import CHANGE_MARGIN, change_score, detected, fitted
+from eea.cycle.diagnosis import diagnose
 from eea.cycle.problem import Problem
 from eea.cycle.scoring import estimation_fitness
 from eea.cycle.trial import Recording
 from eea.rollout import make_engine
 from eea.runs.ledger import Ledger
-from eea.runs.store import load_pass, read_passes
-from eea.runs.targets import parse_target
+from eea.runs.store import CHANGE_COLUMNS, load_pass, read_passes
+from eea.runs.targets import SimulatedTarget, parse_target
 from tests.helpers import killed_run, refused_config
 
 MASSES = {"masses": [5.5] + [1.2] * 8, "lags": [1, 0, 2, 0, 0, 1, 0, 0]}
@@ -34,7 +35,12 @@ def _run(tmp_path, name, config, events=(), noise=None):
     (tmp_path / f"{name}.toml").write_text(spec.to_toml())
     (tmp_path / f"{name}_c.toml").write_text(config)
     out = tmp_path / name
-    args = ["--config", str(tmp_path / f"{name}_c.toml"), "--target", str(tmp_path / f"{name}.toml")]
+    args = [
+        "--config",
+        str(tmp_path / f"{name}_c.toml"),
+        "--target",
+        str(tmp_path / f"{name}.toml"),
+    ]
     assert main(["run", "--out", str(out), *args, "--quiet"]) == 0
     return out, args
 
@@ -64,13 +70,14 @@ def test_the_score_is_zero_for_a_repeat_and_the_first_retest_only_measures_the_n
 def test_an_unchanged_deterministic_target_runs_exactly_as_without_the_check(tmp_path):
     plain, _ = _run(tmp_path, "plain", CONFIG)
     checked, _ = _run(tmp_path, "checked", CHECKED)
-    new = {"target_trials", "change_score", "change_detected", "change_since", "champion_trial"}
+    new = {"target_trials", *CHANGE_COLUMNS}
     for p, (a, b) in enumerate(zip(_rows(plain), _rows(checked), strict=True), start=1):
         assert {k: v for k, v in b.items() if k not in new} == {
             k: v for k, v in a.items() if k != "target_trials"
         }
         assert int(b["target_trials"]) == 2 * p - 1  # one retest per pass from pass 2
         assert b["change_detected"] == "0" and b["change_since"] == "1"
+        assert b["change_diagnosis"] == ""  # no change, nothing broke
         assert (p == 1 and b["change_score"] == "nan") or float(b["change_score"]) == 0.0
     assert "change_score" not in _rows(plain)[0]  # no check, no columns
 
@@ -103,10 +110,40 @@ def test_a_dead_knee_is_found_in_the_pass_of_its_first_trial_and_the_trials_befo
 
 def test_a_run_with_the_check_resumes_bit_for_bit_across_the_change(tmp_path):
     out, args = _run(tmp_path, "whole", CHECKED, [DEAD_KNEE])
-    half = tmp_path / "half"
-    killed_run("written:4", "--out", str(half), *args)  # between the change and its retest
-    assert main(["resume", str(half), "--quiet"]) == 0
-    assert (half / "passes.csv").read_bytes() == (out / "passes.csv").read_bytes()
+    assert read_passes(out)[3]["change_diagnosis"]  # what broke, said after the change
+    for cut in ("written:2", "estimation:4:1"):  # before the change; after, mid-pass
+        half = tmp_path / cut.replace(":", "_")
+        killed_run(cut, "--out", str(half), *args)
+        assert main(["resume", str(half), "--quiet"]) == 0
+        assert (half / "passes.csv").read_bytes() == (out / "passes.csv").read_bytes()
+
+
+def _damaged_trials(event, n=2):
+    """The truth of MASSES (p,), trials before and ``n`` after ``event`` (after trial 2)."""
+    problem = Problem.build(Config())
+    spec = parse_target({"target": {**MASSES, "events": [{**event, "after_trial": 2}]}}, "t")
+    target = SimulatedTarget(problem.robot, spec, make_engine("auto", 1))
+    rng = np.random.default_rng(5)
+    trials = [
+        target.trial(rng.uniform(-1, 1, problem.robot.shape.weights), 120) for _ in range(2 + n)
+    ]
+    return problem, spec.truth(problem.robot, problem.space), trials[:2], trials[2:]
+
+
+def test_a_dead_motor_is_named_from_two_trials_after_it():
+    dead = {"kind": "actuator_gain", "actuator": "knee_left", "value": 0.0}
+    problem, truth, before, after = _damaged_trials(dead)
+    found = diagnose(problem, make_engine("auto", 1), truth, before, after)
+    assert (found.kind, found.name, found.value) == ("actuator_gain", "knee_left", 0.0)
+    assert found.fitness == 1.0 > found.unchanged  # the damaged truth repeats them exactly
+    assert found.low == found.high == 0.0 and "knee_left 0 " in found.text()
+
+
+def test_a_stuck_foot_sensor_is_named_from_its_readings():
+    stuck = {"kind": "sensor_stuck", "sensor": "T3", "value": 1}
+    problem, truth, before, after = _damaged_trials(stuck)
+    found = diagnose(problem, make_engine("auto", 1), truth, before, after)
+    assert (found.kind, found.name, found.value) == ("sensor_stuck", "T3", 1.0)
 
 
 def test_a_noisy_unchanged_target_raises_no_change(tmp_path):

@@ -47,6 +47,8 @@ class Display:
         fell = f" FELL at step {r.target_fell}" if r.target_fell >= 0 else ""
         if r.change_detected:
             fell += f"  CHANGED (the champion's retest scored {r.change_score:.3g})"
+        if r.change_diagnosis is not None:
+            fell += f"  what broke: {r.change_diagnosis.text()}"
         line = (
             f"pass {r.index:>3}/{self.passes}  sim {r.sim_distance:7.3f} m"
             f"{' (the estimate alone: trusted)' if r.trusted else ''}  target "

@@ -16,6 +16,7 @@ import numpy as np
 from eea.config import Config
 from eea.cycle.champion import champion, spread, worth_retesting
 from eea.cycle.change import check_change, fitted
+from eea.cycle.diagnosis import Diagnosis, after_change
 from eea.cycle.estimation import (
     estimate,
     estimate_spreads,
@@ -108,6 +109,10 @@ class PassRecord:
         change_skipped: the trials left out as retests finding no change (1-based).
         change_noise: the largest score of the unchanged retests so far (NaN: none).
         champion_trial: the champion's latest trial after the pass (0: no champion).
+        change_at: the retest that found the latest change (0: none).
+        before_change: (p,) the decoded estimate from before it (None: none).
+        change_diagnosis: what broke, from the trials after it (`eea.cycle.diagnosis`;
+            None before any change).
     """
 
     index: int
@@ -142,6 +147,9 @@ class PassRecord:
     change_skipped: frozenset[int] = frozenset()
     change_noise: float = float("nan")
     champion_trial: int = 0
+    change_at: int = 0
+    before_change: np.ndarray | None = None
+    change_diagnosis: Diagnosis | None = None
 
     @property
     def increases(self) -> np.ndarray:
@@ -204,6 +212,8 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
         skipped=record.change_skipped,
         champion_trial=record.champion_trial,
         change_noise=record.change_noise,
+        change_at=record.change_at,
+        before_change=record.before_change,
     )
 
 
@@ -311,6 +321,7 @@ def run_cycle(
         spreads, spread_evaluations = estimate_spreads(
             problem, engine, recordings, estimated.genome
         )
+        change_at, before_change, diagnosis = after_change(problem, engine, state, check, every)
         record = PassRecord(
             index=p,
             controller=controller,
@@ -344,6 +355,9 @@ def run_cycle(
             change_skipped=check.skipped,
             change_noise=check.noise,
             champion_trial=champion_trial,
+            change_at=change_at,
+            before_change=before_change,
+            change_diagnosis=diagnosis,
         )
         state = _next_state(config, state, record)
         yield record, state

@@ -55,6 +55,9 @@ class CycleState:
             of a fitted trial, left out of the estimation).
         champion_trial: the champion's latest trial (1-based; 0: no champion).
         change_noise: the largest score of the unchanged change retests (NaN: none yet).
+        change_at: the retest that found the latest change (its trial, 1-based; 0: none).
+        before_change: (p,) the decoded estimate before that change, or None (what the
+            diagnosis changes, `eea.cycle.diagnosis`).
     """
 
     passes_done: int = 0
@@ -79,6 +82,8 @@ class CycleState:
     skipped: frozenset[int] = frozenset()
     champion_trial: int = 0
     change_noise: float = float("nan")
+    change_at: int = 0
+    before_change: np.ndarray | None = None
 
     @property
     def repeat_fitness(self) -> float:

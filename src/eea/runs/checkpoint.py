@@ -161,14 +161,24 @@ def resume_state(out: Path, doc: dict[str, Any]) -> CycleState:
         last_gap=miss(rows[-1]["target_distance"], rows[-1]["sim_distance"]) if rows else math.inf,
         last_fitness=float(rows[-1]["estimation_fitness"]) if rows else -math.inf,
         **_repeat(rows),
-        **_change(rows),
+        **_change(out, rows),
     )
 
 
-def _change(rows: list[dict[str, Any]]) -> dict[str, Any]:
-    """The change check's state (`eea.cycle.change`) as the rows leave it (none: defaults)."""
+def _change(out: Path, rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """The change check's state (`eea.cycle.change`) as the rows leave it (none: defaults).
+
+    The estimate from before the latest change is the decoded estimate of the pass before
+    the one that found it (a change found again, from a reference before its first
+    retest, keeps the first).
+    """
     if not rows or "change_score" not in rows[-1]:
         return {}
+    at, before = 0, None
+    for row in rows:  # as `eea.cycle.diagnosis.after_change` keeps them
+        if row["change_detected"] and (not at or int(row["change_since"]) - 1 >= at):
+            at = int(row["target_trials"])  # its retest: that pass's last trial
+            before = np.asarray(load_pass(out, int(row["pass"]) - 1)["parameters"], np.float64)
     skipped, scores = set(), []
     for row in rows:
         score = row["change_score"]
@@ -180,6 +190,8 @@ def _change(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "skipped": frozenset(skipped),
         "champion_trial": int(rows[-1]["champion_trial"]),
         "change_noise": max(scores) if scores else math.nan,
+        "change_at": at,
+        "before_change": before,
     }
 
 

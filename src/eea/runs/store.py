@@ -39,10 +39,17 @@ def pass_columns(names: tuple[str, ...], change: bool = False) -> tuple[str, ...
     return (*head, *names, "spread_evaluations", *(f"{n}_sd" for n in names))
 
 
-CHANGE_COLUMNS = ("change_score", "change_detected", "change_since", "champion_trial")
+CHANGE_COLUMNS = (
+    "change_score",
+    "change_detected",
+    "change_since",
+    "champion_trial",
+    "change_diagnosis",
+)
 """passes.csv's columns of ``[trial] change_check`` (`eea.cycle.change`): the retest's
 score (NaN: no retest), 1 where it found a change, the first trial the estimation fitted
-after the pass, and the champion's latest trial (0: none)."""
+after the pass, the champion's latest trial (0: none), and what broke
+(`eea.cycle.diagnosis`; empty before any change)."""
 
 
 _HEAD: tuple[str, ...] = (
@@ -101,7 +108,7 @@ PASS_ARRAYS: dict[str, str] = {
 }
 """Arrays of pass_NNN.npz."""
 
-TEXT_COLUMNS = frozenset({"estimate_status"})
+TEXT_COLUMNS = frozenset({"estimate_status", "change_diagnosis"})
 """passes.csv columns that hold words, not numbers."""
 
 RUN_MARKERS = ("config.toml", "passes.csv", "checkpoint.json", "run.json")
@@ -235,6 +242,9 @@ def pass_row(record: PassRecord) -> dict[str, object]:
         "change_detected": int(record.change_detected),
         "change_since": record.change_since,
         "champion_trial": record.champion_trial,
+        "change_diagnosis": ""
+        if record.change_diagnosis is None
+        else record.change_diagnosis.text(),
     }
     for name, value, integer in zip(record.names, record.parameters, record.integer):
         row[name] = int(value) if integer else float(value)

@@ -1,0 +1,231 @@
+"""What broke: the single change of the robot that explains the trials after a change.
+
+After `eea.cycle.change` detects a change, the trials after it are trials of another
+robot, but as a rule of one that differs from the robot before in one part: a motor died
+or weakened, a sensor sticks, a foot slips. The diagnosis asks, of the estimate before the
+change, which single change makes it reproduce the trials after it (the single-fault
+assumption of fault diagnosis):
+
+1. **A stuck sensor** is read off the recordings: a network input that holds one value
+   over every step of every trial after the change (after the lags can have reached it)
+   where it did not in some trial before is ``sensor_stuck`` at that value;
+2. otherwise each unknown of a **library** is swept over its range alone, every other
+   value held at the estimate before the change: the declared unknowns
+   (``[[estimation.parameters]]``) and, for every actuator not declared, its gain in
+   [0, 1.2] (a dead, weak or strong motor). Each candidate re-enacts the trials after the
+   change for `DIAGNOSIS_HEADER` steps (longer than the estimation's header: a motor's
+   failure shows in the walk more than in its first steps); the best fit names what broke,
+   with the values that fit within the estimation's ``uncertainty_tolerance`` of it as its
+   spread, and the fit of the unchanged estimate beside it.
+
+Nothing here changes the estimate: the diagnosis is reported (passes.csv
+``change_diagnosis``, the status line) for the user to read, and to declare.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from eea.cycle.change import ChangeCheck, fitted
+from eea.cycle.problem import Problem
+from eea.cycle.scoring import estimation_fitness
+from eea.cycle.state import CycleState
+from eea.cycle.trial import Recording
+from eea.robot.parameters import ENTITY, Parameter
+from eea.robot.simparams import EstimationSpace, make_space
+from eea.rollout import Engine
+
+DIAGNOSIS_HEADER = 100
+"""Steps of each trial after the change that a candidate re-enacts (at most the trial's)."""
+GRID = 25
+"""Values swept over each continuous unknown's range (ends included)."""
+GAIN_RANGE = (0.0, 1.2)
+"""The library's range of an actuator's gain factor (0: dead; 1: as in the model)."""
+
+
+@dataclass(frozen=True)
+class Diagnosis:
+    """The single change that best explains the trials after a change.
+
+    Attributes:
+        kind: a parameter kind (`eea.robot.parameters.KINDS`) or ``sensor_stuck``.
+        name: the body, sensor, geom, actuator or joint it names.
+        value: its value (the kind's unit: a gain factor, kg added, a friction, a stuck
+            reading, ...).
+        low: the smallest value that fits within the tolerance of the best (its spread).
+        high: the largest.
+        fitness: how well the changed estimate reproduces the trials after the change
+            (NaN for a stuck sensor: read off the recordings).
+        unchanged: how well the estimate before the change does.
+    """
+
+    kind: str
+    name: str
+    value: float
+    low: float
+    high: float
+    fitness: float = math.nan
+    unchanged: float = math.nan
+
+    def text(self) -> str:
+        """One line, no commas: ``actuator_gain knee_back 0 (0..0.05; fit 0.9983 from 0.9412)``."""
+        head = f"{self.kind} {self.name} {self.value:.3g}"
+        if self.kind == "sensor_stuck":
+            return head
+        return (
+            f"{head} ({self.low:.3g}..{self.high:.3g}; fit {self.fitness:.4f} "
+            f"from {self.unchanged:.4f})"
+        )
+
+
+def stuck_sensor(
+    problem: Problem, before: list[Recording], after: list[Recording]
+) -> tuple[str, float] | None:
+    """A network input held at one value after the change and not before, or None.
+
+    Args:
+        problem: the robot's wiring and ``[estimation] max_lag`` (steps skipped at the
+            start of each trial: a lagged sensor delivers its old readings that long).
+        before: trials from before the change.
+        after: trials after it (at least one).
+
+    Returns:
+        (the sensor's name, its stuck value), the first such input in wiring order.
+    """
+    skip = problem.config.estimation.max_lag + 1
+    names = problem.robot.wiring.sensor_names
+    for j, name in enumerate(names):
+        held = [r.sensors[skip:, j] for r in after if len(r.sensors) > skip + 1]
+        if not held or not all((h == held[0][0]).all() for h in held):
+            continue
+        varied = any(len(r.sensors) > skip + 1 and np.ptp(r.sensors[skip:, j]) > 0 for r in before)
+        if varied:
+            return name, float(held[0][0])
+    return None
+
+
+def library(problem: Problem) -> tuple[Parameter, ...]:
+    """The declared unknowns and the gain of every actuator not declared, in that order."""
+    declared = problem.space.parameters
+    gains = {p.name for p in declared if p.kind == "actuator_gain"}
+    model = problem.robot.model
+    added = tuple(
+        Parameter("actuator_gain", name, *GAIN_RANGE, f"{name}_added")
+        for name in (
+            mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(model.nu)
+        )
+        if name and name not in gains
+    )
+    return (*declared, *added)
+
+
+def _grid(p: Parameter) -> np.ndarray:
+    if p.integer:
+        return np.arange(int(p.low), int(p.high) + 1, dtype=np.float64)
+    return np.linspace(p.low, p.high, GRID)
+
+
+def diagnose(
+    problem: Problem,
+    engine: Engine,
+    estimate: np.ndarray,
+    before: list[Recording],
+    after: list[Recording],
+) -> Diagnosis | None:
+    """What broke, by a stuck reading or the best single change of the library.
+
+    Args:
+        problem: the run's problem (its unknowns, robot and estimation settings).
+        engine: the rollout engine.
+        estimate: (p,) the decoded estimate from before the change, one value per
+            declared unknown (passes.csv's order).
+        before: trials from before the change (for the stuck-sensor test).
+        after: the trials after it (none: no diagnosis).
+
+    Returns:
+        The diagnosis, or None without trials after the change.
+    """
+    if not after:
+        return None
+    stuck = stuck_sensor(problem, before, after)
+    if stuck is not None:
+        return Diagnosis("sensor_stuck", stuck[0], stuck[1], stuck[1], stuck[1])
+    params = library(problem)
+    space: EstimationSpace = make_space(problem.robot, params)
+    base = np.concatenate([np.asarray(estimate, np.float64), space.model_values[len(estimate) :]])
+    steps = min(len(r.sensors) for r in after)
+    config = problem.config.replace("estimation", header=min(DIAGNOSIS_HEADER, steps))
+    wide = dataclasses.replace(problem, config=config, space=space, trials=None)
+    grids = [_grid(p) for p in params]
+    values = np.repeat(base[None], 1 + sum(len(g) for g in grids), axis=0)
+    owner = np.full(len(values), -1)
+    row = 1
+    for k, g in enumerate(grids):
+        values[row : row + len(g), k] = g
+        owner[row : row + len(g)] = k
+        row += len(g)
+    fitness, unstable = estimation_fitness(wide, engine, after)(space.encode(values))
+    fitness = np.where(np.asarray(unstable, bool), -np.inf, np.asarray(fitness, np.float64))
+    best = int(np.argmax(fitness[1:])) + 1
+    k = int(owner[best])
+    tolerance = problem.config.estimation.uncertainty_tolerance
+    close = values[(owner == k) & (fitness >= fitness[best] - tolerance), k]
+    p = params[k]
+    return Diagnosis(
+        p.kind,
+        p.name,
+        float(values[best, k]),
+        float(close.min()),
+        float(close.max()),
+        float(fitness[best]),
+        float(fitness[0]),
+    )
+
+
+def entity(kind: str) -> str:
+    """The key that names what a diagnosis's kind changes (``sensor`` for a stuck one)."""
+    return "sensor" if kind == "sensor_stuck" else ENTITY[kind]
+
+
+def after_change(
+    problem: Problem,
+    engine: Engine,
+    state: CycleState,
+    check: ChangeCheck,
+    every: tuple[Recording, ...],
+) -> tuple[int, np.ndarray | None, Diagnosis | None]:
+    """The pass's diagnosis, where a change has been found in it or before.
+
+    It explains the trials known to be after the latest change (from the retest that
+    found it on: the pass's own trial before that retest may be from before), skipped
+    retests left out, starting from the estimate before that change. A retest whose
+    reference trial lies before the retest that found the latest change finds that same
+    change again (its reference, a trial of unknown side, was from before it): the
+    change's first retest and estimate stay.
+
+    Args:
+        problem: the run's problem.
+        engine: the rollout engine.
+        state: the cycle before the pass.
+        check: the pass's change check.
+        every: every trial so far, the pass's included, trial 1 first.
+
+    Returns:
+        (the trial that found the latest change (0: none), (p,) the decoded estimate from
+        before it (None: none), the diagnosis (None: no change yet)).
+    """
+    at, before = state.change_at, state.before_change
+    reference = check.since - 1  # the retest's reference trial, where it found a change
+    new = check.found and (not at or reference >= at)  # else the same change found again
+    if new and state.best_estimate is not None:
+        at, before = len(every), problem.space.decode(state.best_estimate)[0]
+    if not at or before is None:
+        return at, before, None
+    known = fitted(every, at, check.skipped)
+    earlier = list(every[: check.since - 1])
+    return at, before, diagnose(problem, engine, before, earlier, known)
