@@ -14,6 +14,8 @@ from eea.cycle.diagnosis import diagnose
 from eea.cycle.problem import Problem
 from eea.cycle.scoring import estimation_fitness
 from eea.cycle.trial import Recording
+from eea.outputs.changes import changes_section
+from eea.outputs.summary import run_summary
 from eea.rollout import make_engine
 from eea.runs.ledger import Ledger
 from eea.runs.store import CHANGE_COLUMNS, load_pass, read_passes
@@ -80,6 +82,9 @@ def test_an_unchanged_deterministic_target_runs_exactly_as_without_the_check(tmp
         assert b["change_diagnosis"] == ""  # no change, nothing broke
         assert (p == 1 and b["change_score"] == "nan") or float(b["change_score"]) == 0.0
     assert "change_score" not in _rows(plain)[0]  # no check, no columns
+    assert changes_section([plain]) == [] and "## Changes of the target" in changes_section(
+        [checked]
+    )  # the report says a checked run found none
 
 
 def test_a_dead_knee_is_found_in_the_pass_of_its_first_trial_and_the_trials_before_forgotten(
@@ -106,6 +111,9 @@ def test_a_dead_knee_is_found_in_the_pass_of_its_first_trial_and_the_trials_befo
     assert third["best_target_distance"] == max(
         trials[3].walked if math.isfinite(trials[3].walked) else -math.inf, trials[4].walked
     )
+    said = [line for line in run_summary(out) if line.startswith("the target changed")]
+    assert len(said) == 1 and "found in pass 3 " in said[0] and "what broke: " in said[0]
+    assert f"- `dead`: {said[0]}" in changes_section([out])
 
 
 def test_a_run_with_the_check_resumes_bit_for_bit_across_the_change(tmp_path):

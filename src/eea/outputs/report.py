@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from eea.outputs import equal_trials, plots
+from eea.outputs.changes import changes_section
 from eea.outputs.claims import claims
 from eea.outputs.markdown import p_value as _p
 from eea.outputs.markdown import pm as _pm
@@ -223,6 +224,7 @@ def _write_report(path: Path, title: str, engine: Engine | None, video: bool) ->
         ),
         "",
         *_champion_section(rep),
+        *changes_section(list(rep.dirs)),
         "## Estimated parameters after the last pass",
         "",
         _table(

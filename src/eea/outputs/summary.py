@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from eea.outputs.changes import changes
 from eea.outputs.controller_file import champion_pass
 from eea.runs.pinned import run_problem
 from eea.runs.runner import read_run
@@ -61,8 +62,9 @@ def run_summary(out: Path) -> list[str]:
     p = champion_pass(out)
     best = rows[p - 1]["target_distance"]
     trials = int(last.get("best_target_trials", 1))
-    if trials > 1:  # retested: its mean and spread
-        best = last["best_target_distance"]
+    if trials > 1 or last.get("change_detected") is not None:  # its mean, or its walk since
+        best = last["best_target_distance"]  # the latest change of the target
+    lines += changes(rows)
     if math.isfinite(best):
         over = (
             f" (mean of {trials} trials, SD {last['best_target_sd']:.2f} m)" if trials > 1 else ""
