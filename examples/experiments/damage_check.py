@@ -22,7 +22,11 @@ from pathlib import Path
 
 import numpy as np
 
+from eea.cycle.change import fitted
+from eea.cycle.diagnosis import GAIN_RANGE, diagnose
+from eea.cycle.problem import Problem
 from eea.rollout import make_engine
+from eea.runs.ledger import Ledger
 from eea.runs.pinned import run_robot
 from eea.runs.runner import read_run
 from eea.runs.store import load_pass, read_passes
@@ -30,6 +34,43 @@ from eea.runs.targets import SimulatedTarget, read_truth
 
 AFTER = 10**6
 """The trial number a measurement trial gets: past the run's, so every event has happened."""
+
+
+def diagnoses(run: Path, rows: list[dict]) -> dict[int, str]:
+    """Each pass's diagnosis text from the first detection on (pass -> text)."""
+    found = [int(r["pass"]) for r in rows if r.get("change_detected")]
+    if not found:
+        return {}
+    if "change_diagnosis" in rows[0]:
+        return {int(r["pass"]): r["change_diagnosis"] for r in rows if int(r["pass"]) >= found[0]}
+    config, _, _ = read_run(run)
+    problem = Problem.build(config, run_robot(run, config))
+    ledger, engine = Ledger(run), make_engine("auto", 1)
+    trials = tuple(ledger.read(i)[0] for i in range(1, ledger.count() + 1))
+    out = {}
+    at, before = 0, None
+    for q in range(found[0], len(rows) + 1):
+        row = rows[q - 1]
+        if row["change_detected"] and (not at or int(row["change_since"]) - 1 >= at):
+            at = int(row["target_trials"])  # the retest that found a new change
+            before = np.asarray(load_pass(run, q - 1)["parameters"])
+        skipped = frozenset(
+            int(r["target_trials"])
+            for r in rows[:q]
+            if math.isfinite(r["change_score"]) and not r["change_detected"]
+        )
+        known = fitted(trials[: int(rows[q - 1]["target_trials"])], at, skipped)
+        earlier = list(trials[: int(rows[q - 1]["change_since"]) - 1])
+        out[q] = diagnose(problem, engine, before, earlier, known).text()
+    return out
+
+
+def graded(text: str, event) -> tuple[bool, bool]:
+    """Whether a diagnosis names the event's kind and part, and its value within 10%."""
+    kind, name, value = text.split()[:3]
+    right = kind == event.kind and name == event.name
+    width = 1.0 if kind == "sensor_stuck" else GAIN_RANGE[1] - GAIN_RANGE[0]
+    return right, right and abs(float(value) - event.value) <= 0.1 * width
 
 
 def check(run: Path) -> dict:
@@ -59,7 +100,11 @@ def check(run: Path) -> dict:
         )
     first_changed = next(p["pass"] for p in passes if p["trials"] > after)
     found = [p["pass"] for p in passes if p["detected"]]
+    event = min(spec.events, key=lambda e: e.after)
+    named = diagnoses(run, rows)
     return {
+        "event": [event.kind, event.name, event.value],
+        "diagnoses": {str(q): [t, *graded(t, event)] for q, t in named.items()},
         "after_trial": after,
         "first_changed_pass": first_changed,
         "detected": found,
@@ -96,6 +141,18 @@ def main() -> None:
             f"| {key} | {v['detected'][:1] or '-'} | {v['in_time']} | {len(v['false'])} | "
             f"{' / '.join(walks)} |"
         )
+
+    print()
+    print("| run | what broke, in the pass that found it / the next / the one after | right part |")
+    print("|---|---|---|")
+    for key, v in sorted(results.items()):
+        named = sorted(v["diagnoses"].items(), key=lambda kv: int(kv[0]))[:3]
+        if named:
+            texts = " / ".join(t.split(" (")[0] for _, (t, *_) in named)
+            marks = " / ".join(
+                ("value" if ok else "part") if right else "no" for _, (_, right, ok) in named
+            )
+            print(f"| {key} | {texts} | {marks} |")
 
 
 if __name__ == "__main__":
