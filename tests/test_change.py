@@ -165,3 +165,28 @@ def test_a_noisy_unchanged_target_raises_no_change(tmp_path):
 def test_a_bad_change_check_is_refused_in_one_line(tmp_path, capsys):
     err = refused_config(tmp_path, capsys, '[trial]\nchange_check = "sometimes"\n')
     assert "change_check" in err and "off, retest" in err
+
+
+def test_a_change_no_unknown_expresses_is_explored_in_and_one_they_express_is_left_to_them():
+    from eea.cycle.diagnosis import Diagnosis, damaged_exploration
+    from eea.cycle.state import CycleState
+
+    problem = Problem.build(Config())
+    truth = parse_target({"target": MASSES}, "t").truth(problem.robot, problem.space)
+    state = CycleState(before_change=truth, spreads=np.full(len(truth), 0.1))
+    dead = Diagnosis("actuator_gain", "knee_left", 0.0, 0.0, 0.05, 0.99, 0.9)
+    wide, genome, top, spreads = damaged_exploration(problem, dead, state)
+    values = wide.space.decode(genome[None])[0]
+    n = len(truth)
+    np.testing.assert_allclose(values[:n], truth, atol=1e-12)  # the robot before the change
+    gains = {p.name: v for p, v in zip(wide.space.parameters[n:], values[n:], strict=True)}
+    assert gains.pop("knee_left") == 0.0 and set(gains.values()) == {1.0}  # one motor dead
+    sim = wide.space.simulators(genome[None])
+    column = next(i for i, f in enumerate(sim.fields) if f.name == "knee_left")
+    assert sim.values[0, column] == 0.0 and top.shape == (1, len(genome))
+    assert (spreads[:n] == 0.1).all() and (spreads[n:] == 0).all()
+    heavier = Diagnosis("body_mass", "torso", 1.0, 0.9, 1.1, 0.99, 0.9)  # a declared unknown
+    stuck = Diagnosis("sensor_stuck", "T2", 1.0, 1.0, 1.0)
+    assert damaged_exploration(problem, heavier, state) is None
+    assert damaged_exploration(problem, stuck, state) is None
+    assert damaged_exploration(problem, None, state) is None

@@ -16,7 +16,7 @@ import numpy as np
 from eea.config import Config
 from eea.cycle.champion import champion, spread, worth_retesting
 from eea.cycle.change import check_change, fitted
-from eea.cycle.diagnosis import Diagnosis, after_change
+from eea.cycle.diagnosis import Diagnosis, after_change, damaged_exploration, state_diagnosis
 from eea.cycle.estimation import (
     estimate,
     estimate_spreads,
@@ -271,13 +271,18 @@ def run_cycle(
         if state.finished:
             return
         trusted = trusts(problem, state)
-        explored = explore_pass(
+        diagnosis = state_diagnosis(problem, engine, state)  # after a change: what broke
+        where = damaged_exploration(problem, diagnosis, state) or (
             problem,
-            engine,
-            p,
             state.best_estimate,
             state.top_estimates,
             state.spreads,
+        )
+        explored = explore_pass(
+            where[0],
+            engine,
+            p,
+            *where[1:],
             reporter(p, "exploration", config.exploration.generations),
             plain=trusted,
         )

@@ -18,8 +18,11 @@ assumption of fault diagnosis):
    with the values that fit within the estimation's ``uncertainty_tolerance`` of it as its
    spread, and the fit of the unchanged estimate beside it.
 
-Nothing here changes the estimate: the diagnosis is reported (passes.csv
-``change_diagnosis``, the status line) for the user to read, and to declare.
+The diagnosis is reported (passes.csv ``change_diagnosis``, the status line) for the user
+to read, and to declare; it never changes the estimate. Where it names a change the
+declared unknowns cannot express (an actuator's gain no unknown names), the next pass
+explores in the simulator it found instead (`damaged_exploration`): the estimate from
+before the change with that one change, the robot as the trials after the change show it.
 """
 
 from __future__ import annotations
@@ -229,3 +232,48 @@ def after_change(
     known = fitted(every, at, check.skipped)
     earlier = list(every[: check.since - 1])
     return at, before, diagnose(problem, engine, before, earlier, known)
+
+
+def state_diagnosis(problem: Problem, engine: Engine, state: CycleState) -> Diagnosis | None:
+    """The diagnosis the last pass made, again from the state it left (None: no change)."""
+    if not state.change_at or state.before_change is None:
+        return None
+    known = fitted(state.recordings, state.change_at, state.skipped)
+    earlier = list(state.recordings[: state.since - 1])
+    return diagnose(problem, engine, state.before_change, earlier, known)
+
+
+def damaged_exploration(
+    problem: Problem, diagnosis: Diagnosis | None, state: CycleState
+) -> tuple[Problem, np.ndarray, np.ndarray, np.ndarray | None] | None:
+    """Where a pass explores after a change that the declared unknowns cannot express.
+
+    Args:
+        problem: the run's problem.
+        diagnosis: the last pass's diagnosis (`state_diagnosis`).
+        state: the cycle before the pass (its estimate from before the change, spreads).
+
+    Returns:
+        None where the diagnosis is missing, a stuck sensor or one of the declared
+        unknowns (the estimation itself can fit those); else (the problem over the
+        library's space, (g,) the genome of the estimate before the change with the
+        named change, (1, g) it again as the only candidate, (g,) the spreads with 0 for
+        the library's own genes).
+    """
+    if diagnosis is None or diagnosis.kind == "sensor_stuck" or state.before_change is None:
+        return None
+    params = library(problem)
+    n = len(problem.space.parameters)
+    k = next(
+        i for i, q in enumerate(params) if (q.kind, q.name) == (diagnosis.kind, diagnosis.name)
+    )
+    if k < n:
+        return None
+    space = make_space(problem.robot, params)
+    values = np.concatenate([state.before_change, space.model_values[n:]])
+    values[k] = diagnosis.value
+    genome = space.encode(values[None])[0]
+    spreads = None
+    if state.spreads is not None:
+        spreads = np.concatenate([state.spreads, np.zeros(len(params) - n)])
+    return dataclasses.replace(problem, space=space), genome, genome[None], spreads

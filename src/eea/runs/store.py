@@ -26,6 +26,7 @@ import numpy as np
 
 from eea.cycle.algorithm import PassRecord
 from eea.errors import RunDirError, WriteError
+from eea.robot.parameters import Field
 from eea.robot.simparams import LAG_NAMES, MASS_NAMES, EstimationSpace, SimParams
 
 
@@ -103,6 +104,8 @@ PASS_ARRAYS: dict[str, str] = {
     "sim_com": "(steps + 1, 3) centre of mass of C_i in its simulator",
     "top_estimates": "(m, p) the estimation's best distinct genomes, best first",
     "estimation_population": "(pop, p) the estimation's final population, best first",
+    "simulator_fields": "(q,) KIND:NAME of each simulator field, where the pass explored in"
+    " a diagnosed change no unknown expresses (absent otherwise)",
     "trial_values": "(c, t) each trial's fitted [[estimation.trial_parameters]] values, in"
     " their units, trial 1 first (absent without them)",
 }
@@ -276,6 +279,9 @@ def pass_arrays(record: PassRecord) -> dict[str, np.ndarray]:
         arrays["target_com"] = record.recording.com
     if record.estimation.trial_values is not None:
         arrays["trial_values"] = record.estimation.trial_values
+    sim = record.simulator
+    if sim.fields is not None and sim.values.shape[1] != int((~record.integer).sum()):
+        arrays["simulator_fields"] = np.array([f"{f.kind}:{f.name}" for f in sim.fields])
     return {k: np.asarray(v) for k, v in arrays.items()}
 
 
@@ -344,8 +350,13 @@ def pass_simulator(arrays: dict[str, np.ndarray], space: EstimationSpace) -> Sim
     """The simulator a pass's controller was evolved in (batch 1), from the pass's arrays.
 
     Its field table is the estimation's (a run written before eea 0.3 stored the masses
-    alone, with the robot's mass table).
+    alone, with the robot's mass table), or the one the pass names in
+    ``simulator_fields`` (a pass that explored in a diagnosed change no unknown expresses,
+    `eea.cycle.diagnosis.damaged_exploration`).
     """
+    if "simulator_fields" in arrays:
+        named = tuple(Field(*str(f).split(":", 1)) for f in arrays["simulator_fields"])
+        return SimParams(arrays["simulator_values"][None], arrays["simulator_lags"][None], named)
     if "simulator_values" in arrays:
         values, fields = arrays["simulator_values"], space.fields
     else:
