@@ -173,6 +173,15 @@ def _randomised(problem: Problem, engine: Engine, stream: int) -> tuple[np.ndarr
     return ga.best_genome, float(ga.best_fitness)
 
 
+def randomised_controller(problem: Problem, engine: Engine, k: int) -> tuple[np.ndarray, float]:
+    """Domain randomisation's controller k (k = 0: noise injection's) and its mean distance.
+
+    Returns:
+        ((weights,) the controller, its mean distance over its K prior simulators (m)).
+    """
+    return _randomised(problem, engine, _NOISE + k)
+
+
 def noise_injection(problem: Problem, engine: Engine, target: Target) -> dict[str, Any]:
     """Evolve for the mean distance over K prior simulators, transfer the best."""
     genome, sim = _randomised(problem, engine, _NOISE)
