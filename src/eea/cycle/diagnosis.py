@@ -151,13 +151,18 @@ def diagnose(
         after: the trials after it (none: no diagnosis).
 
     Returns:
-        The diagnosis, or None without trials after the change.
+        The diagnosis, or None without trials after the change (longer than the metric's
+        window).
     """
     if not after:
         return None
     stuck = stuck_sensor(problem, before, after)
     if stuck is not None:
         return Diagnosis("sensor_stuck", stuck[0], stuck[1], stuck[1], stuck[1])
+    window = problem.config.estimation.window
+    after = [r for r in after if len(r.sensors) >= window]  # a trial that fell at once: none
+    if not after:
+        return None
     params = library(problem)
     space: EstimationSpace = make_space(problem.robot, params)
     base = np.concatenate([np.asarray(estimate, np.float64), space.model_values[len(estimate) :]])
