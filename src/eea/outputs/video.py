@@ -132,8 +132,9 @@ def make_video(out: Path, pass_index: int | None, path: Path, side_by_side: bool
     from eea.outputs.export import estimated_mjcf
     from eea.runs.pinned import run_problem
     from eea.runs.runner import read_run
-    from eea.runs.store import finished_pass, load_pass, pass_simulator
+    from eea.runs.store import finished_pass, load_pass
     from eea.runs.targets import read_truth
+    from eea.runs.writer import pass_simulator
 
     try:
         import imageio_ffmpeg  # noqa: F401

@@ -33,7 +33,6 @@ from eea.runs.ledger import Ledger, LedgeredTarget
 from eea.runs.lock import locked
 from eea.runs.pinned import file_changed, pin_robot, run_robot
 from eea.runs.store import (
-    RunWriter,
     atomic_write,
     fault,
     pass_columns,
@@ -44,6 +43,7 @@ from eea.runs.store import (
 from eea.runs.target_noise import draw_noise
 from eea.runs.target_program import CommandTarget, check_command
 from eea.runs.targets import SimulatedTarget, TargetSpec, check_in_prior, parse_target
+from eea.runs.writer import RunWriter
 from eea.version import __version__, environment
 
 RUN_META = "run.json"

@@ -27,7 +27,8 @@ from eea.robot.simparams import SimParams, concat
 from eea.rollout import Engine
 from eea.runs.pinned import run_problem
 from eea.runs.runner import run_config
-from eea.runs.store import atomic_write, load_pass, pass_simulator, read_passes
+from eea.runs.store import atomic_write, load_pass, read_passes
+from eea.runs.writer import pass_simulator
 
 MASS_DELTAS: tuple[float, ...] = (1e-4, 1e-3, 1e-2)
 """Mass perturbations measured by default (kg)."""
