@@ -76,7 +76,7 @@ def test_run_writes_every_file(tmp_path, tiny_file):
     assert 12 <= rows[1]["estimation_evaluations"] <= 18
     assert rows[1]["estimation_rollouts"] == rows[1]["estimation_evaluations"] * 2
     arrays = load_pass(out, 2)
-    assert set(arrays) == set(PASS_ARRAYS) - {"trial_values"}  # none declared
+    assert set(arrays) == set(PASS_ARRAYS) - {"trial_values", "simulator_fields"}  # optional
     assert arrays["controller"].shape == (68,) and arrays["estimate"].shape == (17,)
     assert arrays["target_sensors"].shape == (60, 8) and arrays["target_com"].shape == (61, 3)
     assert arrays["sim_com"].shape == (61, 3)
