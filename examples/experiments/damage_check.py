@@ -154,6 +154,33 @@ def main() -> None:
             )
             print(f"| {key} | {texts} | {marks} |")
 
+    print()
+    summarise(results)
+
+
+def summarise(results: dict) -> None:
+    """Per group of runs (their folder): detections, diagnoses and the champion's walks."""
+    groups: dict[str, list[dict]] = {}
+    for key, v in sorted(results.items()):
+        groups.setdefault(key.split("/")[0], []).append(v)
+    for group, runs in groups.items():
+        n = len(runs)
+        found = sum(v["in_time"] for v in runs)
+        false = sum(bool(v["false"]) for v in runs)
+        line = f"{group} ({n} runs): found in the pass of the first changed trial {found}"
+        line += f", false {false}"
+        named = [sorted(v["diagnoses"].items(), key=lambda kv: int(kv[0])) for v in runs]
+        if any(named):
+            for k in range(3):
+                at = [d[k][1] for d in named if len(d) > k]
+                line += f"; pass +{k}: right {sum(a[1] for a in at)}, exact {sum(a[2] for a in at)}"
+        walks = []
+        for k in (1, 2, 3, 5, 7):
+            done = [[p for p in v["passes"] if p["after_change"] >= k] for v in runs]
+            if all(done):
+                walks.append(f"{k}: {np.mean([d[0]['champion_damaged_walk'] for d in done]):.2f}")
+        print(line + "; champion on the damaged robot after n: " + ", ".join(walks))
+
 
 if __name__ == "__main__":
     main()
