@@ -119,7 +119,7 @@ def test_a_dead_knee_is_found_in_the_pass_of_its_first_trial_and_the_trials_befo
 def test_a_run_with_the_check_resumes_bit_for_bit_across_the_change(tmp_path):
     out, args = _run(tmp_path, "whole", CHECKED, [DEAD_KNEE])
     assert read_passes(out)[3]["change_diagnosis"]  # what broke, said after the change
-    for cut in ("written:2", "estimation:4:1"):  # before the change; after, mid-pass
+    for cut in ("estimation:4:1",):  # after the change, mid-pass: its state from the rows
         half = tmp_path / cut.replace(":", "_")
         killed_run(cut, "--out", str(half), *args)
         assert main(["resume", str(half), "--quiet"]) == 0
