@@ -67,7 +67,12 @@ def main() -> None:
         runs[key.split("/")[0]] += 1
     for group, by_trials in sorted(curves(check).items()):
         x = sorted(t for t in by_trials if len(by_trials[t]) == runs[group])  # every run there
-        ax.step(x, [np.mean(by_trials[t]) for t in x], where="post", label=LABELS.get(group, group))
+        ax.step(
+            x,
+            [np.mean(by_trials[t]) for t in x],
+            where="post",
+            label=f"{LABELS.get(group, group)} ({runs[group]} runs)",
+        )
     if args.baselines:
         base = {
             k: v
