@@ -168,7 +168,8 @@ def test_a_bad_change_check_is_refused_in_one_line(tmp_path, capsys):
 
 
 def test_a_change_no_unknown_expresses_is_explored_in_and_one_they_express_is_left_to_them():
-    from eea.cycle.diagnosis import Diagnosis, damaged_exploration
+    from eea.cycle.diagnosis import damaged_exploration
+    from eea.cycle.fault import Diagnosis
     from eea.cycle.state import CycleState
 
     problem = Problem.build(Config())

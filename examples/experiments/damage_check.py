@@ -22,10 +22,11 @@ from pathlib import Path
 
 import numpy as np
 
-from eea.cycle.change import fitted
-from eea.cycle.diagnosis import GAIN_RANGE, diagnose
+from eea.cycle.diagnosis import GAIN_RANGE, state_diagnosis
 from eea.cycle.problem import Problem
+from eea.cycle.state import CycleState
 from eea.rollout import make_engine
+from eea.runs.checkpoint import change_state
 from eea.runs.ledger import Ledger
 from eea.runs.pinned import run_robot
 from eea.runs.runner import read_run
@@ -48,20 +49,10 @@ def diagnoses(run: Path, rows: list[dict]) -> dict[int, str]:
     ledger, engine = Ledger(run), make_engine("auto", 1)
     trials = tuple(ledger.read(i)[0] for i in range(1, ledger.count() + 1))
     out = {}
-    at, before = 0, None
-    for q in range(found[0], len(rows) + 1):
-        row = rows[q - 1]
-        if row["change_detected"] and (not at or int(row["change_since"]) - 1 >= at):
-            at = int(row["target_trials"])  # the retest that found a new change
-            before = np.asarray(load_pass(run, q - 1)["parameters"])
-        skipped = frozenset(
-            int(r["target_trials"])
-            for r in rows[:q]
-            if math.isfinite(r["change_score"]) and not r["change_detected"]
-        )
-        known = fitted(trials[: int(rows[q - 1]["target_trials"])], at, skipped)
-        earlier = list(trials[: int(rows[q - 1]["change_since"]) - 1])
-        out[q] = diagnose(problem, engine, before, earlier, known).text()
+    for q in range(found[0], len(rows) + 1):  # the state the cycle had after pass q
+        done = trials[: int(rows[q - 1]["target_trials"])]
+        state = CycleState(recordings=done, **change_state(run, rows[:q]))
+        out[q] = state_diagnosis(problem, engine, state).text()
     return out
 
 

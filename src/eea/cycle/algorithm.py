@@ -16,7 +16,7 @@ import numpy as np
 from eea.config import Config
 from eea.cycle.champion import champion, spread, worth_retesting
 from eea.cycle.change import check_change, fitted
-from eea.cycle.diagnosis import Diagnosis, after_change, damaged_exploration, state_diagnosis
+from eea.cycle.diagnosis import after_change, damaged_exploration, state_diagnosis
 from eea.cycle.estimation import (
     estimate,
     estimate_spreads,
@@ -25,6 +25,7 @@ from eea.cycle.estimation import (
     top_estimates,
 )
 from eea.cycle.exploration import explore_pass
+from eea.cycle.fault import Diagnosis
 from eea.cycle.metrics import forward_distance, miss
 from eea.cycle.problem import Problem
 from eea.cycle.state import CycleState, mean_of
@@ -192,7 +193,12 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
     stall = config.run.stall_passes
     return CycleState(
         passes_done=record.index,
-        recordings=(*state.recordings, record.recording, *record.retests, *_retested(record)),
+        recordings=(
+            *state.recordings,
+            record.recording,
+            *record.retests,
+            *_one(record.change_retest),
+        ),
         best_estimate=record.estimation.genome,
         top_estimates=record.top_estimates,
         estimation_population=record.estimation.population,
@@ -214,11 +220,12 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
         change_noise=record.change_noise,
         change_at=record.change_at,
         before_change=record.before_change,
+        change_diagnosis=record.change_diagnosis,
     )
 
 
-def _retested(record: PassRecord) -> tuple[Recording, ...]:
-    return () if record.change_retest is None else (record.change_retest,)
+def _one(recording: Recording | None) -> tuple[Recording, ...]:
+    return () if recording is None else (recording,)
 
 
 def _repeat(state: CycleState, value: float) -> dict[str, float | int]:
@@ -294,8 +301,7 @@ def run_cycle(
             steps = config.exploration.steps
             retests = tuple(target.trial(controller, steps) for _ in range(config.trial.retests))
         check = check_change(config, state, target, 1 + len(retests))
-        retested = () if check.retest is None else (check.retest,)
-        every = (*state.recordings, recording, *retests, *retested)
+        every = (*state.recordings, recording, *retests, *_one(check.retest))
         recordings = fitted(every, check.since, check.skipped)
         mean, sd = spread([r.walked for r in (recording, *retests)])  # a fall: no champion
         far, far_pass, best_sd, best_trials = check.champion

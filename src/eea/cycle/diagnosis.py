@@ -28,18 +28,17 @@ before the change with that one change, the robot as the trials after the change
 from __future__ import annotations
 
 import dataclasses
-import math
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
 from eea.cycle.change import ChangeCheck, fitted
+from eea.cycle.fault import Diagnosis
 from eea.cycle.problem import Problem
 from eea.cycle.scoring import estimation_fitness
 from eea.cycle.state import CycleState
 from eea.cycle.trial import Recording
-from eea.robot.parameters import ENTITY, Parameter
+from eea.robot.parameters import Parameter
 from eea.robot.simparams import EstimationSpace, make_space
 from eea.rollout import Engine
 
@@ -49,41 +48,6 @@ GRID = 25
 """Values swept over each continuous unknown's range (ends included)."""
 GAIN_RANGE = (0.0, 1.2)
 """The library's range of an actuator's gain factor (0: dead; 1: as in the model)."""
-
-
-@dataclass(frozen=True)
-class Diagnosis:
-    """The single change that best explains the trials after a change.
-
-    Attributes:
-        kind: a parameter kind (`eea.robot.parameters.KINDS`) or ``sensor_stuck``.
-        name: the body, sensor, geom, actuator or joint it names.
-        value: its value (the kind's unit: a gain factor, kg added, a friction, a stuck
-            reading, ...).
-        low: the smallest value that fits within the tolerance of the best (its spread).
-        high: the largest.
-        fitness: how well the changed estimate reproduces the trials after the change
-            (NaN for a stuck sensor: read off the recordings).
-        unchanged: how well the estimate before the change does.
-    """
-
-    kind: str
-    name: str
-    value: float
-    low: float
-    high: float
-    fitness: float = math.nan
-    unchanged: float = math.nan
-
-    def text(self) -> str:
-        """One line, no commas: ``actuator_gain knee_back 0 (0..0.05; fit 0.9983 from 0.9412)``."""
-        head = f"{self.kind} {self.name} {self.value:.3g}"
-        if self.kind == "sensor_stuck":
-            return head
-        return (
-            f"{head} ({self.low:.3g}..{self.high:.3g}; fit {self.fitness:.4f} "
-            f"from {self.unchanged:.4f})"
-        )
 
 
 def stuck_sensor(
@@ -195,9 +159,45 @@ def diagnose(
     )
 
 
-def entity(kind: str) -> str:
-    """The key that names what a diagnosis's kind changes (``sensor`` for a stuck one)."""
-    return "sensor" if kind == "sensor_stuck" else ENTITY[kind]
+def new_change(found: bool, since: int, at: int) -> bool:
+    """Whether a pass's change check found a change other than the latest one.
+
+    A retest whose reference trial (``since - 1``) lies before the retest that found the
+    latest change (trial ``at``; 0: none) finds that same change again: its reference, a
+    trial of unknown side, was from before it.
+
+    Args:
+        found: whether the pass's check detected a change.
+        since: the first trial the estimation fits after the pass (`ChangeCheck.since`).
+        at: the retest that found the latest change before the pass (0: none).
+    """
+    return found and (not at or since - 1 >= at)
+
+
+def explain(
+    problem: Problem,
+    engine: Engine,
+    recordings: tuple[Recording, ...],
+    since: int,
+    skipped: frozenset[int],
+    at: int,
+    before: np.ndarray | None,
+) -> Diagnosis | None:
+    """The diagnosis of the trials after the change that trial ``at``'s retest found.
+
+    Args:
+        problem: the run's problem.
+        engine: the rollout engine.
+        recordings: every trial so far, trial 1 first.
+        since: the first trial the estimation fits (the ones before are from before).
+        skipped: the retests finding no change (left out).
+        at: the retest that found the latest change (0: none, no diagnosis).
+        before: (p,) the decoded estimate from before it (None: no diagnosis).
+    """
+    if not at or before is None:
+        return None
+    known = fitted(recordings, at, skipped)
+    return diagnose(problem, engine, before, list(recordings[: since - 1]), known)
 
 
 def after_change(
@@ -211,10 +211,8 @@ def after_change(
 
     It explains the trials known to be after the latest change (from the retest that
     found it on: the pass's own trial before that retest may be from before), skipped
-    retests left out, starting from the estimate before that change. A retest whose
-    reference trial lies before the retest that found the latest change finds that same
-    change again (its reference, a trial of unknown side, was from before it): the
-    change's first retest and estimate stay.
+    retests left out, starting from the estimate before that change. A change found again
+    (`new_change`) keeps that change's first retest and estimate.
 
     Args:
         problem: the run's problem.
@@ -228,24 +226,22 @@ def after_change(
         before it (None: none), the diagnosis (None: no change yet)).
     """
     at, before = state.change_at, state.before_change
-    reference = check.since - 1  # the retest's reference trial, where it found a change
-    new = check.found and (not at or reference >= at)  # else the same change found again
-    if new and state.best_estimate is not None:
+    if new_change(check.found, check.since, at) and state.best_estimate is not None:
         at, before = len(every), problem.space.decode(state.best_estimate)[0]
-    if not at or before is None:
-        return at, before, None
-    known = fitted(every, at, check.skipped)
-    earlier = list(every[: check.since - 1])
-    return at, before, diagnose(problem, engine, before, earlier, known)
+    return at, before, explain(problem, engine, every, check.since, check.skipped, at, before)
 
 
 def state_diagnosis(problem: Problem, engine: Engine, state: CycleState) -> Diagnosis | None:
-    """The diagnosis the last pass made, again from the state it left (None: no change)."""
-    if not state.change_at or state.before_change is None:
-        return None
-    known = fitted(state.recordings, state.change_at, state.skipped)
-    earlier = list(state.recordings[: state.since - 1])
-    return diagnose(problem, engine, state.before_change, earlier, known)
+    """The diagnosis the last pass made: the state's, or made again from it (a resumed run).
+
+    None before any change.
+    """
+    if state.change_diagnosis is not None:
+        return state.change_diagnosis
+    return explain(
+        problem, engine, state.recordings, state.since, state.skipped, state.change_at,
+        state.before_change,
+    )  # fmt: skip
 
 
 def damaged_exploration(

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from eea.cycle.fault import Diagnosis
 from eea.cycle.trial import Recording
 
 
@@ -58,6 +59,8 @@ class CycleState:
         change_at: the retest that found the latest change (its trial, 1-based; 0: none).
         before_change: (p,) the decoded estimate before that change, or None (what the
             diagnosis changes, `eea.cycle.diagnosis`).
+        change_diagnosis: the last pass's diagnosis (`eea.cycle.fault.Diagnosis`), or
+            None: none yet, or a resumed run, which makes it again from the rest.
     """
 
     passes_done: int = 0
@@ -84,6 +87,7 @@ class CycleState:
     change_noise: float = float("nan")
     change_at: int = 0
     before_change: np.ndarray | None = None
+    change_diagnosis: Diagnosis | None = None
 
     @property
     def repeat_fitness(self) -> float:

@@ -31,8 +31,9 @@ def changes(rows: list[dict[str, Any]]) -> list[str]:
 
 def changes_section(dirs: list[Path]) -> list[str]:
     """The report's section on changes of the target (nothing where no run checked)."""
-    found = [(d.name, line) for d in dirs for line in changes(read_passes(d))]
-    checked = [d for d in dirs if "change_detected" in (read_passes(d) or [{}])[0]]
+    rows = {d.name: read_passes(d) for d in dirs}
+    found = [(name, line) for name, r in rows.items() for line in changes(r)]
+    checked = [name for name, r in rows.items() if r and "change_detected" in r[0]]
     if not checked:
         return []
     lines = [

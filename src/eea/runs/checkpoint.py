@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from eea.cycle.champion import champion
+from eea.cycle.diagnosis import new_change
 from eea.cycle.metrics import miss
 from eea.cycle.state import CycleState
 from eea.errors import EeaError
@@ -161,30 +162,31 @@ def resume_state(out: Path, doc: dict[str, Any]) -> CycleState:
         last_gap=miss(rows[-1]["target_distance"], rows[-1]["sim_distance"]) if rows else math.inf,
         last_fitness=float(rows[-1]["estimation_fitness"]) if rows else -math.inf,
         **_repeat(rows),
-        **_change(out, rows),
+        **change_state(out, rows),
     )
 
 
-def _change(out: Path, rows: list[dict[str, Any]]) -> dict[str, Any]:
-    """The change check's state (`eea.cycle.change`) as the rows leave it (none: defaults).
+def change_state(out: Path, rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """The change check's state (`eea.cycle.change`) as these rows leave it (none: {}).
 
-    The estimate from before the latest change is the decoded estimate of the pass before
-    the one that found it (a change found again, from a reference before its first
-    retest, keeps the first).
+    The `CycleState` fields of ``[trial] change_check``; the estimate from before the
+    latest change is the decoded estimate of the pass before the one that found it (a
+    change found again keeps the first: `eea.cycle.diagnosis.new_change`).
+
+    Args:
+        out: the run directory (its pass_NNN.npz).
+        rows: its passes.csv rows, pass 1 first (a prefix of them: the state after the last).
     """
     if not rows or "change_score" not in rows[-1]:
         return {}
-    at, before = 0, None
-    for row in rows:  # as `eea.cycle.diagnosis.after_change` keeps them
-        if row["change_detected"] and (not at or int(row["change_since"]) - 1 >= at):
-            at = int(row["target_trials"])  # its retest: that pass's last trial
+    at, before, skipped, scores = 0, None, set(), []
+    for row in rows:  # the retest is each pass's last trial
+        if new_change(bool(row["change_detected"]), int(row["change_since"]), at):
+            at = int(row["target_trials"])
             before = np.asarray(load_pass(out, int(row["pass"]) - 1)["parameters"], np.float64)
-    skipped, scores = set(), []
-    for row in rows:
-        score = row["change_score"]
-        if math.isfinite(score) and not row["change_detected"]:
-            skipped.add(int(row["target_trials"]))  # the retest: the pass's last trial
-            scores.append(score)
+        if math.isfinite(row["change_score"]) and not row["change_detected"]:
+            skipped.add(int(row["target_trials"]))
+            scores.append(row["change_score"])
     return {
         "since": int(rows[-1]["change_since"]),
         "skipped": frozenset(skipped),

@@ -178,6 +178,12 @@ def start_run(
     return out
 
 
+def _columns(problem: Problem) -> tuple[str, ...]:
+    """passes.csv's columns for a run: its unknowns', and the change check's where it is on."""
+    change = problem.config.trial.change_check != "off"
+    return pass_columns(problem.space.names, change)
+
+
 def _start(
     out: Path,
     problem: Problem,
@@ -187,8 +193,7 @@ def _start(
     progress: Callable[[Progress], None] | None,
     on_pass: PassFn | None,
 ) -> None:
-    change = config.trial.change_check != "off"
-    writer = RunWriter(out, columns=pass_columns(problem.space.names, change))
+    writer = RunWriter(out, columns=_columns(problem))
     writer.write_text("config.toml", config_toml(config))
     if choice.spec is not None:
         writer.write_text("truth.toml", choice.spec.to_toml())
@@ -375,6 +380,5 @@ def _resume(
             state.passes_done, ledger.count(), cleaned, engine.name, config, changed, moved
         )
         on_resume(info)
-    change = config.trial.change_check != "off"
-    writer = RunWriter(out, state.passes_done, pass_columns(problem.space.names, change))
+    writer = RunWriter(out, state.passes_done, _columns(problem))
     return _drive(out, problem, engine, target, writer, state, progress, on_pass)

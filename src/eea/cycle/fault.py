@@ -1,0 +1,44 @@
+"""A diagnosis: the single change of the robot that best explains the trials after a change.
+
+Made by `eea.cycle.diagnosis`; kept in the cycle's state (`eea.cycle.state`) between passes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Diagnosis:
+    """The single change that best explains the trials after a change.
+
+    Attributes:
+        kind: a parameter kind (`eea.robot.parameters.KINDS`) or ``sensor_stuck``.
+        name: the body, sensor, geom, actuator or joint it names.
+        value: its value (the kind's unit: a gain factor, kg added, a friction, a stuck
+            reading, ...).
+        low: the smallest value that fits within the tolerance of the best (its spread).
+        high: the largest.
+        fitness: how well the changed estimate reproduces the trials after the change
+            (NaN for a stuck sensor: read off the recordings).
+        unchanged: how well the estimate before the change does.
+    """
+
+    kind: str
+    name: str
+    value: float
+    low: float
+    high: float
+    fitness: float = math.nan
+    unchanged: float = math.nan
+
+    def text(self) -> str:
+        """One line, no commas: ``actuator_gain knee_back 0 (0..0.05; fit 0.9983 from 0.9412)``."""
+        head = f"{self.kind} {self.name} {self.value:.3g}"
+        if self.kind == "sensor_stuck":
+            return head
+        return (
+            f"{head} ({self.low:.3g}..{self.high:.3g}; fit {self.fitness:.4f} "
+            f"from {self.unchanged:.4f})"
+        )
