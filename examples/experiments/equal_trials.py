@@ -44,9 +44,10 @@ from eea.rollout import make_engine
 from eea.runs.store import read_passes
 from eea.runs.targets import load_target
 from eea.study.baselines import best_so_far
+from eea.study.families import FAMILIES
 from eea.study.kept_results import keep, kept, with_trials
 from eea.study.one_run import ensure_baselines
-from eea.study.random_targets import FAMILIES, record_run
+from eea.study.random_targets import record_run
 from eea.study.stats import welch
 
 METHODS = ("domain_randomisation", "no_estimation", "oracle")
@@ -95,7 +96,7 @@ def main() -> None:
         "--family",
         choices=tuple(FAMILIES),
         default="random",
-        help="the hidden targets' family (eea.study.random_targets.FAMILIES)",
+        help="the hidden targets' family (eea.study.families.FAMILIES)",
     )
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--extra", nargs="*", default=[])

@@ -27,8 +27,8 @@ from eea.config import load_config
 from eea.cycle.problem import Problem
 from eea.rollout import make_engine
 from eea.runs.targets import load_target
+from eea.study.families import FAMILIES
 from eea.study.random_targets import (
-    FAMILIES,
     chain_scores,
     record_run,
     summary,
@@ -65,7 +65,7 @@ def main() -> None:
         "--family",
         choices=tuple(FAMILIES),
         default="random",
-        help="the hidden targets' family (eea.study.random_targets.FAMILIES)",
+        help="the hidden targets' family (eea.study.families.FAMILIES)",
     )
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--passes", type=int, default=10)

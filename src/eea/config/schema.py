@@ -18,6 +18,7 @@ from eea.config.sections import (
     DRIVES,
     GUIDES,
     METRICS,
+    MISFIT_CHECKS,
     OPTIMIZERS,
     SOURCES,
     STARTS,
@@ -80,6 +81,7 @@ _CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
         "metric": METRICS,
         "start": STARTS,
         "guide": GUIDES,
+        "misfit_check": MISFIT_CHECKS,
     },
     "robot": {"forward": FORWARDS},
     "trial": {"change_check": CHANGE_CHECKS},
@@ -97,6 +99,7 @@ _RANGES: dict[str, dict[str, tuple[float, float, bool]]] = {
         "threads": (0, 4096, False),
         "transfer_tolerance": (0, 1, False),
         "stall_passes": (0, 100_000, False),
+        "misfit_stop": (0, 100_000, False),
     },
     "exploration": {
         "population": (2, 1_000_000, False),
@@ -273,6 +276,11 @@ def _check_consistency(config: Config) -> None:
                     f"config [robot] {key} describes the built-in quadruped; with [robot] mjcf "
                     "the file's own values apply: remove it (or change the file)"
                 )
+    if config.run.misfit_stop and est.misfit_check == "off":
+        raise ConfigError(
+            'config [run] misfit_stop needs [estimation] misfit_check = "restarts" (an '
+            "unchecked misfit may be a failed search), or misfit_stop = 0"
+        )
     if est.window % 2 == 0:
         raise ConfigError(f"config [estimation] window must be odd, got {est.window}")
     if est.window > est.header:

@@ -21,9 +21,11 @@ GUIDES = ("fitness", "continuous")
 STARTS = ("recorded", "keyframe")
 """``[estimation] start``: where a candidate's rollouts of a trial start (`eea.cycle`)."""
 SOURCES = ("noise", "estimation", "both", "uncertainty")
+"""``[exploration] ensemble_source``: where ensemble members come from (`eea.cycle.ensemble`)."""
 CHANGE_CHECKS = ("off", "retest")
 """The values of ``[trial] change_check`` (`eea.cycle.change`)."""
-"""``[exploration] ensemble_source``: where ensemble members come from (`eea.cycle.ensemble`)."""
+MISFIT_CHECKS = ("off", "restarts")
+"""The values of ``[estimation] misfit_check`` (`eea.cycle.misfit`)."""
 AGGREGATES = ("mean", "cvar")
 """``[exploration] aggregate``: how K distances become one fitness (`eea.cycle.ensemble`)."""
 
@@ -40,6 +42,10 @@ class RunSettings:
             pass's controller (0: never).
         stall_passes: stop early once the estimation fitness has not improved for this
             many passes (0: never).
+        misfit_stop: stop early once this many passes in a row ended in a ``misfit`` that
+            ``[estimation] misfit_check`` confirmed (independent searches agree that no
+            declared simulator explains the trials: the seed paper's "no point continuing
+            in simulation"; 0: never; docs/spec.md §16).
         engine: rollout engine: ``auto`` (compiled where available), ``c`` or ``numpy``.
             Results agree to rounding (1e-9 over 50 steps), not bit for bit, because the
             engines' tanh differ in the last bit.
@@ -50,6 +56,7 @@ class RunSettings:
     threads: int = 0
     transfer_tolerance: float = 0.0
     stall_passes: int = 0
+    misfit_stop: int = 0
     engine: str = "auto"
 
 
@@ -149,6 +156,12 @@ class EstimationSettings:
             step function of a friction, with plateaus ~1% of it wide, that 7 values
             miss; docs/results/measurements §7); every candidate is scored at its own
             best values, ``trial_levels`` rollouts per trial, parameter and candidate.
+        misfit_check: ``off`` or ``restarts``: an estimate that fits the trials worse than
+            the target fits itself (a ``misfit``, or short of it from pass 1) gets two
+            more searches from scratch; where the best two agree, the status says
+            ``misfit`` (no declared simulator explains the trials: a wrong model), where
+            they do not, ``unconverged`` (the search's shortfall); the estimate is the
+            best search's (`eea.cycle.misfit`, docs/spec.md §16).
     """
 
     population: int = 100
@@ -166,6 +179,7 @@ class EstimationSettings:
     parameters: tuple[Parameter, ...] = ()
     trial_parameters: tuple[Parameter, ...] = ()
     trial_levels: int = 25
+    misfit_check: str = "off"
 
 
 @dataclass(frozen=True)

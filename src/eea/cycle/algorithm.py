@@ -27,6 +27,7 @@ from eea.cycle.estimation import (
 from eea.cycle.exploration import explore_pass
 from eea.cycle.fault import Diagnosis
 from eea.cycle.metrics import forward_distance, miss
+from eea.cycle.misfit import RESTARTS, check_misfit
 from eea.cycle.problem import Problem
 from eea.cycle.state import CycleState, mean_of
 from eea.cycle.trial import Recording, Target
@@ -87,7 +88,8 @@ class PassRecord:
             profile of the estimation fitness (`eea.cycle.uncertainty`).
         spread_evaluations: candidates that profile evaluated.
         estimate_status: whether the estimate can be trusted (`estimate_status`): ``ok``,
-            ``ambiguous`` or ``misfit``.
+            ``ambiguous`` or ``misfit`` (and ``unconverged`` with ``[estimation]
+            misfit_check``, `eea.cycle.misfit`).
         best_target_distance: the champion: the farthest any controller tried so far
             walked on the target, this pass's included, as the mean over its trials (m;
             NaN while no trial measured it; a controller with a trial that fell is never
@@ -114,6 +116,9 @@ class PassRecord:
         before_change: (p,) the decoded estimate from before it (None: none).
         change_diagnosis: what broke, from the trials after it (`eea.cycle.diagnosis`;
             None before any change).
+        misfit_searches: the best fitness of each search of ``[estimation]
+            misfit_check``, the pass's own first (`eea.cycle.misfit`; empty where the
+            pass was not checked).
     """
 
     index: int
@@ -151,6 +156,7 @@ class PassRecord:
     change_at: int = 0
     before_change: np.ndarray | None = None
     change_diagnosis: Diagnosis | None = None
+    misfit_searches: tuple[float, ...] = ()
 
     @property
     def increases(self) -> np.ndarray:
@@ -191,6 +197,8 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
     last_gap = miss(record.target_distance, record.sim_distance)
     transferred = tol > 0 and last_gap <= tol
     stall = config.run.stall_passes
+    misfits = state.misfits + 1 if record.estimate_status == "misfit" else 0
+    no_model = config.run.misfit_stop > 0 and misfits >= config.run.misfit_stop
     return CycleState(
         passes_done=record.index,
         recordings=(
@@ -204,7 +212,7 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
         estimation_population=record.estimation.population,
         best_fitness=max(before, fitness),
         stalled=stalled,
-        finished=transferred or (stall > 0 and stalled >= stall),
+        finished=transferred or (stall > 0 and stalled >= stall) or no_model,
         best_target_distance=record.best_target_distance,
         best_pass=record.best_pass,
         best_target_sd=record.best_target_sd,
@@ -221,6 +229,7 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
         change_at=record.change_at,
         before_change=record.before_change,
         change_diagnosis=record.change_diagnosis,
+        misfits=misfits,
     )
 
 
@@ -319,16 +328,32 @@ def run_cycle(
             reporter(p, "estimation", *stages),
             state.estimation_population,
         )
-        decoded = space.decode(estimated.genome)[0]
         repeat = repeat_fitness(problem, [recording, *retests])
         repeats = _repeat(state, repeat)  # this pass's value counted in
+        target_repeat = mean_of(float(repeats["repeat_sum"]), int(repeats["repeat_passes"]))
+        before = -np.inf if check.found else state.best_fitness
         status = estimate_status(
             space,
             estimated,
-            -np.inf if check.found else state.best_fitness,
+            before,
             consistent=config.estimation.uncertainty_tolerance,
-            repeat=mean_of(float(repeats["repeat_sum"]), int(repeats["repeat_passes"])),
+            repeat=target_repeat,
         )
+        searches: tuple[float, ...] = ()
+        if config.estimation.misfit_check == "restarts":
+            checked = check_misfit(
+                problem,
+                engine,
+                recordings,
+                estimated,
+                status,
+                before,
+                target_repeat,
+                p,
+                reporter(p, "misfit check", RESTARTS, "restart"),
+            )
+            estimated, status, searches = checked.estimation, checked.status, checked.searches
+        decoded = space.decode(estimated.genome)[0]
         spreads, spread_evaluations = estimate_spreads(
             problem, engine, recordings, estimated.genome
         )
@@ -369,6 +394,7 @@ def run_cycle(
             change_at=change_at,
             before_change=before_change,
             change_diagnosis=diagnosis,
+            misfit_searches=searches,
         )
         state = _next_state(config, state, record)
         yield record, state

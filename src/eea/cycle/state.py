@@ -61,6 +61,8 @@ class CycleState:
             diagnosis changes, `eea.cycle.diagnosis`).
         change_diagnosis: the last pass's diagnosis (`eea.cycle.fault.Diagnosis`), or
             None: none yet, or a resumed run, which makes it again from the rest.
+        misfits: passes in a row, up to the last, whose estimate was a ``misfit``
+            (``[run] misfit_stop`` compares it).
     """
 
     passes_done: int = 0
@@ -88,6 +90,7 @@ class CycleState:
     change_at: int = 0
     before_change: np.ndarray | None = None
     change_diagnosis: Diagnosis | None = None
+    misfits: int = 0
 
     @property
     def repeat_fitness(self) -> float:

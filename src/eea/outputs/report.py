@@ -18,6 +18,7 @@ from eea.outputs.markdown import p_value as _p
 from eea.outputs.markdown import pm as _pm
 from eea.outputs.markdown import ratio as _ratio
 from eea.outputs.markdown import table as _table
+from eea.outputs.misfits import misfit_section
 from eea.rollout import Engine
 from eea.runs.lock import locked
 from eea.runs.store import load_pass
@@ -225,6 +226,7 @@ def _write_report(path: Path, title: str, engine: Engine | None, video: bool) ->
         "",
         *_champion_section(rep),
         *changes_section(list(rep.dirs)),
+        *misfit_section(list(rep.dirs)),
         "## Estimated parameters after the last pass",
         "",
         _table(

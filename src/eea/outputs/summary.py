@@ -9,6 +9,7 @@ import numpy as np
 
 from eea.outputs.changes import changes
 from eea.outputs.controller_file import champion_pass
+from eea.outputs.misfits import misfit_lines
 from eea.runs.pinned import run_problem
 from eea.runs.runner import read_run
 from eea.runs.store import read_passes
@@ -65,6 +66,7 @@ def run_summary(out: Path) -> list[str]:
     if trials > 1 or last.get("change_detected") is not None:  # its mean, or its walk since
         best = last["best_target_distance"]  # the latest change of the target
     lines += changes(rows)
+    lines += misfit_lines(rows, config)
     if math.isfinite(best):
         over = (
             f" (mean of {trials} trials, SD {last['best_target_sd']:.2f} m)" if trials > 1 else ""

@@ -163,7 +163,18 @@ def resume_state(out: Path, doc: dict[str, Any]) -> CycleState:
         last_fitness=float(rows[-1]["estimation_fitness"]) if rows else -math.inf,
         **_repeat(rows),
         **change_state(out, rows),
+        misfits=trailing_misfits(rows),
     )
+
+
+def trailing_misfits(rows: list[dict[str, Any]]) -> int:
+    """How many of the last rows in a row say ``misfit`` (`CycleState.misfits`)."""
+    n = 0
+    for row in reversed(rows):
+        if row.get("estimate_status") != "misfit":
+            break
+        n += 1
+    return n
 
 
 def change_state(out: Path, rows: list[dict[str, Any]]) -> dict[str, Any]:

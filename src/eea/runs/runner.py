@@ -179,9 +179,10 @@ def start_run(
 
 
 def _columns(problem: Problem) -> tuple[str, ...]:
-    """passes.csv's columns for a run: its unknowns', and the change check's where it is on."""
-    change = problem.config.trial.change_check != "off"
-    return pass_columns(problem.space.names, change)
+    """passes.csv's columns for a run: its unknowns', and each check's where it is on."""
+    config = problem.config
+    change = config.trial.change_check != "off"
+    return pass_columns(problem.space.names, change, config.estimation.misfit_check != "off")
 
 
 def _start(
@@ -318,8 +319,8 @@ def _extended(out: Path, config: Config, doc: dict[str, Any], passes: int) -> Co
         raise ConfigError(f"--passes must be >= {done}, the passes this run has done; got {passes}")
     if doc.get("finished"):
         raise ConfigError(
-            f"--passes: this run stopped early after pass {done} ([run] transfer_tolerance or "
-            "stall_passes), so it cannot be extended"
+            f"--passes: this run stopped early after pass {done} ([run] transfer_tolerance, "
+            "stall_passes or misfit_stop), so it cannot be extended"
         )
     try:
         extended = config.replace("run", passes=passes)

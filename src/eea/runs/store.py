@@ -28,13 +28,16 @@ from eea.errors import RunDirError, WriteError
 from eea.robot.simparams import LAG_NAMES, MASS_NAMES
 
 
-def pass_columns(names: tuple[str, ...], change: bool = False) -> tuple[str, ...]:
+def pass_columns(
+    names: tuple[str, ...], change: bool = False, misfit: bool = False
+) -> tuple[str, ...]:
     """Columns of passes.csv for estimated parameters with these names (gene order).
 
     With ``change`` (``[trial] change_check`` on) the change check's columns follow the
-    status (`CHANGE_COLUMNS`); a run without the check has none of them.
+    status (`CHANGE_COLUMNS`), with ``misfit`` (``[estimation] misfit_check`` on) the
+    misfit check's (`MISFIT_COLUMNS`); a run without a check has none of its columns.
     """
-    head = (*_HEAD, *CHANGE_COLUMNS) if change else _HEAD
+    head = (*_HEAD, *(CHANGE_COLUMNS if change else ()), *(MISFIT_COLUMNS if misfit else ()))
     return (*head, *names, "spread_evaluations", *(f"{n}_sd" for n in names))
 
 
@@ -50,6 +53,10 @@ score (NaN: no retest), 1 where it found a change, the first trial the estimatio
 after the pass, the champion's latest trial (0: none), and what broke
 (`eea.cycle.diagnosis`; empty before any change)."""
 
+MISFIT_COLUMNS = ("misfit_searches",)
+"""passes.csv's column of ``[estimation] misfit_check`` (`eea.cycle.misfit`): the best
+fitness of each search, the pass's own first, then the restarts', separated by spaces
+(empty where the pass was not checked)."""
 
 _HEAD: tuple[str, ...] = (
     "pass",
@@ -109,7 +116,7 @@ PASS_ARRAYS: dict[str, str] = {
 }
 """Arrays of pass_NNN.npz."""
 
-TEXT_COLUMNS = frozenset({"estimate_status", "change_diagnosis"})
+TEXT_COLUMNS = frozenset({"estimate_status", "change_diagnosis", "misfit_searches"})
 """passes.csv columns that hold words, not numbers."""
 
 RUN_MARKERS = ("config.toml", "passes.csv", "checkpoint.json", "run.json")

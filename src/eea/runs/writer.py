@@ -18,6 +18,7 @@ from eea.robot.parameters import Field
 from eea.robot.simparams import EstimationSpace, SimParams
 from eea.runs.store import (
     CHANGE_COLUMNS,
+    MISFIT_COLUMNS,
     PASS_COLUMNS,
     RETIRED_COLUMNS,
     atomic_write,
@@ -59,6 +60,7 @@ def pass_row(record: PassRecord) -> dict[str, object]:
         "change_diagnosis": ""
         if record.change_diagnosis is None
         else record.change_diagnosis.text(),
+        "misfit_searches": " ".join(f"{f:.9f}" for f in record.misfit_searches),
     }
     for name, value, integer in zip(record.names, record.parameters, record.integer):
         row[name] = int(value) if integer else float(value)
@@ -133,7 +135,8 @@ class RunWriter:
         if passes_done:
             with open(out / "passes.csv", newline="") as fh:
                 rows = list(csv.reader(fh))
-            known = bool(rows) and set(rows[0]) <= {*columns, *RETIRED_COLUMNS, *CHANGE_COLUMNS}
+            optional = {*RETIRED_COLUMNS, *CHANGE_COLUMNS, *MISFIT_COLUMNS}
+            known = bool(rows) and set(rows[0]) <= {*columns, *optional}
             if not known or len(rows) < passes_done + 1:
                 raise RunDirError(f"{str(out / 'passes.csv')!r} does not match this eea")
             self.columns = tuple(rows[0])

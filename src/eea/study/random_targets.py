@@ -15,7 +15,6 @@ more than `TRAP_TOLERANCE` below the truth's on the same recordings) and seconds
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -111,15 +110,6 @@ def draw_sparse_targets(problem: Problem, n: int, seed: int) -> list[TargetSpec]
         values[which] = drawn[which]
         out.append(target_from_values(problem, values, f"sparse_{seed}_{k:03d}"))
     return out
-
-
-FAMILIES: dict[str, Callable[[Problem, int, int], list[TargetSpec]]] = {
-    "random": draw_targets,
-    "sparse": draw_sparse_targets,
-}
-"""The benchmarks' families of hidden targets, each drawn as ``draw(problem, n, seed)``:
-``random`` every unknown from the prior, ``sparse`` 1-3 of them, the rest as the model
-has them."""
 
 
 def _unchanged(problem: Problem) -> np.ndarray:

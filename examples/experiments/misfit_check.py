@@ -1,0 +1,179 @@
+"""The misfit check measured: a failed search told from a wrong model, on targets drawn at random.
+
+Two families drawn with the same seed, so that target k of one is target k of the other
+but for what nobody declared: ``sparse`` (1-3 declared unknowns changed, the rest at the
+model's values: the model can reproduce every trial exactly, so a ``misfit`` is a false
+alarm) and ``undeclared`` (the same declared truth with 1-2 differences no unknown names
+on top, `eea.study.undeclared`). Each target is run against with ``[estimation]
+misfit_check = "restarts"`` (an ordinary run directory, resumable); then, pass by pass,
+the run's status and the declared truth's fitness on the same trials: where that truth
+fits the trials worse than 1 - 1e-3, the undeclared difference shows in what the
+estimation compares ("visible"), and a ``misfit`` is what the check should say.
+
+    python examples/experiments/misfit_check.py --out runs/misfit --targets 10 --seeds 1 \\
+        --summary docs/results/measurements/misfit/summary.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from eea.config import load_config
+from eea.cycle.estimation import STATUS_TOLERANCE
+from eea.cycle.problem import Problem
+from eea.cycle.scoring import estimation_fitness
+from eea.rollout import make_engine
+from eea.runs.ledger import Ledger
+from eea.runs.store import read_passes, trials_through
+from eea.runs.targets import read_truth
+from eea.study.families import FAMILIES
+from eea.study.random_targets import record_run
+
+BENCH = "docs/results/measurements/equal_trials/bench.toml"
+FAMILY_NAMES = ("sparse", "undeclared")
+BY_TRIAL = 3
+"""The issue's goal: a wrong model recognised by this trial."""
+
+
+def _job(args: tuple) -> tuple[str, dict]:
+    """Worker: record one run (or find it done) and score its passes."""
+    out, config_path, family, spec, seed, passes, optimizer = args
+    base = load_config(config_path)
+    config = base.replace("run", seed=seed, passes=passes, threads=1)
+    config = config.replace("estimation", misfit_check="restarts", optimizer=optimizer)
+    engine = make_engine(config.run.engine, 1)
+    problem = Problem.build(config)
+    run = record_run(Path(out) / family / f"{spec.name}_s{seed}", problem, spec, engine)
+    return f"{family}/{spec.name}/s{seed}", score(run, problem, engine)
+
+
+def score(run: Path, problem: Problem, engine) -> dict:
+    """Each pass's status, fits and the declared truth's fit on the same trials."""
+    space = problem.space
+    truth = space.encode(read_truth(run).truth(problem.robot, space))
+    rows = read_passes(run)
+    ledger = Ledger(run)
+    passes = []
+    for row in rows:
+        q = int(row["pass"])
+        trials = [ledger.read(i)[0] for i in range(1, trials_through(run, q) + 1)]
+        truth_fit = float(estimation_fitness(problem, engine, trials)(truth)[0][0])
+        searches = [float(v) for v in str(row["misfit_searches"]).split()]
+        passes.append(
+            {
+                "pass": q,
+                "status": row["estimate_status"],
+                "fitness": float(row["estimation_fitness"]),
+                "searches": searches,
+                "truth_fitness": truth_fit,
+                "target_distance": float(row["target_distance"]),
+                "predicted_distance": float(row["predicted_distance"]),
+            }
+        )
+    return {"passes": passes}
+
+
+def summarise(scores: dict) -> dict:
+    """The rates per family: false alarms, wrong models recognised, searches failed."""
+    out = {}
+    for family in FAMILY_NAMES:
+        runs = [v["passes"] for k, v in scores.items() if k.startswith(family + "/")]
+        if not runs:
+            continue
+        visible = [any(p["truth_fitness"] < 1 - STATUS_TOLERANCE for p in r) for r in runs]
+
+        def share(test, among=None) -> float:
+            chosen = [r for r, v in zip(runs, visible) if among is None or v == among]
+            return float(np.mean([test(r) for r in chosen])) if chosen else float("nan")
+
+        def misfit_by(r, n=BY_TRIAL) -> bool:
+            return any(p["status"] == "misfit" for p in r if p["pass"] <= n)
+
+        out[family] = {
+            "runs": len(runs),
+            "visible": int(sum(visible)),
+            "runs_with_misfit": share(lambda r: any(p["status"] == "misfit" for p in r)),
+            "runs_with_unconverged": share(
+                lambda r: any(p["status"] == "unconverged" for p in r)
+            ),
+            "passes_checked": float(np.mean([bool(p["searches"]) for r in runs for p in r])),
+            "misfit_by_trial_3_visible": share(misfit_by, True),
+            "misfit_by_trial_3_invisible": share(misfit_by, False),
+            "last_pass_misfit_visible": share(lambda r: r[-1]["status"] == "misfit", True),
+            "passes_short_of_truth": float(
+                np.mean(
+                    [p["fitness"] < p["truth_fitness"] - STATUS_TOLERANCE for r in runs for p in r]
+                )
+            ),
+        }
+    return out
+
+
+def table(summary: dict) -> str:
+    """The summary as a Markdown table."""
+    lines = [
+        "| family | runs | visible | runs with a misfit | runs with unconverged "
+        "| misfit by trial 3 (visible / not) | misfit in the last pass (visible) "
+        "| passes checked | passes short of the declared truth |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for family, s in summary.items():
+        lines.append(
+            f"| {family} | {s['runs']} | {s['visible']} | {s['runs_with_misfit']:.0%} "
+            f"| {s['runs_with_unconverged']:.0%} | {s['misfit_by_trial_3_visible']:.0%} / "
+            f"{s['misfit_by_trial_3_invisible']:.0%} | {s['last_pass_misfit_visible']:.0%} "
+            f"| {s['passes_checked']:.0%} | {s['passes_short_of_truth']:.0%} |"
+        )
+    return "\n".join(lines)
+
+
+def main() -> None:
+    """Record what is missing, score it, print the table."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", required=True)
+    parser.add_argument("--config", default=BENCH)
+    parser.add_argument("--targets", type=int, default=10)
+    parser.add_argument("--target-seed", type=int, default=2026)
+    parser.add_argument("--seeds", type=int, nargs="+", default=[1])
+    parser.add_argument("--passes", type=int, default=5)
+    parser.add_argument("--optimizer", default="multistart")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--summary", help="JSON: the rates, and every run's passes")
+    args = parser.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "scores.json"
+    scores = json.loads(path.read_text()) if path.exists() else {}
+    problem = Problem.build(load_config(args.config))
+    drawn = {f: FAMILIES[f](problem, args.targets, args.target_seed) for f in FAMILY_NAMES}
+    jobs = [  # target k of both families together
+        (str(out), args.config, family, drawn[family][k], seed, args.passes, args.optimizer)
+        for k in range(args.targets)
+        for seed in args.seeds
+        for family in FAMILY_NAMES
+        if f"{family}/{drawn[family][k].name}/s{seed}" not in scores
+    ]
+    if jobs:
+        with ProcessPoolExecutor(max_workers=args.workers) as pool:
+            for key, found in pool.map(_job, jobs):
+                scores[key] = found
+                tmp = path.with_suffix(".tmp")
+                tmp.write_text(json.dumps(scores, indent=1))
+                tmp.replace(path)
+                statuses = " ".join(p["status"] for p in found["passes"])
+                print(f"{key}: {statuses}", flush=True)
+    summary = summarise(scores)
+    print(table(summary))
+    if args.summary:
+        doc = {"summary": summary, "runs": scores, "optimizer": args.optimizer}
+        Path(args.summary).write_text(json.dumps(doc, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()
