@@ -10,8 +10,12 @@ the run's status and the declared truth's fitness on the same trials: where that
 fits the trials worse than 1 - 1e-3, the undeclared difference shows in what the
 estimation compares ("visible"), and a ``misfit`` is what the check should say.
 
-    python examples/experiments/misfit_check.py --out runs/misfit --targets 10 --seeds 1 \\
-        --summary docs/results/measurements/misfit/summary.json
+    python examples/experiments/misfit_check.py --out runs/misfit --targets 10 --seeds 1
+        --summary docs/results/measurements/misfit/summary.json (one line)
+
+With ``--find-missing library`` the runs also look for what is missing
+(`eea.cycle.additions`), and the summary says how often the difference added is the
+target's: the right kind and entity, the value within 10% of the library's range.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from eea.config import load_config
+from eea.cycle.additions import library, parse
 from eea.cycle.estimation import STATUS_TOLERANCE
 from eea.cycle.problem import Problem
 from eea.cycle.scoring import estimation_fitness
@@ -43,26 +48,32 @@ BY_TRIAL = 3
 
 def _job(args: tuple) -> tuple[str, dict]:
     """Worker: record one run (or find it done) and score its passes."""
-    out, config_path, family, spec, seed, passes, optimizer = args
+    out, config_path, family, spec, seed, passes, optimizer, missing = args
     base = load_config(config_path)
     config = base.replace("run", seed=seed, passes=passes, threads=1)
-    config = config.replace("estimation", misfit_check="restarts", optimizer=optimizer)
+    config = config.replace(
+        "estimation", misfit_check="restarts", optimizer=optimizer, find_missing=missing
+    )
     engine = make_engine(config.run.engine, 1)
     problem = Problem.build(config)
     run = record_run(Path(out) / family / f"{spec.name}_s{seed}", problem, spec, engine)
-    return f"{family}/{spec.name}/s{seed}", score(run, problem, engine)
+    found = score(run, problem, engine)
+    found["changes"] = [[c.kind, c.name, c.value[0]] for c in spec.changes]
+    return f"{family}/{spec.name}/s{seed}", found
 
 
 def score(run: Path, problem: Problem, engine) -> dict:
     """Each pass's status, fits and the declared truth's fit on the same trials."""
     space = problem.space
-    truth = space.encode(read_truth(run).truth(problem.robot, space))
+    true = read_truth(run).truth(problem.robot, space)
+    truth = space.encode(true)
     rows = read_passes(run)
     ledger = Ledger(run)
     passes = []
     for row in rows:
         q = int(row["pass"])
         trials = [ledger.read(i)[0] for i in range(1, trials_through(run, q) + 1)]
+        estimate = np.array([row[n] for n in space.names])
         truth_fit = float(estimation_fitness(problem, engine, trials)(truth)[0][0])
         searches = [float(v) for v in str(row["misfit_searches"]).split()]
         passes.append(
@@ -74,43 +85,76 @@ def score(run: Path, problem: Problem, engine) -> dict:
                 "truth_fitness": truth_fit,
                 "target_distance": float(row["target_distance"]),
                 "predicted_distance": float(row["predicted_distance"]),
+                "added": str(row.get("added") or ""),
+                "mean_mass_error": float(np.mean(np.abs(estimate - true)[space.is_mass])),
             }
         )
     return {"passes": passes}
 
 
-def summarise(scores: dict) -> dict:
+def _share(runs: list, visible: list, test, among=None) -> float:
+    chosen = [r for r, v in zip(runs, visible) if among is None or v == among]
+    return float(np.mean([test(r) for r in chosen])) if chosen else float("nan")
+
+
+def _misfit_by(run: list, n: int = BY_TRIAL) -> bool:
+    return any(p["status"] == "misfit" for p in run if p["pass"] <= n)
+
+
+def added_right(changes: list, added: str, problem: Problem) -> list[bool]:
+    """Per undeclared difference in the library: whether the run added it, value within 10%."""
+    spans = {(k, n): (v.min(), v.max()) for k, n, v in library(problem.robot)}
+    found = {(c.kind, c.name): c.value[0] for c in parse(added)}
+    out = []
+    for kind, name, value in changes:
+        if (kind, name) not in spans:
+            continue  # not in the library: nothing to find
+        low, high = spans[kind, name]
+        got = found.get((kind, name))
+        out.append(got is not None and abs(got - value) <= 0.1 * (high - low))
+    return out
+
+
+def summarise(scores: dict, problem: Problem) -> dict:
     """The rates per family: false alarms, wrong models recognised, searches failed."""
     out = {}
     for family in FAMILY_NAMES:
-        runs = [v["passes"] for k, v in scores.items() if k.startswith(family + "/")]
+        keys = [k for k in scores if k.startswith(family + "/")]
+        runs = [scores[k]["passes"] for k in keys]
         if not runs:
             continue
         visible = [any(p["truth_fitness"] < 1 - STATUS_TOLERANCE for p in r) for r in runs]
-
-        def share(test, among=None) -> float:
-            chosen = [r for r, v in zip(runs, visible) if among is None or v == among]
-            return float(np.mean([test(r) for r in chosen])) if chosen else float("nan")
-
-        def misfit_by(r, n=BY_TRIAL) -> bool:
-            return any(p["status"] == "misfit" for p in r if p["pass"] <= n)
-
+        rights = [
+            added_right(scores[k].get("changes", []), scores[k]["passes"][-1]["added"], problem)
+            for k in keys
+        ]
+        in_library = [r for r in rights if r]
         out[family] = {
             "runs": len(runs),
             "visible": int(sum(visible)),
-            "runs_with_misfit": share(lambda r: any(p["status"] == "misfit" for p in r)),
-            "runs_with_unconverged": share(
-                lambda r: any(p["status"] == "unconverged" for p in r)
+            "runs_with_misfit": _share(
+                runs, visible, lambda r: any(p["status"] == "misfit" for p in r)
+            ),
+            "runs_with_unconverged": _share(
+                runs, visible, lambda r: any(p["status"] == "unconverged" for p in r)
             ),
             "passes_checked": float(np.mean([bool(p["searches"]) for r in runs for p in r])),
-            "misfit_by_trial_3_visible": share(misfit_by, True),
-            "misfit_by_trial_3_invisible": share(misfit_by, False),
-            "last_pass_misfit_visible": share(lambda r: r[-1]["status"] == "misfit", True),
+            "misfit_by_trial_3_visible": _share(runs, visible, _misfit_by, True),
+            "misfit_by_trial_3_invisible": _share(runs, visible, _misfit_by, False),
+            "last_pass_misfit_visible": _share(
+                runs, visible, lambda r: r[-1]["status"] == "misfit", True
+            ),
             "passes_short_of_truth": float(
                 np.mean(
                     [p["fitness"] < p["truth_fitness"] - STATUS_TOLERANCE for r in runs for p in r]
                 )
             ),
+            "mean_mass_error_last": float(np.median([r[-1]["mean_mass_error"] for r in runs])),
+            "runs_adding_anything": float(np.mean([bool(r[-1]["added"]) for r in runs])),
+            "targets_in_library": len(in_library),
+            "added_right": float(np.mean([all(r) for r in in_library]))
+            if in_library
+            else float("nan"),
         }
     return out
 
@@ -120,15 +164,18 @@ def table(summary: dict) -> str:
     lines = [
         "| family | runs | visible | runs with a misfit | runs with unconverged "
         "| misfit by trial 3 (visible / not) | misfit in the last pass (visible) "
-        "| passes checked | passes short of the declared truth |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| passes checked | passes short of the declared truth | median mass error at the end (kg) "
+        "| runs adding | added right (targets in the library) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for family, s in summary.items():
         lines.append(
             f"| {family} | {s['runs']} | {s['visible']} | {s['runs_with_misfit']:.0%} "
             f"| {s['runs_with_unconverged']:.0%} | {s['misfit_by_trial_3_visible']:.0%} / "
             f"{s['misfit_by_trial_3_invisible']:.0%} | {s['last_pass_misfit_visible']:.0%} "
-            f"| {s['passes_checked']:.0%} | {s['passes_short_of_truth']:.0%} |"
+            f"| {s['passes_checked']:.0%} | {s['passes_short_of_truth']:.0%} "
+            f"| {s['mean_mass_error_last']:.3f} | {s['runs_adding_anything']:.0%} "
+            f"| {s['added_right']:.0%} ({s['targets_in_library']}) |"
         )
     return "\n".join(lines)
 
@@ -143,6 +190,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[1])
     parser.add_argument("--passes", type=int, default=5)
     parser.add_argument("--optimizer", default="multistart")
+    parser.add_argument("--find-missing", default="off", choices=("off", "library"))
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--summary", help="JSON: the rates, and every run's passes")
     args = parser.parse_args()
@@ -153,7 +201,16 @@ def main() -> None:
     problem = Problem.build(load_config(args.config))
     drawn = {f: FAMILIES[f](problem, args.targets, args.target_seed) for f in FAMILY_NAMES}
     jobs = [  # target k of both families together
-        (str(out), args.config, family, drawn[family][k], seed, args.passes, args.optimizer)
+        (
+            str(out),
+            args.config,
+            family,
+            drawn[family][k],
+            seed,
+            args.passes,
+            args.optimizer,
+            args.find_missing,
+        )
         for k in range(args.targets)
         for seed in args.seeds
         for family in FAMILY_NAMES
@@ -168,10 +225,15 @@ def main() -> None:
                 tmp.replace(path)
                 statuses = " ".join(p["status"] for p in found["passes"])
                 print(f"{key}: {statuses}", flush=True)
-    summary = summarise(scores)
+    summary = summarise(scores, problem)
     print(table(summary))
     if args.summary:
-        doc = {"summary": summary, "runs": scores, "optimizer": args.optimizer}
+        doc = {
+            "summary": summary,
+            "runs": scores,
+            "optimizer": args.optimizer,
+            "find_missing": args.find_missing,
+        }
         Path(args.summary).write_text(json.dumps(doc, indent=1) + "\n")
 
 

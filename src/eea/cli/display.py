@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from typing import TextIO
 
+from eea.cycle.additions import text
 from eea.cycle.algorithm import PassRecord, Progress
 from eea.cycle.problem import Problem
 from eea.robot.quadruped import SENSOR_NAMES
@@ -49,6 +50,8 @@ class Display:
             fell += f"  CHANGED (the champion's retest scored {r.change_score:.3g})"
         if r.change_diagnosis is not None:
             fell += f"  what broke: {r.change_diagnosis.text()}"
+        if r.added:
+            fell += f"  added: {text(r.added)}"
         line = (
             f"pass {r.index:>3}/{self.passes}  sim {r.sim_distance:7.3f} m"
             f"{' (the estimate alone: trusted)' if r.trusted else ''}  target "

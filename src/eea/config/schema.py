@@ -16,6 +16,7 @@ from eea.config.sections import (
     AGGREGATES,
     CHANGE_CHECKS,
     DRIVES,
+    FIND_MISSING,
     GUIDES,
     METRICS,
     MISFIT_CHECKS,
@@ -82,6 +83,7 @@ _CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
         "start": STARTS,
         "guide": GUIDES,
         "misfit_check": MISFIT_CHECKS,
+        "find_missing": FIND_MISSING,
     },
     "robot": {"forward": FORWARDS},
     "trial": {"change_check": CHANGE_CHECKS},
@@ -280,6 +282,11 @@ def _check_consistency(config: Config) -> None:
         raise ConfigError(
             'config [run] misfit_stop needs [estimation] misfit_check = "restarts" (an '
             "unchecked misfit may be a failed search), or misfit_stop = 0"
+        )
+    if est.find_missing != "off" and est.misfit_check == "off":
+        raise ConfigError(
+            'config [estimation] find_missing needs misfit_check = "restarts" (what is '
+            'missing is looked for where a misfit is confirmed), or find_missing = "off"'
         )
     if est.window % 2 == 0:
         raise ConfigError(f"config [estimation] window must be odd, got {est.window}")

@@ -26,6 +26,8 @@ CHANGE_CHECKS = ("off", "retest")
 """The values of ``[trial] change_check`` (`eea.cycle.change`)."""
 MISFIT_CHECKS = ("off", "restarts")
 """The values of ``[estimation] misfit_check`` (`eea.cycle.misfit`)."""
+FIND_MISSING = ("off", "library")
+"""The values of ``[estimation] find_missing`` (`eea.cycle.additions`)."""
 AGGREGATES = ("mean", "cvar")
 """``[exploration] aggregate``: how K distances become one fitness (`eea.cycle.ensemble`)."""
 
@@ -162,6 +164,11 @@ class EstimationSettings:
             ``misfit`` (no declared simulator explains the trials: a wrong model), where
             they do not, ``unconverged`` (the search's shortfall); the estimate is the
             best search's (`eea.cycle.misfit`, docs/spec.md §16).
+        find_missing: ``off`` or ``library`` (needs ``misfit_check``): after a confirmed
+            misfit, add the one difference of a library nobody declared (a servo's kp or
+            kv, armature, dry friction, contact softness) that pays for itself on trials
+            left out of its fit, and explore and estimate with it from the next pass
+            (`eea.cycle.additions`, docs/spec.md §16).
     """
 
     population: int = 100
@@ -180,6 +187,7 @@ class EstimationSettings:
     trial_parameters: tuple[Parameter, ...] = ()
     trial_levels: int = 25
     misfit_check: str = "off"
+    find_missing: str = "off"
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from eea.config import Config
+from eea.cycle.additions import augmented, missing_after
 from eea.cycle.champion import champion, spread, worth_retesting
 from eea.cycle.change import check_change, fitted
 from eea.cycle.diagnosis import after_change, damaged_exploration, state_diagnosis
@@ -32,6 +33,7 @@ from eea.cycle.problem import Problem
 from eea.cycle.state import CycleState, mean_of
 from eea.cycle.trial import Recording, Target
 from eea.cycle.trust import trusts
+from eea.robot.reality import Change
 from eea.robot.simparams import SimParams
 from eea.rollout import Engine, RolloutResult
 from eea.search.base import ESTIMATION, SearchResult, pass_rng
@@ -119,6 +121,8 @@ class PassRecord:
         misfit_searches: the best fitness of each search of ``[estimation]
             misfit_check``, the pass's own first (`eea.cycle.misfit`; empty where the
             pass was not checked).
+        added: the differences nobody declared the simulator has from the next pass on
+            (``[estimation] find_missing``, `eea.cycle.additions`).
     """
 
     index: int
@@ -157,6 +161,7 @@ class PassRecord:
     before_change: np.ndarray | None = None
     change_diagnosis: Diagnosis | None = None
     misfit_searches: tuple[float, ...] = ()
+    added: tuple[Change, ...] = ()
 
     @property
     def increases(self) -> np.ndarray:
@@ -230,6 +235,7 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
         before_change=record.before_change,
         change_diagnosis=record.change_diagnosis,
         misfits=misfits,
+        added=record.added,
     )
 
 
@@ -287,9 +293,10 @@ def run_cycle(
         if state.finished:
             return
         trusted = trusts(problem, state)
-        diagnosis = state_diagnosis(problem, engine, state)  # after a change: what broke
-        where = damaged_exploration(problem, diagnosis, state) or (
-            problem,
+        here = augmented(problem, state.added)  # with what was found missing, if any
+        diagnosis = state_diagnosis(here, engine, state)  # after a change: what broke
+        where = damaged_exploration(here, diagnosis, state) or (
+            here,
             state.best_estimate,
             state.top_estimates,
             state.spreads,
@@ -320,7 +327,7 @@ def run_cycle(
             best_sd, best_trials = sd, 1 + len(retests)
             champion_trial = len(state.recordings) + 1 + len(retests)
         estimated = estimate(
-            problem,
+            here,
             engine,
             recordings,
             pass_rng(seed, p, ESTIMATION),
@@ -332,32 +339,19 @@ def run_cycle(
         repeats = _repeat(state, repeat)  # this pass's value counted in
         target_repeat = mean_of(float(repeats["repeat_sum"]), int(repeats["repeat_passes"]))
         before = -np.inf if check.found else state.best_fitness
-        status = estimate_status(
-            space,
-            estimated,
-            before,
-            consistent=config.estimation.uncertainty_tolerance,
-            repeat=target_repeat,
-        )
-        searches: tuple[float, ...] = ()
+        consistent = config.estimation.uncertainty_tolerance
+        status = estimate_status(space, estimated, before, consistent, repeat=target_repeat)
+        searches, added = (), state.added
         if config.estimation.misfit_check == "restarts":
             checked = check_misfit(
-                problem,
-                engine,
-                recordings,
-                estimated,
-                status,
-                before,
-                target_repeat,
-                p,
+                here, engine, recordings, estimated, status, before, target_repeat, p,
                 reporter(p, "misfit check", RESTARTS, "restart"),
-            )
+            )  # fmt: skip
             estimated, status, searches = checked.estimation, checked.status, checked.searches
+            added = missing_after(problem, engine, status, estimated.genome, recordings, added)
         decoded = space.decode(estimated.genome)[0]
-        spreads, spread_evaluations = estimate_spreads(
-            problem, engine, recordings, estimated.genome
-        )
-        change_at, before_change, diagnosis = after_change(problem, engine, state, check, every)
+        spreads, spread_evaluations = estimate_spreads(here, engine, recordings, estimated.genome)
+        change_at, before_change, diagnosis = after_change(here, engine, state, check, every)
         record = PassRecord(
             index=p,
             controller=controller,
@@ -395,6 +389,7 @@ def run_cycle(
             before_change=before_change,
             change_diagnosis=diagnosis,
             misfit_searches=searches,
+            added=added,
         )
         state = _next_state(config, state, record)
         yield record, state

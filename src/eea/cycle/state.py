@@ -9,6 +9,7 @@ import numpy as np
 
 from eea.cycle.fault import Diagnosis
 from eea.cycle.trial import Recording
+from eea.robot.reality import Change
 
 
 def mean_of(total: float, n: int) -> float:
@@ -63,6 +64,8 @@ class CycleState:
             None: none yet, or a resumed run, which makes it again from the rest.
         misfits: passes in a row, up to the last, whose estimate was a ``misfit``
             (``[run] misfit_stop`` compares it).
+        added: the differences nobody declared that the simulator has from the next pass
+            on (``[estimation] find_missing``, `eea.cycle.additions`).
     """
 
     passes_done: int = 0
@@ -91,6 +94,7 @@ class CycleState:
     before_change: np.ndarray | None = None
     change_diagnosis: Diagnosis | None = None
     misfits: int = 0
+    added: tuple[Change, ...] = ()
 
     @property
     def repeat_fitness(self) -> float:

@@ -38,6 +38,7 @@ import mujoco
 import numpy as np
 
 from eea.config import config_toml
+from eea.cycle.additions import augmented, parse, text
 from eea.errors import EeaError
 from eea.robot.controller import Shape
 from eea.robot.model import Robot
@@ -54,7 +55,7 @@ from eea.robot.simparams import SimParams
 from eea.robot.wiring import FORWARDS, IN_JOINTPOS, IN_TOUCH, wire
 from eea.runs.pinned import run_problem
 from eea.runs.runner import read_run
-from eea.runs.store import finished_pass, load_pass
+from eea.runs.store import finished_pass, load_pass, read_passes
 
 
 def _f(x: float) -> str:
@@ -206,6 +207,8 @@ def export_pass(out: Path, pass_index: int | None = None) -> tuple[str, int]:
     p = finished_pass(out, pass_index)
     arrays = load_pass(out, p)
     problem = run_problem(out, config, meta)
+    added = parse(read_passes(out)[p - 1].get("added"))  # found missing before pass p ended
+    problem = augmented(problem, added)
     robot, space = problem.robot, problem.space
     sim = space.simulators(arrays["estimate"])
     header = "\n".join(
@@ -213,6 +216,7 @@ def export_pass(out: Path, pass_index: int | None = None) -> tuple[str, int]:
             f"eea: the estimated simulator after pass {p} of run {out.resolve()}",
             f"(target: {meta['target']}). Estimated values written in: "
             + ", ".join(space.names)
+            + (f"; differences nobody declared, found missing: {text(added)}" if added else "")
             + ". The",
             "sensor lags (control steps) are the custom numeric eea_lags, in the order of",
             "the custom text eea_sensors: MuJoCo's own sensor delay works in simulated",

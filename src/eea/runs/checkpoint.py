@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from eea.cycle.additions import parse
 from eea.cycle.champion import champion
 from eea.cycle.diagnosis import new_change
 from eea.cycle.metrics import miss
@@ -164,6 +165,7 @@ def resume_state(out: Path, doc: dict[str, Any]) -> CycleState:
         **_repeat(rows),
         **change_state(out, rows),
         misfits=trailing_misfits(rows),
+        added=parse(rows[-1].get("added")) if rows else (),
     )
 
 

@@ -53,10 +53,11 @@ score (NaN: no retest), 1 where it found a change, the first trial the estimatio
 after the pass, the champion's latest trial (0: none), and what broke
 (`eea.cycle.diagnosis`; empty before any change)."""
 
-MISFIT_COLUMNS = ("misfit_searches",)
-"""passes.csv's column of ``[estimation] misfit_check`` (`eea.cycle.misfit`): the best
+MISFIT_COLUMNS = ("misfit_searches", "added")
+"""passes.csv's columns of ``[estimation] misfit_check`` (`eea.cycle.misfit`): the best
 fitness of each search, the pass's own first, then the restarts', separated by spaces
-(empty where the pass was not checked)."""
+(empty where the pass was not checked); the differences nobody declared that the
+simulator has from the next pass on (``find_missing``, `eea.cycle.additions.text`)."""
 
 _HEAD: tuple[str, ...] = (
     "pass",
@@ -116,7 +117,7 @@ PASS_ARRAYS: dict[str, str] = {
 }
 """Arrays of pass_NNN.npz."""
 
-TEXT_COLUMNS = frozenset({"estimate_status", "change_diagnosis", "misfit_searches"})
+TEXT_COLUMNS = frozenset({"estimate_status", "change_diagnosis", "misfit_searches", "added"})
 """passes.csv columns that hold words, not numbers."""
 
 RUN_MARKERS = ("config.toml", "passes.csv", "checkpoint.json", "run.json")

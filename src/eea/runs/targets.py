@@ -27,11 +27,11 @@ from eea.cycle.trial import Recording
 from eea.errors import ConfigError
 from eea.robot.model import Robot
 from eea.robot.parameters import ENTITY, MAX_MASS, Field, default_values, parse_head
+from eea.robot.reality import Change, parse_changes, reality
 from eea.robot.simparams import EstimationSpace, SimParams
 from eea.rollout import Engine, NumpyEngine
 from eea.rollout.base import Perturbation
 from eea.runs.events import STUCK, Event, happened, parse_events, stuck_inputs
-from eea.runs.reality import Change, parse_changes, reality
 from eea.runs.target_noise import NoiseSpec, draw_noise, parse_noise
 
 BUILTIN_TARGETS = ("paper",)
@@ -52,7 +52,7 @@ class TargetSpec:
             model.
         noise: trial-to-trial variation (`eea.runs.target_noise`), or None for none.
         changes: differences no unknown kind can say (``[[target.model]]``,
-            `eea.runs.reality`): the target is then a robot of its own.
+            `eea.robot.reality`): the target is then a robot of its own.
         events: changes scheduled after given trials (``[[target.events]]``,
             `eea.runs.events`): damage in the middle of a run.
     """

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from eea.cycle.additions import text
 from eea.cycle.algorithm import PassRecord
 from eea.errors import RunDirError
 from eea.robot.parameters import Field
@@ -61,6 +62,7 @@ def pass_row(record: PassRecord) -> dict[str, object]:
         if record.change_diagnosis is None
         else record.change_diagnosis.text(),
         "misfit_searches": " ".join(f"{f:.9f}" for f in record.misfit_searches),
+        "added": text(record.added),
     }
     for name, value, integer in zip(record.names, record.parameters, record.integer):
         row[name] = int(value) if integer else float(value)

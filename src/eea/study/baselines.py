@@ -344,7 +344,7 @@ def run_baselines(
             for is extended (its first ones stay as they are), and evolution on the target
             made for another goal is run again.
         truth_robot: the robot the target is, where it differs from ``problem.robot`` in
-            ways no unknown says (`eea.runs.reality`): the oracle explores in it.
+            ways no unknown says (`eea.robot.reality`): the oracle explores in it.
 
     Returns:
         ``{name: result}``, plain JSON-ready values.

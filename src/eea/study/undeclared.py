@@ -4,7 +4,7 @@ A real robot differs from its model in ways no ``[[estimation.parameters]]`` nam
 servos are weaker or softer, its joints have armature and dry friction, its contacts are
 softer. Target k of `draw_undeclared_targets` is the sparse in-family target k
 (`eea.study.random_targets.draw_sparse_targets`: 1-3 declared unknowns changed) with
-1-2 differences from `LIBRARY` on top (``[[target.model]]`` tables, `eea.runs.reality`),
+1-2 differences from `LIBRARY` on top (``[[target.model]]`` tables, `eea.robot.reality`),
 each on every entity of its kind or on one of them, its value drawn uniformly from the
 library's range. The oracle explores in the target's own robot.
 """
@@ -13,11 +13,10 @@ from __future__ import annotations
 
 import dataclasses
 
-import mujoco
 import numpy as np
 
 from eea.cycle.problem import Problem
-from eea.runs.reality import Change
+from eea.robot.reality import Change, entities, model_value
 from eea.runs.targets import TargetSpec
 from eea.study.random_targets import draw_sparse_targets
 
@@ -34,26 +33,6 @@ LIBRARY: dict[str, tuple[float, float, bool]] = {
 """The undeclared differences drawn, with the ranges of their values."""
 
 
-def _entities(model: mujoco.MjModel, kind: str) -> list[str]:
-    """The names a ``kind`` can change on this model (servos: position actuators only)."""
-    if kind.startswith("servo_"):
-        servo = (model.actuator_biasprm[:, 1] == -model.actuator_gainprm[:, 0]) & (
-            model.actuator_gainprm[:, 0] > 0
-        )
-        return [model.actuator(i).name for i in np.flatnonzero(servo)]
-    if kind.startswith("joint_"):
-        free = mujoco.mjtJoint.mjJNT_FREE
-        return [model.joint(i).name for i in range(model.njnt) if model.jnt_type[i] != free]
-    return ["*"]
-
-
-def _model_value(model: mujoco.MjModel, kind: str, names: list[str]) -> float:
-    """The median model value a factor of ``kind`` multiplies, over ``names``."""
-    ids = [model.actuator(n).id for n in names]
-    kp, kv = model.actuator_gainprm[ids, 0], -model.actuator_biasprm[ids, 2]
-    return float(np.median(kp if kind == "servo_kp" else kv))
-
-
 def draw_changes(problem: Problem, rng: np.random.Generator) -> tuple[Change, ...]:
     """1-2 undeclared differences of `LIBRARY` on ``problem``'s robot, drawn from ``rng``.
 
@@ -64,20 +43,20 @@ def draw_changes(problem: Problem, rng: np.random.Generator) -> tuple[Change, ..
     model = problem.robot.model
     kinds = []
     for kind in LIBRARY:
-        names = _entities(model, kind)
-        if names and (not LIBRARY[kind][2] or _model_value(model, kind, names) > 0):
+        names = entities(model, kind)
+        if names and (not LIBRARY[kind][2] or model_value(model, kind, names) > 0):
             kinds.append(kind)
     low, high = UNDECLARED_CHANGED
     count = int(rng.integers(low, min(high, len(kinds)) + 1))
     out = []
     for kind in sorted(rng.choice(kinds, size=count, replace=False), key=kinds.index):
-        names = _entities(model, str(kind))
+        names = entities(model, str(kind))
         one = len(names) > 1 and bool(rng.integers(2))
         name = str(rng.choice(names)) if one else "*"
         lo, hi, factor = LIBRARY[str(kind)]
         value = float(rng.uniform(lo, hi))
         if factor:
-            value *= _model_value(model, str(kind), names if name == "*" else [name])
+            value *= model_value(model, str(kind), names if name == "*" else [name])
         shape = (value, 1.0) if kind == "geom_solref" else (value,)
         out.append(Change(str(kind), name, shape))
     return tuple(out)

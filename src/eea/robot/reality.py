@@ -174,3 +174,27 @@ def reality(robot: Robot, changes: tuple[Change, ...], where: str) -> Robot:
     ):
         raise ConfigError(f"{where} [[target.model]]: the changed model is wired otherwise")
     return changed
+
+
+def entities(model: mujoco.MjModel, kind: str) -> list[str]:
+    """The names a change of ``kind`` can name on this model, one by one.
+
+    Servos: the position actuators; joints: every joint but a free one; geoms: ``"*"``
+    alone (contacts are changed together).
+    """
+    if kind.startswith("servo_"):
+        servo = (model.actuator_biasprm[:, 1] == -model.actuator_gainprm[:, 0]) & (
+            model.actuator_gainprm[:, 0] > 0
+        )
+        return [model.actuator(i).name for i in np.flatnonzero(servo)]
+    if kind.startswith("joint_"):
+        free = mujoco.mjtJoint.mjJNT_FREE
+        return [model.joint(i).name for i in range(model.njnt) if model.jnt_type[i] != free]
+    return ["*"]
+
+
+def model_value(model: mujoco.MjModel, kind: str, names: list[str]) -> float:
+    """The median kp (``servo_kp``) or kv (``servo_kv``) of the named actuators."""
+    ids = [model.actuator(n).id for n in names]
+    kp, kv = model.actuator_gainprm[ids, 0], -model.actuator_biasprm[ids, 2]
+    return float(np.median(kp if kind == "servo_kp" else kv))

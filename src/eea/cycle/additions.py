@@ -1,0 +1,243 @@
+"""Find what is missing: a difference nobody declared, added where it pays for itself.
+
+Why (issue "Robots that differ in ways nobody declared"): where the declared unknowns
+cannot explain the trials (a ``misfit`` the check confirmed, `eea.cycle.misfit`), the
+estimate explains weaker servos or softer contacts with wrong masses, and exploration
+evolves for that wrong robot. With ``[estimation] add_missing = true`` a confirmed misfit
+makes the cycle look for one *addition* from `LIBRARY` (a servo's stiffness or damping,
+armature, dry friction, contact softness: the kinds of `eea.robot.reality`, on every
+entity of the kind or on one), written into the simulator's model:
+
+1. every candidate is swept over `GRID` values of its range, the declared unknowns held
+   at the estimate and, separately, at the model's own values (a truth that is mostly the
+   model), each trial scored on its own by the estimation's fitness;
+2. it *pays for itself* where, left one trial out at a time, the value best on the other
+   trials fits the trial left out better than the simulator without it (from either
+   start, the better) by more than `GAIN` on average (so a pass needs two trials): a
+   candidate that only fits the trials used to fit it, or that only makes up for the
+   model's own wrong masses, is never added;
+3. the one with the largest such gain is added, its value refined over every trial on
+   finer grids by the estimation's search guide (`_refined`); at most `MAX_ADDED`, and each
+   pass refits the value of those added.
+
+From the next pass on, the estimation and the exploration run in the model with the
+additions (`augmented`), the declared unknowns on top; passes.csv ``added`` names them
+(``servo_kp knee_* 55.2``), and ``eea export`` writes them into the exported model.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from eea.cycle.problem import Problem
+from eea.cycle.scoring import estimation_fitness, guided_fitness
+from eea.cycle.trial import Recording
+from eea.errors import ConfigError
+from eea.robot.model import Robot
+from eea.robot.reality import Change, entities, model_value, reality
+from eea.rollout import Engine
+
+LIBRARY: dict[str, tuple[float, float, bool]] = {
+    # kind: (low, high, a factor of the model's own value)
+    "servo_kp": (0.5, 1.2, True),
+    "servo_kv": (0.25, 3.0, True),
+    "joint_armature": (0.0, 0.06, False),
+    "joint_frictionloss": (0.0, 0.5, False),
+    "geom_solref": (0.01, 0.08, False),
+}
+"""The kinds an addition may be, with the range its value is searched over."""
+ONE_BY_ONE = ("servo_kp", "servo_kv", "joint_frictionloss")
+"""Kinds also tried on each entity alone (the others on every entity at once)."""
+GRID = 9
+"""Values a candidate is swept over (the refinement: as many again between two of them)."""
+GAIN = 1e-3
+"""The mean held-out fitness gain an addition must bring (`STATUS_TOLERANCE`'s size)."""
+MAX_ADDED = 2
+"""Additions at most: a sparse explanation, not a second model."""
+ROUNDS = 3
+"""Finer grids a chosen value is refined over (each a quarter of the last one's width)."""
+
+
+def _change(kind: str, name: str, value: float) -> Change:
+    return Change(kind, name, (value, 1.0) if kind == "geom_solref" else (value,))
+
+
+def text(added: tuple[Change, ...]) -> str:
+    """passes.csv's ``added``: ``KIND NAME VALUE`` per addition, joined by ``; ``.
+
+    The value to its last bit, so a resumed run's model is the uninterrupted one's.
+    """
+    return "; ".join(f"{c.kind} {c.name} {float(c.value[0])!r}" for c in added)
+
+
+def parse(value: object) -> tuple[Change, ...]:
+    """The additions `text` wrote (empty or missing: none)."""
+    if not isinstance(value, str) or not value.strip():
+        return ()
+    out = []
+    for part in value.split(";"):
+        kind, name, number = part.split()
+        out.append(_change(kind, name, float(number)))
+    return tuple(out)
+
+
+def library(robot: Robot) -> list[tuple[str, str, np.ndarray]]:
+    """Every candidate on this robot: (kind, entity, (GRID,) values in the model's units)."""
+    model = robot.model
+    out = []
+    for kind, (low, high, factor) in LIBRARY.items():
+        names = entities(model, kind)
+        if not names:
+            continue
+        for name in ["*", *(names if kind in ONE_BY_ONE and len(names) > 1 else [])]:
+            scale = model_value(model, kind, names if name == "*" else [name]) if factor else 1.0
+            if scale > 0:
+                out.append((kind, name, np.linspace(low, high, GRID) * scale))
+    return out
+
+
+def augmented(problem: Problem, added: tuple[Change, ...]) -> Problem:
+    """The problem whose simulator has the additions written into its model."""
+    if not added:
+        return problem
+    try:
+        robot = reality(problem.robot, added, "[estimation] add_missing")
+    except ConfigError:  # a model the addition cannot take: the problem as it is
+        return problem
+    return dataclasses.replace(problem, robot=robot)
+
+
+def per_trial(
+    problem: Problem, engine: Engine, genomes: np.ndarray, trials: list[Recording]
+) -> np.ndarray:
+    """(s, c) the estimation fitness of each genome on each trial alone (-inf: unstable)."""
+    out = np.empty((len(genomes), len(trials)))
+    for t, trial in enumerate(trials):
+        fitness, unstable = estimation_fitness(problem, engine, [trial])(genomes)
+        out[:, t] = np.where(np.asarray(unstable, bool), -np.inf, fitness)
+    return out
+
+
+def held_out_gain(sweep: np.ndarray, base: np.ndarray) -> float:
+    """The mean gain on a trial left out of the choice of the value, over every trial.
+
+    Args:
+        sweep: (g, c) each value's fitness on each trial.
+        base: (c,) the fitness without the candidate.
+    """
+    gains = []
+    for t in range(sweep.shape[1]):
+        rest = np.delete(sweep, t, axis=1).mean(axis=1)
+        gains.append(sweep[int(np.argmax(rest)), t] - base[t])
+    return float(np.mean(gains))
+
+
+def _sweep(problem, engine, others, kind, name, values, starts, trials) -> np.ndarray:
+    """(g, s, c) each value's fitness per start and trial, the other additions kept."""
+    out = np.full((len(values), len(starts), len(trials)), -np.inf)
+    for i, v in enumerate(values):
+        wide = augmented(problem, (*others, _change(kind, name, float(v))))
+        if wide is not problem:
+            out[i] = per_trial(wide, engine, starts, trials)
+    return out
+
+
+def _guide(problem, engine, others, kind, name, values, start, trials) -> np.ndarray:
+    """(g,) each value's search guide (`guided_fitness`, over every trial), the others kept."""
+    out = np.full(len(values), -np.inf)
+    for i, v in enumerate(values):
+        wide = augmented(problem, (*others, _change(kind, name, float(v))))
+        if wide is not problem:
+            _, unstable, guide = guided_fitness(wide, engine, trials)(start)
+            out[i] = -np.inf if bool(np.asarray(unstable)[0]) else float(np.asarray(guide)[0])
+    return out
+
+
+def _refined(problem, engine, others, kind, name, values, start, trials) -> float:
+    """The value the search guide likes best: ``values``, then `ROUNDS` finer grids.
+
+    The estimation's fitness is a staircase over a servo's kp (binary touch readings: one
+    value in a hundred fits exactly); the guide over the continuous inputs is a slope to
+    it, so each round keeps the best value's neighbours and spreads `GRID` values between.
+    """
+    grid = np.asarray(values, np.float64)
+    for _ in range(1 + ROUNDS):
+        scores = _guide(problem, engine, others, kind, name, grid, start, trials)
+        i = int(np.argmax(scores))
+        best = float(grid[i])
+        grid = np.linspace(grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)], GRID)
+    return best
+
+
+def find_missing(
+    problem: Problem,
+    engine: Engine,
+    genome: np.ndarray,
+    trials: list[Recording],
+    added: tuple[Change, ...],
+) -> tuple[Change, ...]:
+    """The additions after a confirmed misfit: those kept refitted, and at most one more.
+
+    Args:
+        problem: the run's problem, without additions.
+        engine: the rollout engine.
+        genome: (p,) the pass's estimate.
+        trials: the trials the estimation fitted (two at least to add one).
+        added: the additions so far.
+
+    Returns:
+        The additions for the next pass.
+    """
+    space = problem.space
+    model = np.zeros(space.n_genes) if space.model_values is None else space.model_values
+    starts = np.vstack([genome[None], space.encode(model[None])])
+    kept = list(added)
+    for i, change in enumerate(kept):  # refit what was added, the others held
+        others = tuple(kept[:i] + kept[i + 1 :])
+        key = (change.kind, change.name)
+        values = next((v for k, n, v in library(problem.robot) if (k, n) == key), None)
+        if values is not None:
+            value = _refined(problem, engine, others, *key, values, genome[None], trials)
+            kept[i] = _change(*key, value)
+    if len(trials) < 2 or len(kept) >= MAX_ADDED:
+        return tuple(kept)
+    base = per_trial(augmented(problem, tuple(kept)), engine, starts, trials).max(axis=0)
+    best, best_gain = None, GAIN
+    for kind, name, values in library(problem.robot):
+        if any((c.kind, c.name) == (kind, name) for c in kept):
+            continue
+        sweep = _sweep(problem, engine, tuple(kept), kind, name, values, starts, trials)
+        for s in range(len(starts)):
+            gain = held_out_gain(sweep[:, s], base)  # against the best fit without it
+            if gain > best_gain:
+                best, best_gain = (kind, name, values, s), gain
+    if best is None:
+        return tuple(kept)
+    kind, name, values, s = best
+    value = _refined(problem, engine, tuple(kept), kind, name, values, starts[s : s + 1], trials)
+    return (*kept, _change(kind, name, value))
+
+
+def missing_after(
+    problem: Problem,
+    engine: Engine,
+    status: str,
+    genome: np.ndarray,
+    trials: list[Recording],
+    added: tuple[Change, ...],
+) -> tuple[Change, ...]:
+    """The additions after a pass: `find_missing`'s after a confirmed misfit, else ``added``.
+
+    Args:
+        problem: the run's problem, without additions.
+        engine: the rollout engine.
+        status: the pass's status after the misfit check.
+        genome: (p,) the pass's estimate.
+        trials: the trials its estimation fitted.
+        added: the additions so far.
+    """
+    if problem.config.estimation.find_missing == "off" or status != "misfit":
+        return added
+    return find_missing(problem, engine, genome, trials, added)
