@@ -5,7 +5,8 @@ cannot explain the trials (a ``misfit`` the check confirmed, `eea.cycle.misfit`)
 estimate explains weaker servos or softer contacts with wrong masses, and exploration
 evolves for that wrong robot. With ``[estimation] add_missing = true`` a confirmed misfit
 makes the cycle look for one *addition* from `LIBRARY` (a servo's stiffness or damping,
-armature, dry friction, contact softness: the kinds of `eea.robot.reality`, on every
+an actuator's gear, armature, dry friction, contact softness: the kinds of
+`eea.robot.reality`, on every
 entity of the kind or on one), written into the simulator's model:
 
 1. every candidate is swept over `GRID` values of its range, the declared unknowns held
@@ -46,9 +47,10 @@ LIBRARY: dict[str, tuple[float, float, bool]] = {
     "joint_armature": (0.0, 0.06, False),
     "joint_frictionloss": (0.0, 0.5, False),
     "geom_solref": (0.01, 0.08, False),
+    "actuator_gear": (0.5, 1.5, True),
 }
 """The kinds an addition may be, with the range its value is searched over."""
-ONE_BY_ONE = ("servo_kp", "servo_kv", "joint_frictionloss")
+ONE_BY_ONE = ("servo_kp", "servo_kv", "joint_frictionloss", "actuator_gear")
 """Kinds also tried on each entity alone (the others on every entity at once)."""
 GRID = 9
 """Values a candidate is swept over (the refinement: as many again between two of them)."""

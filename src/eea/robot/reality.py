@@ -179,9 +179,11 @@ def reality(robot: Robot, changes: tuple[Change, ...], where: str) -> Robot:
 def entities(model: mujoco.MjModel, kind: str) -> list[str]:
     """The names a change of ``kind`` can name on this model, one by one.
 
-    Servos: the position actuators; joints: every joint but a free one; geoms: ``"*"``
-    alone (contacts are changed together).
+    Servos: the position actuators; gears: every actuator; joints: every joint but a free
+    one; geoms: ``"*"`` alone (contacts are changed together).
     """
+    if kind == "actuator_gear":
+        return [model.actuator(i).name for i in range(model.nu)]
     if kind.startswith("servo_"):
         servo = (model.actuator_biasprm[:, 1] == -model.actuator_gainprm[:, 0]) & (
             model.actuator_gainprm[:, 0] > 0
@@ -194,7 +196,11 @@ def entities(model: mujoco.MjModel, kind: str) -> list[str]:
 
 
 def model_value(model: mujoco.MjModel, kind: str, names: list[str]) -> float:
-    """The median kp (``servo_kp``) or kv (``servo_kv``) of the named actuators."""
+    """The median kp (``servo_kp``), kv (``servo_kv``) or gear of the named actuators."""
     ids = [model.actuator(n).id for n in names]
-    kp, kv = model.actuator_gainprm[ids, 0], -model.actuator_biasprm[ids, 2]
-    return float(np.median(kp if kind == "servo_kp" else kv))
+    column = {
+        "servo_kp": model.actuator_gainprm[ids, 0],
+        "servo_kv": -model.actuator_biasprm[ids, 2],
+        "actuator_gear": model.actuator_gear[ids, 0],
+    }[kind]
+    return float(np.median(column))
