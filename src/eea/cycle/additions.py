@@ -136,37 +136,72 @@ def held_out_gain(sweep: np.ndarray, base: np.ndarray) -> float:
     return float(np.mean(gains))
 
 
-def _sweep(problem, engine, others, kind, name, values, starts, trials) -> np.ndarray:
-    """(g, s, c) each value's fitness per start and trial, the other additions kept."""
-    out = np.full((len(values), len(starts), len(trials)), -np.inf)
-    for i, v in enumerate(values):
+def _worlds(
+    problem: Problem, others: tuple[Change, ...], kind: str, name: str, values: np.ndarray
+) -> list[Problem | None]:
+    """The problem with the other additions and one value of the candidate, per value.
+
+    None where the model cannot take the value (`augmented` gave the problem back).
+    """
+    out: list[Problem | None] = []
+    for v in values:
         wide = augmented(problem, (*others, _change(kind, name, float(v))))
-        if wide is not problem:
+        out.append(None if wide is problem else wide)
+    return out
+
+
+def _sweep(
+    problem: Problem,
+    engine: Engine,
+    candidate: tuple[tuple[Change, ...], str, str, np.ndarray],
+    starts: np.ndarray,
+    trials: list[Recording],
+) -> np.ndarray:
+    """(g, s, c) each value's fitness per start (s, p) and trial, the other additions kept.
+
+    ``candidate``: (the other additions, kind, entity, (g,) values).
+    """
+    worlds = _worlds(problem, *candidate)
+    out = np.full((len(worlds), len(starts), len(trials)), -np.inf)
+    for i, wide in enumerate(worlds):
+        if wide is not None:
             out[i] = per_trial(wide, engine, starts, trials)
     return out
 
 
-def _guide(problem, engine, others, kind, name, values, start, trials) -> np.ndarray:
-    """(g,) each value's search guide (`guided_fitness`, over every trial), the others kept."""
-    out = np.full(len(values), -np.inf)
-    for i, v in enumerate(values):
-        wide = augmented(problem, (*others, _change(kind, name, float(v))))
-        if wide is not problem:
+def _guide(
+    problem: Problem,
+    engine: Engine,
+    candidate: tuple[tuple[Change, ...], str, str, np.ndarray],
+    start: np.ndarray,
+    trials: list[Recording],
+) -> np.ndarray:
+    """(g,) each value's search guide (`guided_fitness` over every trial) from (1, p) start."""
+    out = np.full(len(candidate[3]), -np.inf)
+    for i, wide in enumerate(_worlds(problem, *candidate)):
+        if wide is not None:
             _, unstable, guide = guided_fitness(wide, engine, trials)(start)
             out[i] = -np.inf if bool(np.asarray(unstable)[0]) else float(np.asarray(guide)[0])
     return out
 
 
-def _refined(problem, engine, others, kind, name, values, start, trials) -> float:
+def _refined(
+    problem: Problem,
+    engine: Engine,
+    candidate: tuple[tuple[Change, ...], str, str, np.ndarray],
+    start: np.ndarray,
+    trials: list[Recording],
+) -> float:
     """The value the search guide likes best: ``values``, then `ROUNDS` finer grids.
 
     The estimation's fitness is a staircase over a servo's kp (binary touch readings: one
     value in a hundred fits exactly); the guide over the continuous inputs is a slope to
     it, so each round keeps the best value's neighbours and spreads `GRID` values between.
     """
+    others, kind, name, values = candidate
     grid = np.asarray(values, np.float64)
     for _ in range(1 + ROUNDS):
-        scores = _guide(problem, engine, others, kind, name, grid, start, trials)
+        scores = _guide(problem, engine, (others, kind, name, grid), start, trials)
         i = int(np.argmax(scores))
         best = float(grid[i])
         grid = np.linspace(grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)], GRID)
@@ -201,7 +236,7 @@ def find_missing(
         key = (change.kind, change.name)
         values = next((v for k, n, v in library(problem.robot) if (k, n) == key), None)
         if values is not None:
-            value = _refined(problem, engine, others, *key, values, genome[None], trials)
+            value = _refined(problem, engine, (others, *key, values), genome[None], trials)
             kept[i] = _change(*key, value)
     if len(trials) < 2 or len(kept) >= MAX_ADDED:
         return tuple(kept)
@@ -210,7 +245,7 @@ def find_missing(
     for kind, name, values in library(problem.robot):
         if any((c.kind, c.name) == (kind, name) for c in kept):
             continue
-        sweep = _sweep(problem, engine, tuple(kept), kind, name, values, starts, trials)
+        sweep = _sweep(problem, engine, (tuple(kept), kind, name, values), starts, trials)
         for s in range(len(starts)):
             gain = held_out_gain(sweep[:, s], base)  # against the best fit without it
             if gain > best_gain:
@@ -218,7 +253,8 @@ def find_missing(
     if best is None:
         return tuple(kept)
     kind, name, values, s = best
-    value = _refined(problem, engine, tuple(kept), kind, name, values, starts[s : s + 1], trials)
+    candidate = (tuple(kept), kind, name, values)
+    value = _refined(problem, engine, candidate, starts[s : s + 1], trials)
     return (*kept, _change(kind, name, value))
 
 
