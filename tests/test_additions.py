@@ -140,9 +140,11 @@ def test_a_run_records_exports_and_resumes_its_additions_bit_for_bit(tmp_path):
     args = ["--config", str(tmp_path / "c.toml"), "--target", str(tmp_path / "t.toml")]
     assert main(["run", "--out", str(out), *args, "--quiet"]) == 0
     rows = read_passes(out)
-    assert rows[0]["added"] == "" and rows[1]["added"].startswith("servo_kp * 56.")
+    (added,) = parse(rows[1]["added"])
+    assert rows[0]["added"] == "" and (added.kind, added.name) == ("servo_kp", "*")
+    assert added.value[0] == pytest.approx(56.0, abs=0.7)
     document, p = export_pass(out)
-    assert p == 3 and "found missing: servo_kp * 56." in document
+    assert p == 3 and f"found missing: {text((added,))}" in document
     exported = mujoco.MjModel.from_xml_string(document)
     assert exported.actuator_gainprm[:, 0] == pytest.approx(56.0, abs=0.7)
     half = tmp_path / "cut"

@@ -10,16 +10,19 @@ an actuator's gear, armature, dry friction, contact softness: the kinds of
 entity of the kind or on one), written into the simulator's model:
 
 1. every candidate is swept over `GRID` values of its range, the declared unknowns held
-   at the estimate and, separately, at the model's own values (a truth that is mostly the
-   model), each trial scored on its own by the estimation's fitness;
+   at the estimate and, separately, at the model's own values with the estimate's lags (a
+   truth that is mostly the model), each trial scored on its own by the estimation's
+   search guide (`per_trial`);
 2. it *pays for itself* where, left one trial out at a time, the value best on the other
-   trials fits the trial left out better than the simulator without it (from either
-   start, the better) by more than `GAIN` on average (so a pass needs two trials): a
+   trials fits the trial left out better than the simulator without it (from the start
+   that fits the trials better) by more than `GAIN` on average (so a pass needs two trials): a
    candidate that only fits the trials used to fit it, or that only makes up for the
    model's own wrong masses, is never added;
-3. the one with the largest such gain is added, its value refined over every trial on
-   finer grids by the estimation's search guide (`_refined`); at most `MAX_ADDED`, and each
-   pass refits the value of those added.
+3. the `SHORTLIST` with the largest such gains each get their value refined on finer grids
+   (`_refined`), the declared unknowns estimated again with it and the value refined
+   again; the one whose simulator then fits every trial best by the estimation's fitness
+   is added, where that beats the estimate without it by `GAIN`; at most `MAX_ADDED`, and
+   each later confirmed misfit refits the values of those added.
 
 From the next pass on, the estimation and the exploration run in the model with the
 additions (`augmented`), the declared unknowns on top; passes.csv ``added`` names them
@@ -32,6 +35,7 @@ import dataclasses
 
 import numpy as np
 
+from eea.cycle.estimation import estimate
 from eea.cycle.problem import Problem
 from eea.cycle.scoring import estimation_fitness, guided_fitness
 from eea.cycle.trial import Recording
@@ -39,6 +43,7 @@ from eea.errors import ConfigError
 from eea.robot.model import Robot
 from eea.robot.reality import Change, entities, model_value, reality
 from eea.rollout import Engine
+from eea.search.base import ADDITION
 
 LIBRARY: dict[str, tuple[float, float, bool]] = {
     # kind: (low, high, a factor of the model's own value)
@@ -60,6 +65,11 @@ MAX_ADDED = 2
 """Additions at most: a sparse explanation, not a second model."""
 ROUNDS = 3
 """Finer grids a chosen value is refined over (each a quarter of the last one's width)."""
+SHORTLIST = 3
+"""Candidates that pay for themselves most, each given an estimation of its own."""
+NEAR = 0.05
+"""A candidate whose best value lies within this share of its range of the model's own
+value is not one: it would tune the model, not say what it lacks."""
 
 
 def _change(kind: str, name: str, value: float) -> Change:
@@ -114,11 +124,16 @@ def augmented(problem: Problem, added: tuple[Change, ...]) -> Problem:
 def per_trial(
     problem: Problem, engine: Engine, genomes: np.ndarray, trials: list[Recording]
 ) -> np.ndarray:
-    """(s, c) the estimation fitness of each genome on each trial alone (-inf: unstable)."""
+    """(s, c) the search guide of each genome on each trial alone (-inf: unstable).
+
+    The guide (`guided_fitness`: the rolling mean metric over the continuous inputs) rather
+    than the fitness: over a servo's kp or the contacts' softness the fitness is a
+    staircase whose peak a grid misses, the guide a slope to it.
+    """
     out = np.empty((len(genomes), len(trials)))
     for t, trial in enumerate(trials):
-        fitness, unstable = estimation_fitness(problem, engine, [trial])(genomes)
-        out[:, t] = np.where(np.asarray(unstable, bool), -np.inf, fitness)
+        _, unstable, guide = guided_fitness(problem, engine, [trial])(genomes)
+        out[:, t] = np.where(np.asarray(unstable, bool), -np.inf, guide)
     return out
 
 
@@ -208,14 +223,50 @@ def _refined(
     return best
 
 
+def _screen(
+    problem: Problem,
+    engine: Engine,
+    kept: tuple[Change, ...],
+    starts: np.ndarray,
+    trials: list[Recording],
+) -> list[tuple[float, str, str, np.ndarray, int]]:
+    """Every candidate that pays for itself: (held-out gain, kind, entity, values, start).
+
+    Best first; one row per candidate (its better start), none within `NEAR` of its range
+    of the model's own value (a value the model has explains nothing).
+    """
+    fits = per_trial(augmented(problem, kept), engine, starts, trials)
+    base = fits[int(np.argmax(fits.mean(axis=1)))]  # the better start's fit of each trial
+    rows = []
+    model = problem.robot.model
+    for kind, name, values in library(problem.robot):
+        if any((c.kind, c.name) == (kind, name) for c in kept):
+            continue
+        sweep = _sweep(problem, engine, (kept, kind, name, values), starts, trials)
+        gains = [held_out_gain(sweep[:, s], base) for s in range(len(starts))]
+        s = int(np.argmax(gains))
+        best = values[int(np.argmax(sweep[:, s].mean(axis=1)))]
+        own = model_value(model, kind, [name])
+        if gains[s] > GAIN and abs(best - own) > NEAR * (values[-1] - values[0]):
+            rows.append((gains[s], kind, name, values, s))
+    return sorted(rows, key=lambda r: -r[0])
+
+
 def find_missing(
     problem: Problem,
     engine: Engine,
     genome: np.ndarray,
     trials: list[Recording],
     added: tuple[Change, ...],
+    seed: tuple[int, int] = (0, 0),
 ) -> tuple[Change, ...]:
     """The additions after a confirmed misfit: those kept refitted, and at most one more.
+
+    The `SHORTLIST` candidates that pay for themselves most (`_screen`) each get their
+    value (`_refined`), the declared unknowns estimated again with it (the pass's search
+    from the pass's estimate) and the value refined at that estimate; the one whose
+    simulator then fits every trial best is added, where it fits better by `GAIN` than
+    the estimate without it.
 
     Args:
         problem: the run's problem, without additions.
@@ -223,13 +274,15 @@ def find_missing(
         genome: (p,) the pass's estimate.
         trials: the trials the estimation fitted (two at least to add one).
         added: the additions so far.
+        seed: (run seed, pass) for the estimations' generators.
 
     Returns:
         The additions for the next pass.
     """
     space = problem.space
     model = np.zeros(space.n_genes) if space.model_values is None else space.model_values
-    starts = np.vstack([genome[None], space.encode(model[None])])
+    mostly_model = np.where(space.is_lag, genome, space.encode(model[None])[0])  # its lags
+    starts = np.vstack([genome[None], mostly_model[None]])
     kept = list(added)
     for i, change in enumerate(kept):  # refit what was added, the others held
         others = tuple(kept[:i] + kept[i + 1 :])
@@ -240,22 +293,25 @@ def find_missing(
             kept[i] = _change(*key, value)
     if len(trials) < 2 or len(kept) >= MAX_ADDED:
         return tuple(kept)
-    base = per_trial(augmented(problem, tuple(kept)), engine, starts, trials).max(axis=0)
-    best, best_gain = None, GAIN
-    for kind, name, values in library(problem.robot):
-        if any((c.kind, c.name) == (kind, name) for c in kept):
-            continue
-        sweep = _sweep(problem, engine, (tuple(kept), kind, name, values), starts, trials)
-        for s in range(len(starts)):
-            gain = held_out_gain(sweep[:, s], base)  # against the best fit without it
-            if gain > best_gain:
-                best, best_gain = (kind, name, values, s), gain
-    if best is None:
-        return tuple(kept)
-    kind, name, values, s = best
-    candidate = (tuple(kept), kind, name, values)
-    value = _refined(problem, engine, candidate, starts[s : s + 1], trials)
-    return (*kept, _change(kind, name, value))
+    now = augmented(problem, tuple(kept))
+    best, best_fit = None, float(estimation_fitness(now, engine, trials)(genome[None])[0][0])
+    best_fit += GAIN
+    for k, (_, kind, name, values, s) in enumerate(
+        _screen(problem, engine, tuple(kept), starts, trials)[:SHORTLIST]
+    ):
+        candidate = (tuple(kept), kind, name, values)
+        value = _refined(problem, engine, candidate, starts[s : s + 1], trials)
+        wide = augmented(problem, (*kept, _change(kind, name, value)))
+        rng = np.random.default_rng(
+            np.random.SeedSequence(seed[0], spawn_key=(seed[1], ADDITION, k))
+        )
+        found = estimate(wide, engine, trials, rng, starts[s])
+        value = _refined(problem, engine, candidate, found.genome[None], trials)
+        wide = augmented(problem, (*kept, _change(kind, name, value)))
+        fit = float(estimation_fitness(wide, engine, trials)(found.genome[None])[0][0])
+        if fit > best_fit:
+            best, best_fit = _change(kind, name, value), fit
+    return tuple(kept) if best is None else (*kept, best)
 
 
 def missing_after(
@@ -265,6 +321,7 @@ def missing_after(
     genome: np.ndarray,
     trials: list[Recording],
     added: tuple[Change, ...],
+    seed: tuple[int, int] = (0, 0),
 ) -> tuple[Change, ...]:
     """The additions after a pass: `find_missing`'s after a confirmed misfit, else ``added``.
 
@@ -275,7 +332,8 @@ def missing_after(
         genome: (p,) the pass's estimate.
         trials: the trials its estimation fitted.
         added: the additions so far.
+        seed: (run seed, pass): the generators of `find_missing`'s estimations.
     """
     if problem.config.estimation.find_missing == "off" or status != "misfit":
         return added
-    return find_missing(problem, engine, genome, trials, added)
+    return find_missing(problem, engine, genome, trials, added, seed)

@@ -348,7 +348,10 @@ def run_cycle(
                 reporter(p, "misfit check", RESTARTS, "restart"),
             )  # fmt: skip
             estimated, status, searches = checked.estimation, checked.status, checked.searches
-            added = missing_after(problem, engine, status, estimated.genome, recordings, added)
+            seeds = (seed, p)
+            added = missing_after(
+                problem, engine, status, estimated.genome, recordings, added, seeds
+            )
         decoded = space.decode(estimated.genome)[0]
         spreads, spread_evaluations = estimate_spreads(here, engine, recordings, estimated.genome)
         change_at, before_change, diagnosis = after_change(here, engine, state, check, every)

@@ -196,8 +196,21 @@ def entities(model: mujoco.MjModel, kind: str) -> list[str]:
 
 
 def model_value(model: mujoco.MjModel, kind: str, names: list[str]) -> float:
-    """The median kp (``servo_kp``), kv (``servo_kv``) or gear of the named actuators."""
-    ids = [model.actuator(n).id for n in names]
+    """The model's own median value of ``kind`` over the named entities (``"*"``: all).
+
+    A servo's kp or kv, an actuator's gear, a joint's armature or dry friction (over its
+    degrees of freedom), the contacts' time constant.
+    """
+    if kind.startswith("joint_"):
+        joints = range(model.njnt) if names == ["*"] else [model.joint(n).id for n in names]
+        free = mujoco.mjtJoint.mjJNT_FREE
+        dofs = [model.jnt_dofadr[j] for j in joints if model.jnt_type[j] != free]
+        field = model.dof_armature if kind == "joint_armature" else model.dof_frictionloss
+        return float(np.median(field[dofs])) if dofs else 0.0
+    if kind == "geom_solref":
+        return float(np.median(model.geom_solref[:, 0]))
+    ids = range(model.nu) if names == ["*"] else [model.actuator(n).id for n in names]
+    ids = list(ids)
     column = {
         "servo_kp": model.actuator_gainprm[ids, 0],
         "servo_kv": -model.actuator_biasprm[ids, 2],
