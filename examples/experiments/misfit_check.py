@@ -191,6 +191,7 @@ def main() -> None:
     parser.add_argument("--passes", type=int, default=5)
     parser.add_argument("--optimizer", default="multistart")
     parser.add_argument("--find-missing", default="off", choices=("off", "library"))
+    parser.add_argument("--families", nargs="+", default=list(FAMILY_NAMES), choices=FAMILY_NAMES)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--summary", help="JSON: the rates, and every run's passes")
     args = parser.parse_args()
@@ -199,7 +200,7 @@ def main() -> None:
     path = out / "scores.json"
     scores = json.loads(path.read_text()) if path.exists() else {}
     problem = Problem.build(load_config(args.config))
-    drawn = {f: FAMILIES[f](problem, args.targets, args.target_seed) for f in FAMILY_NAMES}
+    drawn = {f: FAMILIES[f](problem, args.targets, args.target_seed) for f in args.families}
     jobs = [  # target k of both families together
         (
             str(out),
@@ -213,7 +214,7 @@ def main() -> None:
         )
         for k in range(args.targets)
         for seed in args.seeds
-        for family in FAMILY_NAMES
+        for family in args.families
         if f"{family}/{drawn[family][k].name}/s{seed}" not in scores
     ]
     if jobs:
