@@ -59,6 +59,7 @@ nav:
       - "§7: noisy targets": results/measurements/noisy_targets/README.md
       - "§8: at equal target trials": results/measurements/equal_trials/README.md
       - "§9: a target that breaks": results/measurements/damage/README.md
+      - "§10: a wrong model told from a failed search": results/measurements/misfit/README.md
       - "The paper's algorithm: 10 runs": results/README.md
       - "Its report": results/paper/report.md
       - "The robust preset's report": results/robust/report.md

@@ -219,7 +219,7 @@ def _write_report(path: Path, title: str, engine: Engine | None, video: bool) ->
                 "lags within 1 step",
                 "mean mass error (kg)",
                 f"mass error per body ({', '.join(_labels(rep.mass_names))}) (kg)",
-                "estimates ok / ambiguous / misfit",
+                "estimates " + " / ".join(_status_names(rep)),
             ],
             per_pass,
         ),
@@ -274,12 +274,19 @@ def _write_report(path: Path, title: str, engine: Engine | None, video: bool) ->
     return out
 
 
+def _status_names(rep: Replication) -> tuple[str, ...]:
+    """The statuses counted: ok, ambiguous, misfit, and unconverged where a run has it."""
+    plain = ("ok", "ambiguous", "misfit")
+    some = rep.status is not None and bool((rep.status == "unconverged").any())
+    return (*plain, "unconverged") if some else plain
+
+
 def _statuses(rep: Replication, i: int) -> str:
-    """How many runs' estimates after pass i were ok, ambiguous, misfit (docs/spec.md §8)."""
+    """How many runs' estimates after pass i had each status (docs/spec.md §8, §16)."""
     if rep.status is None:
         return "n/a"
     column = list(rep.status[:, i])
-    return " / ".join(str(column.count(s)) for s in ("ok", "ambiguous", "misfit"))
+    return " / ".join(str(column.count(s)) for s in _status_names(rep))
 
 
 def _champion_section(rep: Replication) -> list[str]:
