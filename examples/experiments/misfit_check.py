@@ -101,18 +101,28 @@ def _misfit_by(run: list, n: int = BY_TRIAL) -> bool:
     return any(p["status"] == "misfit" for p in run if p["pass"] <= n)
 
 
-def added_right(changes: list, added: str, problem: Problem) -> list[bool]:
-    """Per undeclared difference in the library: whether the run added it, value within 10%."""
+def added_right(changes: list, added: str, problem: Problem) -> tuple[list[bool], list[bool]]:
+    """Which differences in the library were added right, and which additions are right.
+
+    Right: the same kind and entity, the value within 10% of the library's range.
+
+    Returns:
+        (per difference of the target that the library holds: found right; per addition
+        made: it is one of the target's differences, right).
+    """
     spans = {(k, n): (v.min(), v.max()) for k, n, v in library(problem.robot)}
     found = {(c.kind, c.name): c.value[0] for c in parse(added)}
-    out = []
-    for kind, name, value in changes:
-        if (kind, name) not in spans:
-            continue  # not in the library: nothing to find
-        low, high = spans[kind, name]
-        got = found.get((kind, name))
-        out.append(got is not None and abs(got - value) <= 0.1 * (high - low))
-    return out
+    truth = {(kind, name): value for kind, name, value in changes}
+
+    def right(key: tuple[str, str], value: float | None, other: float | None) -> bool:
+        if key not in spans or value is None or other is None:
+            return False
+        low, high = spans[key]
+        return abs(value - other) <= 0.1 * (high - low)
+
+    hits = [right(key, value, found.get(key)) for key, value in truth.items() if key in spans]
+    made = [right(key, value, truth.get(key)) for key, value in found.items()]
+    return hits, made
 
 
 def summarise(scores: dict, problem: Problem) -> dict:
@@ -128,7 +138,8 @@ def summarise(scores: dict, problem: Problem) -> dict:
             added_right(scores[k].get("changes", []), scores[k]["passes"][-1]["added"], problem)
             for k in keys
         ]
-        in_library = [r for r in rights if r]
+        in_library = [h for h, _ in rights if h]
+        made = [m for _, ms in rights for m in ms]
         out[family] = {
             "runs": len(runs),
             "visible": int(sum(visible)),
@@ -150,11 +161,17 @@ def summarise(scores: dict, problem: Problem) -> dict:
                 )
             ),
             "mean_mass_error_last": float(np.median([r[-1]["mean_mass_error"] for r in runs])),
+            "champion_mean": float(np.mean([max(p["target_distance"] for p in r) for r in runs])),
             "runs_adding_anything": float(np.mean([bool(r[-1]["added"]) for r in runs])),
             "targets_in_library": len(in_library),
-            "added_right": float(np.mean([all(r) for r in in_library]))
+            "differences_found": float(np.mean([h for r in in_library for h in r]))
             if in_library
             else float("nan"),
+            "targets_with_one_found": float(np.mean([any(r) for r in in_library]))
+            if in_library
+            else float("nan"),
+            "additions": len(made),
+            "additions_right": float(np.mean(made)) if made else float("nan"),
         }
     return out
 
@@ -165,8 +182,9 @@ def table(summary: dict) -> str:
         "| family | runs | visible | runs with a misfit | runs with unconverged "
         "| misfit by trial 3 (visible / not) | misfit in the last pass (visible) "
         "| passes checked | passes short of the declared truth | median mass error at the end (kg) "
-        "| runs adding | added right (targets in the library) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| runs adding | differences found (targets with one found; targets in the library) "
+        "| additions right (of) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for family, s in summary.items():
         lines.append(
@@ -175,7 +193,8 @@ def table(summary: dict) -> str:
             f"{s['misfit_by_trial_3_invisible']:.0%} | {s['last_pass_misfit_visible']:.0%} "
             f"| {s['passes_checked']:.0%} | {s['passes_short_of_truth']:.0%} "
             f"| {s['mean_mass_error_last']:.3f} | {s['runs_adding_anything']:.0%} "
-            f"| {s['added_right']:.0%} ({s['targets_in_library']}) |"
+            f"| {s['differences_found']:.0%} ({s['targets_with_one_found']:.0%}; "
+            f"{s['targets_in_library']}) | {s['additions_right']:.0%} ({s['additions']}) |"
         )
     return "\n".join(lines)
 
