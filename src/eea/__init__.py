@@ -12,11 +12,12 @@ imports it.
 from __future__ import annotations
 
 from eea.config import Config, config_toml, load_config
-from eea.cycle.algorithm import PassRecord, run_cycle
+from eea.cycle.algorithm import run_cycle
 from eea.cycle.estimation import estimate
 from eea.cycle.exploration import explore
 from eea.cycle.metrics import forward_distance, rolling_mean_fitness
 from eea.cycle.problem import Problem
+from eea.cycle.record import PassRecord
 from eea.cycle.trial import Recording, Target
 from eea.errors import ConfigError, EeaError, RunDirError
 from eea.robot.build import build_robot, robot_for

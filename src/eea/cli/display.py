@@ -6,8 +6,8 @@ import time
 from typing import TextIO
 
 from eea.cycle.additions import text
-from eea.cycle.algorithm import PassRecord, Progress
 from eea.cycle.problem import Problem
+from eea.cycle.record import PassRecord, Progress
 from eea.robot.quadruped import SENSOR_NAMES
 from eea.robot.start_check import start_report
 

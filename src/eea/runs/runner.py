@@ -20,8 +20,9 @@ from typing import Any
 
 from eea.config import Config, config_toml, load_recorded, recorded_with
 from eea.config.toml_io import read_toml
-from eea.cycle.algorithm import PassRecord, Progress, run_cycle
+from eea.cycle.algorithm import run_cycle
 from eea.cycle.problem import Problem
+from eea.cycle.record import PassRecord, Progress
 from eea.cycle.state import CycleState
 from eea.cycle.trial import Target
 from eea.errors import ConfigError, EeaError, RunDirError

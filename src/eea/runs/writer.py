@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from eea.cycle.additions import text
-from eea.cycle.algorithm import PassRecord
+from eea.cycle.record import PassRecord
 from eea.errors import RunDirError
 from eea.robot.parameters import Field
 from eea.robot.simparams import EstimationSpace, SimParams
