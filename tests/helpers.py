@@ -101,3 +101,13 @@ def one_hypothesis(evaluate, space, budget: int, keep: int, rng, start=None) -> 
     genomes, fitness = np.concatenate(run.genomes), np.concatenate(run.fitness)
     order = rank(fitness)[:keep]
     return genomes[order], fitness[order], run.spent, run.unstable
+
+
+def parameters_toml(tables: list[dict]) -> str:
+    """``[[estimation.parameters]]`` tables of a configuration's text, one per dict."""
+    import json
+
+    return "".join(
+        "[[estimation.parameters]]\n" + "".join(f"{k} = {json.dumps(v)}\n" for k, v in t.items())
+        for t in tables
+    )

@@ -24,7 +24,7 @@ from eea.robot.reality import Change
 from eea.rollout import make_engine
 from eea.runs.store import read_passes
 from eea.runs.targets import SimulatedTarget, parse_target
-from tests.helpers import killed_run, refused_config
+from tests.helpers import killed_run, parameters_toml, refused_config
 
 MASSES = [
     {"kind": "body_mass", "body": "torso", "range": [0.0, 3.0]},
@@ -124,11 +124,7 @@ CONFIG = (
     "[run]\npasses = 3\nseed = 3\nthreads = 1\n"
     "[exploration]\npopulation = 8\ngenerations = 2\nsteps = 100\n"
     "[estimation]\nheader = 40\npopulation = 40\ngenerations = 12\n"
-    'misfit_check = "restarts"\nfind_missing = "library"\n'
-    + "".join(
-        f'[[estimation.parameters]]\nkind = "body_mass"\nbody = "{m["body"]}"\nrange = [0.0, 3.0]\n'
-        for m in MASSES
-    )
+    'misfit_check = "restarts"\nfind_missing = "library"\n' + parameters_toml(MASSES)
 )
 
 

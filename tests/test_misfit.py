@@ -18,7 +18,7 @@ from eea.rollout import make_engine
 from eea.runs.store import MISFIT_COLUMNS, read_passes
 from eea.runs.targets import SimulatedTarget, parse_target
 from eea.search.base import SearchResult
-from tests.helpers import refused_config, resumes_bit_for_bit, tiny_run
+from tests.helpers import parameters_toml, refused_config, resumes_bit_for_bit, tiny_run
 
 TWO_MASSES = [
     {"kind": "body_mass", "body": "torso", "range": [0.0, 3.0]},
@@ -141,11 +141,7 @@ def test_a_bad_misfit_check_is_refused_in_one_line(tmp_path, capsys):
 STOPPING = (
     "[run]\npasses = 4\nseed = 3\nthreads = 1\nmisfit_stop = 1\n"
     "[exploration]\npopulation = 8\ngenerations = 2\nsteps = 100\n"
-    '[estimation]\nheader = 40\nmisfit_check = "restarts"\n'
-    + "".join(
-        f'[[estimation.parameters]]\nkind = "body_mass"\nbody = "{p["body"]}"\nrange = [0.0, 3.0]\n'
-        for p in TWO_MASSES
-    )
+    '[estimation]\nheader = 40\nmisfit_check = "restarts"\n' + parameters_toml(TWO_MASSES)
 )
 
 

@@ -35,7 +35,7 @@ from eea.cycle.problem import Problem
 from eea.cycle.scoring import estimation_fitness
 from eea.rollout import make_engine
 from eea.runs.ledger import Ledger
-from eea.runs.store import read_passes, trials_through
+from eea.runs.store import atomic_write, read_passes, trials_through
 from eea.runs.targets import read_truth
 from eea.study.families import FAMILIES
 from eea.study.random_targets import record_run
@@ -240,9 +240,7 @@ def main() -> None:
         with ProcessPoolExecutor(max_workers=args.workers) as pool:
             for key, found in pool.map(_job, jobs):
                 scores[key] = found
-                tmp = path.with_suffix(".tmp")
-                tmp.write_text(json.dumps(scores, indent=1))
-                tmp.replace(path)
+                atomic_write(path, json.dumps(scores, indent=1).encode())
                 statuses = " ".join(p["status"] for p in found["passes"])
                 print(f"{key}: {statuses}", flush=True)
     summary = summarise(scores, problem)

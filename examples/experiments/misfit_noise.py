@@ -27,7 +27,7 @@ from eea.cycle.problem import Problem
 from eea.cycle.scoring import estimation_fitness
 from eea.rollout import make_engine
 from eea.runs.runner import read_run
-from eea.runs.store import load_pass
+from eea.runs.store import atomic_write, load_pass
 from eea.runs.targets import SimulatedTarget, read_truth
 from eea.search.base import ESTIMATION, pass_rng
 from eea.study.noisy_targets import LEVELS, with_noise
@@ -135,7 +135,7 @@ def main() -> None:
         print(f"{run}: repeat {doc['runs'][run]['repeat_fitness']:.4f}  {statuses}", flush=True)
         doc["summary"] = summarise(doc["runs"])
         doc["level"] = args.level
-        path.write_text(json.dumps(doc, indent=1) + "\n")
+        atomic_write(path, (json.dumps(doc, indent=1) + "\n").encode())  # kill-safe
     print(json.dumps(summarise(doc["runs"]), indent=1))
 
 

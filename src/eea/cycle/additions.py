@@ -3,11 +3,11 @@
 Why (issue "Robots that differ in ways nobody declared"): where the declared unknowns
 cannot explain the trials (a ``misfit`` the check confirmed, `eea.cycle.misfit`), the
 estimate explains weaker servos or softer contacts with wrong masses, and exploration
-evolves for that wrong robot. With ``[estimation] add_missing = true`` a confirmed misfit
-makes the cycle look for one *addition* from `LIBRARY` (a servo's stiffness or damping,
-an actuator's gear, armature, dry friction, contact softness: the kinds of
-`eea.robot.reality`, on every
-entity of the kind or on one), written into the simulator's model:
+evolves for that wrong robot. With ``[estimation] find_missing = "library"`` a confirmed
+misfit makes the cycle look for one *addition* from `LIBRARY` (a servo's stiffness or
+damping, an actuator's gear, armature, dry friction, contact softness: the kinds of
+`eea.robot.reality`, on every entity of the kind or on one), written into the simulator's
+model:
 
 1. every candidate is swept over `GRID` values of its range, the declared unknowns held
    at the estimate and, separately, at the model's own values with the estimate's lags (a
@@ -26,7 +26,7 @@ entity of the kind or on one), written into the simulator's model:
 
 From the next pass on, the estimation and the exploration run in the model with the
 additions (`augmented`), the declared unknowns on top; passes.csv ``added`` names them
-(``servo_kp knee_* 55.2``), and ``eea export`` writes them into the exported model.
+(``servo_kp * 56.078125``), and ``eea export`` writes them into the exported model.
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ from eea.errors import ConfigError
 from eea.robot.model import Robot
 from eea.robot.reality import Change, entities, model_value, reality
 from eea.rollout import Engine
-from eea.search.base import ADDITION
+from eea.search.base import ADDITION, pass_rng
 
 LIBRARY: dict[str, tuple[float, float, bool]] = {
     # kind: (low, high, a factor of the model's own value)
@@ -115,7 +115,7 @@ def augmented(problem: Problem, added: tuple[Change, ...]) -> Problem:
     if not added:
         return problem
     try:
-        robot = reality(problem.robot, added, "[estimation] add_missing")
+        robot = reality(problem.robot, added, "[estimation] find_missing")
     except ConfigError:  # a model the addition cannot take: the problem as it is
         return problem
     return dataclasses.replace(problem, robot=robot)
@@ -141,8 +141,8 @@ def held_out_gain(sweep: np.ndarray, base: np.ndarray) -> float:
     """The mean gain on a trial left out of the choice of the value, over every trial.
 
     Args:
-        sweep: (g, c) each value's fitness on each trial.
-        base: (c,) the fitness without the candidate.
+        sweep: (g, c) each value's score on each trial (`per_trial`).
+        base: (c,) the score without the candidate.
     """
     gains = []
     for t in range(sweep.shape[1]):
@@ -172,7 +172,7 @@ def _sweep(
     starts: np.ndarray,
     trials: list[Recording],
 ) -> np.ndarray:
-    """(g, s, c) each value's fitness per start (s, p) and trial, the other additions kept.
+    """(g, s, c) each value's `per_trial` score per start (s, p) and trial, others kept.
 
     ``candidate``: (the other additions, kind, entity, (g,) values).
     """
@@ -280,8 +280,7 @@ def find_missing(
         The additions for the next pass.
     """
     space = problem.space
-    model = np.zeros(space.n_genes) if space.model_values is None else space.model_values
-    mostly_model = np.where(space.is_lag, genome, space.encode(model[None])[0])  # its lags
+    mostly_model = np.where(space.is_lag, genome, space.unchanged)  # the estimate's lags
     starts = np.vstack([genome[None], mostly_model[None]])
     kept = list(added)
     for i, change in enumerate(kept):  # refit what was added, the others held
@@ -302,10 +301,7 @@ def find_missing(
         candidate = (tuple(kept), kind, name, values)
         value = _refined(problem, engine, candidate, starts[s : s + 1], trials)
         wide = augmented(problem, (*kept, _change(kind, name, value)))
-        rng = np.random.default_rng(
-            np.random.SeedSequence(seed[0], spawn_key=(seed[1], ADDITION, k))
-        )
-        found = estimate(wide, engine, trials, rng, starts[s])
+        found = estimate(wide, engine, trials, pass_rng(*seed, ADDITION, k), starts[s])
         value = _refined(problem, engine, candidate, found.genome[None], trials)
         wide = augmented(problem, (*kept, _change(kind, name, value)))
         fit = float(estimation_fitness(wide, engine, trials)(found.genome[None])[0][0])

@@ -9,8 +9,7 @@ calls both ``misfit``. With ``misfit_check = "restarts"`` a suspected misfit get
 `RESTARTS` more searches of the same recordings, each from scratch (none of the carried
 hypotheses, a generator of its own, the pass's budget each, one with the candidate for a
 truth that is mostly the model and one without: `RESTART_OPTIMIZERS`), and the verdict
-comes from
-how their best fits agree (`verdict`):
+comes from how their best fits agree (`verdict`):
 
 * one of them fits within ``tolerance`` of the bound: the first search had failed; the
   estimate is the best search's and the status as `estimate_status` judges it;
@@ -35,7 +34,7 @@ from eea.cycle.estimation import STATUS_TOLERANCE, estimate, estimate_status
 from eea.cycle.problem import Problem
 from eea.cycle.trial import Recording
 from eea.rollout import Engine
-from eea.search.base import MISFIT, SearchResult
+from eea.search.base import MISFIT, SearchResult, pass_rng
 
 RESTARTS = 2
 """Searches from scratch a suspected misfit gets, beside the pass's own."""
@@ -125,12 +124,6 @@ def merged(results: list[SearchResult]) -> SearchResult:
     )
 
 
-def restart_rng(seed: int, pass_index: int, k: int) -> np.random.Generator:
-    """The generator of the check's ``k``-th restart (from 0) in pass ``pass_index``."""
-    key = (pass_index, MISFIT, k)
-    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=key))
-
-
 def restart_problem(problem: Problem, k: int) -> Problem:
     """The problem restart ``k`` searches: ``problem`` with `RESTART_OPTIMIZERS`'s ``k``-th."""
     optimizer = RESTART_OPTIMIZERS[k % len(RESTART_OPTIMIZERS)]
@@ -183,7 +176,7 @@ def check_misfit(
     seed = problem.config.run.seed
     restarts = []
     for k in range(RESTARTS):
-        rng = restart_rng(seed, pass_index, k)
+        rng = pass_rng(seed, pass_index, MISFIT, k)
         restarts.append(estimate(restart_problem(problem, k), engine, recordings, rng))
         report(k + 1, max(estimated.fitness, *(r.fitness for r in restarts)))
     kept = merged([estimated, *restarts])

@@ -55,9 +55,10 @@ class SearchResult:
     trial_values: np.ndarray | None = None
 
 
-def pass_rng(seed: int, pass_index: int, phase: int) -> np.random.Generator:
-    """The generator of one phase of one pass."""
-    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(pass_index, phase)))
+def pass_rng(seed: int, pass_index: int, phase: int, *more: int) -> np.random.Generator:
+    """The generator of one phase of one pass (``more``: a search within the phase)."""
+    key = (pass_index, phase, *more)
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=key))
 
 
 def run_search(
