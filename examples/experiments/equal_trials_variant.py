@@ -11,7 +11,7 @@ each run's passes.csv and baselines.json.
 
     python examples/experiments/equal_trials_variant.py --out OUT --base BASE \
         --config FILE [--reference OUT2] [--targets 5] [--seeds 1 2] [--workers 2] \
-        [--summary FILE.json] [--trials N] [--keep DIR]
+        [--summary FILE.json] [--trials N] [--keep DIR] [--family random|sparse|undeclared]
 
 ``--keep DIR`` makes each variant run a benchmark run of its own: BASE's baselines are
 copied into it, what they lack for it computed (evolution on the target, whose goal is
@@ -39,9 +39,10 @@ from eea.rollout import make_engine
 from eea.runs.runner import run_config
 from eea.runs.store import read_passes
 from eea.study.baselines import best_so_far
+from eea.study.families import FAMILIES
 from eea.study.kept_results import keep, with_trials
 from eea.study.one_run import BASELINES, ensure_baselines, record_baselines_settings
-from eea.study.random_targets import draw_targets, record_run
+from eea.study.random_targets import record_run
 from eea.study.stats import welch
 
 
@@ -72,15 +73,18 @@ def _job(args: tuple) -> str:
     return str(run)
 
 
-TRUST = ("trust_misfit",)
+TRUST = ("trust_misfit", "hedge")
 """The [exploration] fields no baseline uses: a variant of these may keep BASE's baselines."""
+CHECKS = ("misfit_check", "find_missing")
+"""The [estimation] fields no baseline uses (what the cycle does after its estimation)."""
 
 
 def _baseline_inputs(config: Config) -> dict:
     """What a run's baselines depend on, of its configuration ([robot] aside: same targets)."""
     doc = to_dict(config)
     exploration = {k: v for k, v in doc["exploration"].items() if k not in TRUST}
-    return {"exploration": exploration, "estimation": doc["estimation"], "ga": doc["ga"]}
+    estimation = {k: v for k, v in doc["estimation"].items() if k not in CHECKS}
+    return {"exploration": exploration, "estimation": estimation, "ga": doc["ga"]}
 
 
 def _run(out: Path, name: str) -> Path:
@@ -102,6 +106,12 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--summary")
     parser.add_argument(
+        "--family",
+        choices=sorted(FAMILIES),
+        default="random",
+        help="the hidden targets' family (eea.study.families.FAMILIES), as BASE's",
+    )
+    parser.add_argument(
         "--trials",
         type=int,
         help="target trials ([run] passes; default: the config's); more than the runs have "
@@ -117,7 +127,7 @@ def main() -> None:
     if args.trials is not None and not 1 <= args.trials <= 1000:
         raise SystemExit(f"error: --trials must be an integer in [1, 1000], got {args.trials}")
     config = _config(args.config, args.trials)
-    targets = draw_targets(Problem.build(config), args.targets, args.target_seed)
+    targets = FAMILIES[args.family](Problem.build(config), args.targets, args.target_seed)
     names = [f"{t.name}_s{s}" for t in targets for s in args.seeds]
     if args.keep:
         inputs = _baseline_inputs(config)
@@ -125,8 +135,9 @@ def main() -> None:
             if _baseline_inputs(run_config(_run(Path(args.base), name))) != inputs:
                 raise SystemExit(
                     f"error: --keep: {name} of --base was run with other [exploration], "
-                    f"[estimation] or [ga] settings than {args.config} (only {', '.join(TRUST)} "
-                    "may differ), so its baselines are not this configuration's"
+                    f"[estimation] or [ga] settings than {args.config} (only "
+                    f"{', '.join(TRUST + CHECKS)} may differ), so its baselines are not this "
+                    "configuration's"
                 )
     jobs = [
         (args.out, args.config, args.trials, t, s, args.base, args.keep)
@@ -137,7 +148,8 @@ def main() -> None:
         for run in pool.map(_job, jobs):
             print(f"{run}: done", flush=True)
     n = config.run.passes
-    curves: dict[str, list[np.ndarray]] = {"variant": [], "EEA": [], "dr": [], "oracle": []}
+    keys = ("variant", "EEA", "dr", "none", "oracle")
+    curves: dict[str, list[np.ndarray]] = {k: [] for k in keys}
     ratios: dict[str, list[list[float]]] = {"variant": [], "EEA": []}
     for name in names:
         mine, base = Path(args.out) / "runs" / name, _run(Path(args.base), name)
@@ -148,14 +160,16 @@ def main() -> None:
             curves[key].append(np.array([r["best_target_distance"] for r in rows]))
             ratios[key].append([r["target_distance"] / r["predicted_distance"] for r in rows[4:]])
         curves["dr"].append(best_so_far(found["domain_randomisation"]["target_distances"], n))
+        curves["none"].append(best_so_far(found["no_estimation"]["target_distances"], n))
         curves["oracle"].append(best_so_far(found["oracle"]["target_distances"], n))
     c = {k: np.array(v) for k, v in curves.items()}
     lines = [
         f"{len(names)} pairs",
         "| trials | this configuration (of the oracle: mean share, median, mean over mean) "
-        "| the base EEA | domain randomisation | oracle | vs the base EEA: pairs ahead, "
-        "paired p | vs domain randomisation: pairs ahead, paired p, Welch p |",
-        "|---|---|---|---|---|---|---|",
+        "| the base EEA | domain randomisation | no estimation | oracle | vs the base EEA: "
+        "pairs ahead, paired p | vs domain randomisation: pairs ahead, paired p, Welch p "
+        "| pairs at or ahead of the better alternative: this, the base EEA |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     doc: dict = {"pairs": len(names), "trials": []}
     for t in range(n):
@@ -174,13 +188,17 @@ def main() -> None:
             "variant_of_oracle_median": float(np.median(share)),
             "variant_of_oracle_means": float(v.mean() / oracle.mean()),
         }
+        alternative = np.maximum(c["dr"][:, t], c["none"][:, t])
+        cell["at_least_alternative"] = float(np.mean(v >= alternative))
+        cell["base_at_least_alternative"] = float(np.mean(c["EEA"][:, t] >= alternative))
         doc["trials"].append(cell)
         lines.append(
             f"| {t + 1} | {cell['variant']:.2f} ({cell['variant_of_oracle']:.2f}, "
             f"{cell['variant_of_oracle_median']:.2f}, {cell['variant_of_oracle_means']:.2f}) "
-            f"| {cell['EEA']:.2f} | {cell['dr']:.2f} | {cell['oracle']:.2f} "
+            f"| {cell['EEA']:.2f} | {cell['dr']:.2f} | {cell['none']:.2f} | {cell['oracle']:.2f} "
             f"| {np.mean(v > c['EEA'][:, t]):.0%}, {p_base:.3f} "
-            f"| {np.mean(v > c['dr'][:, t]):.0%}, {p_dr:.3f}, {welch_dr:.3f} |"
+            f"| {np.mean(v > c['dr'][:, t]):.0%}, {p_dr:.3f}, {welch_dr:.3f} "
+            f"| {cell['at_least_alternative']:.0%}, {cell['base_at_least_alternative']:.0%} |"
         )
     for key in ratios:
         mean = np.mean(np.array(ratios[key]), axis=0)

@@ -6,6 +6,7 @@ import time
 from typing import TextIO
 
 from eea.cycle.additions import text
+from eea.cycle.hedge import HEDGED
 from eea.cycle.problem import Problem
 from eea.cycle.record import PassRecord, Progress
 from eea.robot.quadruped import SENSOR_NAMES
@@ -52,6 +53,8 @@ class Display:
             fell += f"  what broke: {r.change_diagnosis.text()}"
         if r.added:
             fell += f"  added: {text(r.added)}"
+        if r.explored_from != "estimate":
+            fell += f"  hedged: explored in the {HEDGED[r.explored_from]}"
         line = (
             f"pass {r.index:>3}/{self.passes}  sim {r.sim_distance:7.3f} m"
             f"{' (the estimate alone: trusted)' if r.trusted else ''}  target "

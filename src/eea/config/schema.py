@@ -18,6 +18,7 @@ from eea.config.sections import (
     DRIVES,
     FIND_MISSING,
     GUIDES,
+    HEDGES,
     METRICS,
     MISFIT_CHECKS,
     OPTIMIZERS,
@@ -75,6 +76,7 @@ _CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
     "exploration": {
         "ensemble_source": SOURCES,
         "aggregate": AGGREGATES,
+        "hedge": HEDGES,
     },
     "estimation": {
         "optimizer": OPTIMIZERS,
@@ -287,6 +289,11 @@ def _check_consistency(config: Config) -> None:
         raise ConfigError(
             'config [estimation] find_missing needs misfit_check = "restarts" (what is '
             'missing is looked for where a misfit is confirmed), or find_missing = "off"'
+        )
+    if exp.hedge != "off" and est.misfit_check == "off":
+        raise ConfigError(
+            'config [exploration] hedge needs [estimation] misfit_check = "restarts" (the '
+            'hedge acts where a misfit is confirmed), or hedge = "off"'
         )
     if est.window % 2 == 0:
         raise ConfigError(f"config [estimation] window must be odd, got {est.window}")

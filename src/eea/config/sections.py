@@ -28,6 +28,8 @@ MISFIT_CHECKS = ("off", "restarts")
 """The values of ``[estimation] misfit_check`` (`eea.cycle.misfit`)."""
 FIND_MISSING = ("off", "library")
 """The values of ``[estimation] find_missing`` (`eea.cycle.additions`)."""
+HEDGES = ("off", "sources")
+"""The values of ``[exploration] hedge`` (`eea.cycle.hedge`)."""
 AGGREGATES = ("mean", "cvar")
 """``[exploration] aggregate``: how K distances become one fitness (`eea.cycle.ensemble`)."""
 
@@ -89,6 +91,10 @@ class ExplorationSettings:
             of the worst ``cvar_fraction`` of the members; ``eea replicate --preset
             robust``).
         cvar_fraction: share of the worst members that ``cvar`` averages.
+        hedge: ``off`` or ``sources`` (needs ``[estimation] misfit_check``): a pass after
+            a confirmed misfit explores in the estimate, over the prior (domain
+            randomisation) or in the unchanged model, whichever the earlier trials of
+            each walked farthest on average, an untried one first (`eea.cycle.hedge`).
     """
 
     population: int = 100
@@ -102,6 +108,7 @@ class ExplorationSettings:
     trust_misfit: float = 1e-8
     aggregate: str = "mean"
     cvar_fraction: float = 0.5
+    hedge: str = "off"
 
 
 @dataclass(frozen=True)

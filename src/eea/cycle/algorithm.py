@@ -26,6 +26,7 @@ from eea.cycle.estimation import (
     top_estimates,
 )
 from eea.cycle.exploration import explore_pass
+from eea.cycle.hedge import choose_source, explore_source
 from eea.cycle.metrics import miss
 from eea.cycle.misfit import RESTARTS, check_misfit
 from eea.cycle.problem import Problem
@@ -80,6 +81,7 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
         change_diagnosis=record.change_diagnosis,
         misfits=misfits,
         added=record.added,
+        sources=(*state.sources, (record.explored_from, record.recording.walked)),
     )
 
 
@@ -145,14 +147,13 @@ def run_cycle(
             state.top_estimates,
             state.spreads,
         )
-        explored = explore_pass(
-            where[0],
-            engine,
-            p,
-            *where[1:],
-            reporter(p, "exploration", config.exploration.generations),
-            plain=trusted,
-        )
+        hedged = config.exploration.hedge != "off" and state.misfits > 0
+        source = choose_source(state.sources, hedged)
+        report = reporter(p, "exploration", config.exploration.generations)
+        if source == "estimate":
+            explored = explore_pass(where[0], engine, p, *where[1:], report, plain=trusted)
+        else:  # the hedge: the unchanged model or the prior, as the trials chose
+            explored = explore_source(problem, engine, p, source, report)
         controller = explored.controller
         recording = target.trial(controller, config.exploration.steps)
         retests: tuple[Recording, ...] = ()
@@ -237,6 +238,7 @@ def run_cycle(
             change_diagnosis=diagnosis,
             misfit_searches=searches,
             added=added,
+            explored_from=source,
         )
         state = _next_state(config, state, record)
         yield record, state

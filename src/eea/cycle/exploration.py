@@ -30,6 +30,8 @@ def explore(
     rng: np.random.Generator,
     report: Callable[[int, float], None] = lambda g, f: None,
     members: Members | None = None,
+    size: int | None = None,
+    how: str | None = None,
 ) -> SearchResult:
     """Evolve a controller that walks far in one simulator or an ensemble (SPEC §5).
 
@@ -46,6 +48,8 @@ def explore(
         rng: the phase's generator.
         report: called with (generation, best fitness) after each generation.
         members: gives the ensemble for each generation; None: ``simulator`` alone.
+        size: the members' number K (None: ``[exploration] ensemble``).
+        how: how the K distances become one fitness (None: ``[exploration] aggregate``).
 
     Returns:
         The best controller genome (weights,) and its fitness (m): its forward distance in the
@@ -55,7 +59,8 @@ def explore(
     exp = config.exploration
     ga = GeneticAlgorithm(config.ga, robot.shape.weights, exp.population, exp.generations, rng)
     draw = members if members is not None else (lambda: simulator)
-    k = exp.ensemble if members is not None else 1
+    k = (exp.ensemble if size is None else size) if members is not None else 1
+    how = exp.aggregate if how is None else how
 
     def evaluate(genomes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         sims = draw()
@@ -63,7 +68,7 @@ def explore(
         result = engine.rollout(robot, sims.tile(n), np.repeat(genomes, k, axis=0), exp.steps)
         distance = forward_distance(result.com, robot.forward).reshape(n, k)
         fell = result.fell.reshape(n, k)
-        walked = distance[:, 0] if k == 1 else aggregate(distance, exp.aggregate, exp.cvar_fraction)
+        walked = distance[:, 0] if k == 1 else aggregate(distance, how, exp.cvar_fraction)
         score = np.where((fell >= 0).any(axis=1), fallen_score(fell, exp.steps), walked)
         return score, result.unstable.reshape(n, k).any(axis=1)
 

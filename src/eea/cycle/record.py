@@ -99,6 +99,9 @@ class PassRecord:
             pass was not checked).
         added: the differences nobody declared the simulator has from the next pass on
             (``[estimation] find_missing``, `eea.cycle.additions`).
+        explored_from: where the pass's controller was explored: ``estimate`` (the
+            cycle's own), ``randomised`` or ``model`` (``[exploration] hedge``,
+            `eea.cycle.hedge`).
     """
 
     index: int
@@ -138,6 +141,7 @@ class PassRecord:
     change_diagnosis: Diagnosis | None = None
     misfit_searches: tuple[float, ...] = ()
     added: tuple[Change, ...] = ()
+    explored_from: str = "estimate"
 
     @property
     def increases(self) -> np.ndarray:

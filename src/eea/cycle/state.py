@@ -66,6 +66,8 @@ class CycleState:
             (``[run] misfit_stop`` compares it).
         added: the differences nobody declared that the simulator has from the next pass
             on (``[estimation] find_missing``, `eea.cycle.additions`).
+        sources: each pass's exploration source and its first trial's walk on the target
+            (m; NaN: it fell), pass 1 first (``[exploration] hedge``, `eea.cycle.hedge`).
     """
 
     passes_done: int = 0
@@ -95,6 +97,7 @@ class CycleState:
     change_diagnosis: Diagnosis | None = None
     misfits: int = 0
     added: tuple[Change, ...] = ()
+    sources: tuple[tuple[str, float], ...] = ()
 
     @property
     def repeat_fitness(self) -> float:

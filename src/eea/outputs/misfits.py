@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Any
 
 from eea.config import Config
+from eea.cycle.hedge import HEDGED
 from eea.runs.checkpoint import trailing_misfits
 from eea.runs.runner import read_run
 from eea.runs.store import read_passes
@@ -73,5 +74,29 @@ def misfit_section(dirs: list[Path]) -> list[str]:
             f"{s} {statuses.count(s)}" for s in ("ok", "ambiguous", "unconverged", "misfit")
         )
         said = misfit_lines(rows, config)
-        lines.append(f"- `{name}`: passes {counts}" + (f"; {said[0]}" if said else ""))
+        hedge = hedge_text(rows)
+        lines.append(
+            f"- `{name}`: passes {counts}"
+            + (f"; {said[0]}" if said else "")
+            + (f"; {hedge}" if hedge else "")
+        )
     return [*lines, ""]
+
+
+def hedge_text(rows: list[dict[str, Any]]) -> str:
+    """Where ``[exploration] hedge`` explored outside the estimate, and the champion's source.
+
+    Empty for a run without the hedge; else, for example, ``the hedge explored in the
+    prior (domain randomisation) in pass 3, the unchanged model in pass 4; the champion
+    (pass 5) came from the estimate``.
+    """
+    if not rows or "explored_from" not in rows[0]:
+        return ""
+    source = {int(r["pass"]): str(r["explored_from"]) for r in rows}
+    elsewhere = [(p, s) for p, s in source.items() if s != "estimate"]
+    if not elsewhere:
+        return "the hedge never left the estimate"
+    where = ", ".join(f"the {HEDGED[s]} in pass {p}" for p, s in elsewhere)
+    best = int(rows[-1]["best_pass"])
+    came = f"; the champion (pass {best}) came from the {HEDGED[source[best]]}" if best else ""
+    return f"the hedge explored in {where}{came}"

@@ -166,7 +166,14 @@ def resume_state(out: Path, doc: dict[str, Any]) -> CycleState:
         **change_state(out, rows),
         misfits=trailing_misfits(rows),
         added=parse(rows[-1].get("added")) if rows else (),
+        sources=tuple((str(r.get("explored_from") or "estimate"), _walked(r)) for r in rows),
     )
+
+
+def _walked(row: dict[str, Any]) -> float:
+    """A row's first trial as a walk (`Recording.walked`): NaN where it fell."""
+    fell = row.get("target_fell")
+    return math.nan if fell is not None and int(fell) >= 0 else float(row["target_distance"])
 
 
 def trailing_misfits(rows: list[dict[str, Any]]) -> int:

@@ -183,7 +183,8 @@ def _columns(problem: Problem) -> tuple[str, ...]:
     """passes.csv's columns for a run: its unknowns', and each check's where it is on."""
     config = problem.config
     change = config.trial.change_check != "off"
-    return pass_columns(problem.space.names, change, config.estimation.misfit_check != "off")
+    misfit = config.estimation.misfit_check != "off"
+    return pass_columns(problem.space.names, change, misfit, config.exploration.hedge != "off")
 
 
 def _start(

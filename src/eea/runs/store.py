@@ -29,15 +29,21 @@ from eea.robot.simparams import LAG_NAMES, MASS_NAMES
 
 
 def pass_columns(
-    names: tuple[str, ...], change: bool = False, misfit: bool = False
+    names: tuple[str, ...], change: bool = False, misfit: bool = False, hedge: bool = False
 ) -> tuple[str, ...]:
     """Columns of passes.csv for estimated parameters with these names (gene order).
 
     With ``change`` (``[trial] change_check`` on) the change check's columns follow the
     status (`CHANGE_COLUMNS`), with ``misfit`` (``[estimation] misfit_check`` on) the
-    misfit check's (`MISFIT_COLUMNS`); a run without a check has none of its columns.
+    misfit check's (`MISFIT_COLUMNS`), with ``hedge`` (``[exploration] hedge`` on) the
+    hedge's (`HEDGE_COLUMNS`); a run without a check has none of its columns.
     """
-    head = (*_HEAD, *(CHANGE_COLUMNS if change else ()), *(MISFIT_COLUMNS if misfit else ()))
+    head = (
+        *_HEAD,
+        *(CHANGE_COLUMNS if change else ()),
+        *(MISFIT_COLUMNS if misfit else ()),
+        *(HEDGE_COLUMNS if hedge else ()),
+    )
     return (*head, *names, "spread_evaluations", *(f"{n}_sd" for n in names))
 
 
@@ -58,6 +64,10 @@ MISFIT_COLUMNS = ("misfit_searches", "added")
 fitness of each search, the pass's own first, then the restarts', separated by spaces
 (empty where the pass was not checked); the differences nobody declared that the
 simulator has from the next pass on (``find_missing``, `eea.cycle.additions.text`)."""
+
+HEDGE_COLUMNS = ("explored_from",)
+"""passes.csv's column of ``[exploration] hedge`` (`eea.cycle.hedge`): where the pass's
+controller was explored (``estimate``, ``randomised`` or ``model``)."""
 
 _HEAD: tuple[str, ...] = (
     "pass",
@@ -117,7 +127,9 @@ PASS_ARRAYS: dict[str, str] = {
 }
 """Arrays of pass_NNN.npz."""
 
-TEXT_COLUMNS = frozenset({"estimate_status", "change_diagnosis", "misfit_searches", "added"})
+TEXT_COLUMNS = frozenset(
+    {"estimate_status", "change_diagnosis", "misfit_searches", "added", "explored_from"}
+)
 """passes.csv columns that hold words, not numbers."""
 
 RUN_MARKERS = ("config.toml", "passes.csv", "checkpoint.json", "run.json")

@@ -19,6 +19,7 @@ from eea.robot.parameters import Field
 from eea.robot.simparams import EstimationSpace, SimParams
 from eea.runs.store import (
     CHANGE_COLUMNS,
+    HEDGE_COLUMNS,
     MISFIT_COLUMNS,
     PASS_COLUMNS,
     RETIRED_COLUMNS,
@@ -63,6 +64,7 @@ def pass_row(record: PassRecord) -> dict[str, object]:
         else record.change_diagnosis.text(),
         "misfit_searches": " ".join(f"{f:.9f}" for f in record.misfit_searches),
         "added": text(record.added),
+        "explored_from": record.explored_from,
     }
     for name, value, integer in zip(record.names, record.parameters, record.integer):
         row[name] = int(value) if integer else float(value)
@@ -137,7 +139,7 @@ class RunWriter:
         if passes_done:
             with open(out / "passes.csv", newline="") as fh:
                 rows = list(csv.reader(fh))
-            optional = {*RETIRED_COLUMNS, *CHANGE_COLUMNS, *MISFIT_COLUMNS}
+            optional = {*RETIRED_COLUMNS, *CHANGE_COLUMNS, *MISFIT_COLUMNS, *HEDGE_COLUMNS}
             known = bool(rows) and set(rows[0]) <= {*columns, *optional}
             if not known or len(rows) < passes_done + 1:
                 raise RunDirError(f"{str(out / 'passes.csv')!r} does not match this eea")

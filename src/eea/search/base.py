@@ -16,9 +16,10 @@ import numpy as np
 
 from eea.search.ga import GeneticAlgorithm
 
-EXPLORATION, ESTIMATION, ENSEMBLE, PREDICTION, MISFIT, ADDITION = 0, 1, 2, 3, 4, 5
+EXPLORATION, ESTIMATION, ENSEMBLE, PREDICTION, MISFIT, ADDITION, HEDGE = 0, 1, 2, 3, 4, 5, 6
 """The phases' indices in a pass's spawn key (MISFIT: the restarts of `eea.cycle.misfit`,
-ADDITION: the estimations of `eea.cycle.additions`, each with one more key)."""
+ADDITION: the estimations of `eea.cycle.additions`, each with one more key; HEDGE: the
+prior simulators of a hedged pass, `eea.cycle.hedge`)."""
 
 Evaluate = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 """(k, n_genes) genomes -> ((k,) fitness, (k,) unstable flags), one batched call."""

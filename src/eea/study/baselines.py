@@ -37,11 +37,12 @@ import numpy as np
 
 from eea.config import BaselineSettings
 from eea.cycle.exploration import explore
+from eea.cycle.hedge import prior_simulators
 from eea.cycle.metrics import fallen_score, forward_distance
 from eea.cycle.problem import Problem
 from eea.cycle.trial import Target
 from eea.robot.model import Robot
-from eea.robot.simparams import EstimationSpace, SimParams
+from eea.robot.simparams import SimParams
 from eea.rollout import Engine
 from eea.search.base import pass_rng
 from eea.search.ga import GeneticAlgorithm
@@ -62,11 +63,6 @@ BASELINE_NAMES = (
     "oracle",
 )
 """Every baseline, in the report's order (``oracle`` only against a simulated target)."""
-
-
-def prior_simulators(space: EstimationSpace, rng: np.random.Generator, n: int) -> SimParams:
-    """``n`` simulators drawn uniformly from the estimation prior (its genes uniform)."""
-    return space.simulators(rng.uniform(-1.0, 1.0, (n, space.n_genes)))
 
 
 def _so_far(
