@@ -60,6 +60,7 @@ nav:
       - "§8: at equal target trials": results/measurements/equal_trials/README.md
       - "§9: a target that breaks": results/measurements/damage/README.md
       - "§10: a wrong model told from a failed search": results/measurements/misfit/README.md
+      - "§11: the hedge on undeclared differences": results/measurements/hedge/README.md
       - "The paper's algorithm: 10 runs": results/README.md
       - "Its report": results/paper/report.md
       - "The robust preset's report": results/robust/report.md

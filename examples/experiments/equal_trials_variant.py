@@ -11,7 +11,11 @@ each run's passes.csv and baselines.json.
 
     python examples/experiments/equal_trials_variant.py --out OUT --base BASE \
         --config FILE [--reference OUT2] [--targets 5] [--seeds 1 2] [--workers 2] \
-        [--summary FILE.json] [--trials N] [--keep DIR] [--family random|sparse|undeclared]
+        [--summary FILE.json] [--trials N] [--keep DIR] [--family random|sparse|undeclared] \
+        [--extra TARGET.toml ...]
+
+``--extra`` adds named targets (BASE's runs NAME_sSEED with NAME the file's stem, as
+`equal_trials.py --extra` makes them); ``--targets 0 --extra FILE`` compares on those alone.
 
 ``--keep DIR`` makes each variant run a benchmark run of its own: BASE's baselines are
 copied into it, what they lack for it computed (evolution on the target, whose goal is
@@ -28,6 +32,7 @@ import json
 import os
 import shutil
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +43,7 @@ from eea.cycle.problem import Problem
 from eea.rollout import make_engine
 from eea.runs.runner import run_config
 from eea.runs.store import read_passes
+from eea.runs.targets import load_target
 from eea.study.baselines import best_so_far
 from eea.study.families import FAMILIES
 from eea.study.kept_results import keep, with_trials
@@ -102,6 +108,7 @@ def main() -> None:
     parser.add_argument("--reference", help="a variant's OUT to compare with, not BASE's EEA")
     parser.add_argument("--targets", type=int, default=5)
     parser.add_argument("--target-seed", type=int, default=2026)
+    parser.add_argument("--extra", nargs="*", default=[], help="named target files")
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--summary")
@@ -128,6 +135,8 @@ def main() -> None:
         raise SystemExit(f"error: --trials must be an integer in [1, 1000], got {args.trials}")
     config = _config(args.config, args.trials)
     targets = FAMILIES[args.family](Problem.build(config), args.targets, args.target_seed)
+    named = [load_target(t, config.estimation.max_lag) for t in args.extra]
+    targets += [replace(s, name=Path(s.name).stem) for s in named]  # all else kept
     names = [f"{t.name}_s{s}" for t in targets for s in args.seeds]
     if args.keep:
         inputs = _baseline_inputs(config)
