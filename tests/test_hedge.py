@@ -83,7 +83,8 @@ def test_the_randomised_source_explores_over_its_prior_draw_and_predicts_by_it()
 CONFIG = (
     "[run]\npasses = 4\nseed = 3\nthreads = 1\n"
     '[exploration]\npopulation = 8\ngenerations = 2\nsteps = 100\nensemble = 1\nhedge = "sources"\n'
-    '[estimation]\nheader = 40\nmisfit_check = "restarts"\n' + parameters_toml(TWO_MASSES)
+    '[estimation]\npopulation = 8\ngenerations = 3\nheader = 40\nmisfit_check = "restarts"\n'
+    + parameters_toml(TWO_MASSES)
 )
 
 
@@ -116,9 +117,7 @@ def test_a_misfit_run_hedges_records_where_it_explored_and_resumes_bit_for_bit(t
     assert (half / "passes.csv").read_bytes() == (out / "passes.csv").read_bytes()
 
 
-def test_the_hedge_without_the_check_or_with_a_bad_value_is_refused_in_one_line(
-    tmp_path, capsys
-):
+def test_the_hedge_without_the_check_or_with_a_bad_value_is_refused_in_one_line(tmp_path, capsys):
     err = refused_config(tmp_path, capsys, '[exploration]\nhedge = "sources"\n')
     assert "hedge needs [estimation] misfit_check" in err
     err = refused_config(tmp_path, capsys, '[exploration]\nhedge = "always"\n')
