@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -41,6 +42,13 @@ def test_lag_recovery_share_on_a_made_up_set():
     lags[1, 0, 0] += 1  # within one step: counts as recovered
     lags[1, 1, 7] -= 2  # pass 2, run 2: one sensor two steps off
     np.testing.assert_array_equal(lag_recovery(lags, truth), [12 / 16, 15 / 16, 1.0])
+
+
+def test_lag_recovery_of_a_robot_with_no_lag_is_nan_without_a_warning():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # numpy's "Mean of empty slice" would fail here
+        shares = lag_recovery(np.zeros((2, 3, 0)), np.zeros(0))
+    assert shares.shape == (3,) and np.isnan(shares).all()
 
 
 def test_mass_error_per_body_and_pass():

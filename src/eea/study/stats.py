@@ -57,9 +57,11 @@ def lag_recovery(lags: np.ndarray, truth: np.ndarray, tolerance: int = 1) -> np.
         tolerance: allowed error in steps.
 
     Returns:
-        (passes,) shares in [0, 1].
+        (passes,) shares in [0, 1]; NaN where no lag is estimated (no sensor).
     """
     err = np.abs(np.asarray(lags) - np.asarray(truth)[None, None, :])
+    if err.shape[0] == 0 or err.shape[2] == 0:  # no run or no lag: nothing to recover
+        return np.full(err.shape[1], np.nan)
     return (err <= tolerance).mean(axis=(0, 2))
 
 
