@@ -42,16 +42,40 @@ def tiny_run(root, config_text: str, name: str = "run"):
     return out
 
 
-def resumes_bit_for_bit(root, config_text: str, finished, cuts=("written:1", "written:2")) -> None:
-    """``eea run`` of a configuration's text, killed at each fault point of ``cuts`` and
-    resumed, writes the passes.csv of the ``finished`` run byte for byte."""
+def target_run(root, config_text: str, target: dict, name: str = "target") -> tuple:
+    """A finished run in ``root/r`` of a configuration's text against a target table
+    (``[target]``'s keys: parameters, model, ...), made in-process.
+
+    Returns:
+        (the run directory, the ``--config`` and ``--target`` arguments it was made with).
+    """
+    from eea.cli import main
+    from eea.runs.targets import parse_target
+
+    spec = parse_target({"target": target}, name)
+    (root / "t.toml").write_text(spec.to_toml())
+    (root / "c.toml").write_text(config_text)
+    out = root / "r"
+    args = ["--config", str(root / "c.toml"), "--target", str(root / "t.toml")]
+    assert main(["run", "--out", str(out), *args, "--quiet"]) == 0
+    return out, args
+
+
+def resumes_bit_for_bit(
+    root, config_text: str, finished, cuts=("written:1", "written:2"), args=None
+) -> None:
+    """``eea run`` of a configuration's text (or of ``args``, the run's own arguments),
+    killed at each fault point of ``cuts`` and resumed, writes the passes.csv of the
+    ``finished`` run byte for byte."""
     from eea.cli import main
 
-    config = root / "resumed.toml"
-    config.write_text(config_text)
+    if args is None:
+        config = root / "resumed.toml"
+        config.write_text(config_text)
+        args = ["--config", str(config)]
     for cut in cuts:
         half = root / cut.replace(":", "_")
-        killed_run(cut, "--out", str(half), "--config", str(config))
+        killed_run(cut, "--out", str(half), *args)
         assert main(["resume", str(half), "--quiet"]) == 0
         assert (half / "passes.csv").read_bytes() == (finished / "passes.csv").read_bytes()
 

@@ -6,7 +6,6 @@ import mujoco
 import numpy as np
 import pytest
 
-from eea.cli import main
 from eea.config import from_dict
 from eea.cycle.additions import (
     GAIN,
@@ -24,7 +23,7 @@ from eea.robot.reality import Change
 from eea.rollout import make_engine
 from eea.runs.store import read_passes
 from eea.runs.targets import SimulatedTarget, parse_target
-from tests.helpers import killed_run, parameters_toml, refused_config
+from tests.helpers import parameters_toml, refused_config, resumes_bit_for_bit, target_run
 
 MASSES = [
     {"kind": "body_mass", "body": "torso", "range": [0.0, 3.0]},
@@ -129,12 +128,7 @@ CONFIG = (
 
 
 def test_a_run_records_exports_and_resumes_its_additions_bit_for_bit(tmp_path):
-    spec = parse_target({"target": {"parameters": TRUTH, "model": WEAK_SERVOS}}, "weak")
-    (tmp_path / "t.toml").write_text(spec.to_toml())
-    (tmp_path / "c.toml").write_text(CONFIG)
-    out = tmp_path / "r"
-    args = ["--config", str(tmp_path / "c.toml"), "--target", str(tmp_path / "t.toml")]
-    assert main(["run", "--out", str(out), *args, "--quiet"]) == 0
+    out, args = target_run(tmp_path, CONFIG, {"parameters": TRUTH, "model": WEAK_SERVOS})
     rows = read_passes(out)
     (added,) = parse(rows[1]["added"])
     assert rows[0]["added"] == "" and (added.kind, added.name) == ("servo_kp", "*")
@@ -143,10 +137,7 @@ def test_a_run_records_exports_and_resumes_its_additions_bit_for_bit(tmp_path):
     assert p == 3 and f"found missing: {text((added,))}" in document
     exported = mujoco.MjModel.from_xml_string(document)
     assert exported.actuator_gainprm[:, 0] == pytest.approx(56.0, abs=0.7)
-    half = tmp_path / "cut"
-    killed_run("written:2", "--out", str(half), *args)  # resumed with the addition
-    assert main(["resume", str(half), "--quiet"]) == 0
-    assert (half / "passes.csv").read_bytes() == (out / "passes.csv").read_bytes()
+    resumes_bit_for_bit(tmp_path, CONFIG, out, cuts=("written:2",), args=args)  # with it
 
 
 def test_find_missing_without_the_check_is_refused_in_one_line(tmp_path, capsys):

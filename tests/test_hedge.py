@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 
-from eea.cli import main
 from eea.config import from_dict
 from eea.cycle.exploration import forward_distance
 from eea.cycle.hedge import SOURCES, choose_source, explore_source, prior_simulators
@@ -15,9 +14,8 @@ from eea.outputs.misfits import misfit_section
 from eea.robot.simparams import SimParams
 from eea.rollout import make_engine
 from eea.runs.store import HEDGE_COLUMNS, read_passes
-from eea.runs.targets import parse_target
 from eea.search.base import HEDGE, pass_rng
-from tests.helpers import killed_run, parameters_toml, refused_config
+from tests.helpers import parameters_toml, refused_config, resumes_bit_for_bit, target_run
 from tests.test_misfit import TRUTH, TWO_MASSES, WEAKER
 
 
@@ -89,12 +87,7 @@ CONFIG = (
 
 
 def test_a_misfit_run_hedges_records_where_it_explored_and_resumes_bit_for_bit(tmp_path):
-    spec = parse_target({"target": {"parameters": TRUTH, "model": WEAKER}}, "weaker")
-    (tmp_path / "t.toml").write_text(spec.to_toml())
-    (tmp_path / "c.toml").write_text(CONFIG)
-    out = tmp_path / "r"
-    args = ["--config", str(tmp_path / "c.toml"), "--target", str(tmp_path / "t.toml")]
-    assert main(["run", "--out", str(out), *args, "--quiet"]) == 0
+    out, args = target_run(tmp_path, CONFIG, {"parameters": TRUTH, "model": WEAKER})
     rows = read_passes(out)
     assert HEDGE_COLUMNS[0] in rows[0] and rows[0]["estimate_status"] == "misfit"
     sources = [r["explored_from"] for r in rows]
@@ -111,10 +104,7 @@ def test_a_misfit_run_hedges_records_where_it_explored_and_resumes_bit_for_bit(t
     assert "the hedge explored in the prior (domain randomisation) in pass 2" in "\n".join(
         misfit_section([out])
     )
-    half = tmp_path / "half"
-    killed_run("written:2", "--out", str(half), *args)
-    assert main(["resume", str(half), "--quiet"]) == 0
-    assert (half / "passes.csv").read_bytes() == (out / "passes.csv").read_bytes()
+    resumes_bit_for_bit(tmp_path, CONFIG, out, cuts=("written:2",), args=args)
 
 
 def test_the_hedge_without_the_check_or_with_a_bad_value_is_refused_in_one_line(tmp_path, capsys):

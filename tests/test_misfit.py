@@ -18,7 +18,13 @@ from eea.rollout import make_engine
 from eea.runs.store import MISFIT_COLUMNS, read_passes
 from eea.runs.targets import SimulatedTarget, parse_target
 from eea.search.base import SearchResult
-from tests.helpers import parameters_toml, refused_config, resumes_bit_for_bit, tiny_run
+from tests.helpers import (
+    parameters_toml,
+    refused_config,
+    resumes_bit_for_bit,
+    target_run,
+    tiny_run,
+)
 
 TWO_MASSES = [
     {"kind": "body_mass", "body": "torso", "range": [0.0, 3.0]},
@@ -146,12 +152,7 @@ STOPPING = (
 
 
 def test_a_run_stops_where_no_declared_simulator_explains_the_target(tmp_path, capsys):
-    spec = parse_target({"target": {"parameters": TRUTH, "model": WEAKER}}, "weaker")
-    (tmp_path / "t.toml").write_text(spec.to_toml())
-    (tmp_path / "c.toml").write_text(STOPPING)
-    out = tmp_path / "r"
-    args = ["--config", str(tmp_path / "c.toml"), "--target", str(tmp_path / "t.toml")]
-    assert main(["run", "--out", str(out), *args, "--quiet"]) == 0
+    out, _ = target_run(tmp_path, STOPPING, {"parameters": TRUTH, "model": WEAKER})
     rows = read_passes(out)
     assert len(rows) == 1 and rows[0]["estimate_status"] == "misfit"  # stopped after pass 1
     (said,) = [line for line in run_summary(out) if "no declared simulator" in line]
