@@ -240,12 +240,14 @@ def test_the_api_example_runs():
 
 @pytest.mark.slow
 def test_the_readmes_first_run_shows_the_gap_closing(tmp_path):
-    # The quick start's command (examples/quick.toml, its own seed): the last pass has every
-    # lag exact, the masses within 0.3 kg and the target walking >= 0.7 of the simulation,
-    # and the run ends with the summary that says so.
+    # The quick start's command (examples/quick.toml, its own seed) for its first 2 passes
+    # of 5 (the same passes: each pass's generators come from the seed and the pass), so
+    # that the suite stays short: the gap the README shows has closed by then. Pass 2 has
+    # every lag exact, the masses within 0.3 kg and the target walking >= 0.7 of the
+    # simulation, and the run ends with the summary that says so.
     out = tmp_path / "demo"
     quick = str(Path(__file__).resolve().parents[1] / "examples" / "quick.toml")
-    done = eea("run", "--config", quick, "--target", "paper", "--out", str(out))
+    done = eea("run", "--config", quick, "--target", "paper", "--out", str(out), "--passes", "2")
     assert done.returncode == 0, done.stderr
     last = read_passes(out)[-1]
     truth = [1.5, 1.4, 1.0, 2.0, 1.7, 0.9, 1.8, 1.7, 1.4], [15, 7, 19, 4, 10, 5, 18, 16]

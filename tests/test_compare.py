@@ -44,7 +44,17 @@ def two_sides(tmp_path_factory):
     (root / "robust.toml").write_text(ROBUST)
     common = ["--runs", "2", "--workers", "2", "--seed", "3", "--quiet"]
     assert (
-        main(["replicate", "--out", str(root / "a"), "--config", str(root / "tiny.toml"), *common])
+        main(
+            [
+                "replicate",
+                "--out",
+                str(root / "a"),
+                "--config",
+                str(root / "tiny.toml"),
+                *common,
+                "--no-report",
+            ]
+        )
         == 0
     )
     assert (
@@ -110,6 +120,7 @@ def test_compare_refuses_replications_without_common_seeds(two_sides, tmp_path, 
                 "--seed",
                 "99",
                 "--no-baselines",
+                "--no-report",
                 "--quiet",
             ]
         )

@@ -125,11 +125,12 @@ REPLICATION = (
 def _replication(root, name: str, n: int) -> int:
     (root / f"{name}_{n}.toml").write_text(REPLICATION.format(n=n))
     args = ["replicate", "--out", str(root / name), "--config", str(root / f"{name}_{n}.toml")]
-    return main([*args, "--runs", "2", "--workers", "1", "--quiet"])
+    return main([*args, "--runs", "2", "--workers", "1", "--quiet", "--no-report"])
 
 
 def test_a_replication_extended_is_the_one_that_asked_for_more(tmp_path, capsys):
     assert _replication(tmp_path, "whole", 3) == 0
+    assert not (tmp_path / "whole" / "report.md").exists()  # --no-report: runs only
     assert _replication(tmp_path, "extended", 2) == 0
     assert _replication(tmp_path, "extended", 3) == 0
     for name in ("config.toml", "replication.json"):

@@ -99,6 +99,7 @@ def test_replicate_fails_fast_in_one_line_and_resumes(tmp_path, capsys, monkeypa
         "--workers",
         "1",
         "--quiet",
+        "--no-report",
     ]
     monkeypatch.setenv("EEA_FAULT", "exploration:1:1")  # every worker dies in its first pass
     assert main(args) == 2
@@ -118,6 +119,7 @@ def test_a_damaged_baselines_file_is_one_line(tmp_path, capsys, monkeypatch):
     cfg.write_text(REPLICATE_TINY)
     out = tmp_path / "rep"
     args = ["replicate", "--out", str(out), "--config", str(cfg), "--runs", "1", "--quiet"]
+    args.append("--no-report")
     assert main(args) == 0
     (out / "run_000" / "baselines.json").write_text('{"no_estimation": ')
     assert main(["report", str(out), "--no-sensitivity"]) == 2
@@ -185,6 +187,7 @@ def test_the_same_replicate_command_continues_after_a_default_changed(tmp_path, 
     cfg.write_text(REPLICATE_TINY)
     out = tmp_path / "rep"
     args = ["replicate", "--out", str(out), "--config", str(cfg), "--runs", "1", "--quiet"]
+    args.append("--no-report")
     assert main(args) == 0
     meta = json.loads((out / "replication.json").read_text())
     meta["eea"] = "0.13.0"  # as recorded by eea 0.13, whose default trusted nothing

@@ -61,12 +61,11 @@ def replicate(out: Path, cfg: Path, *extra: str) -> int:
 def test_ray_replication_equals_the_process_pool_file_for_file(tmp_path, local_ray):
     cfg = tmp_path / "c.toml"
     cfg.write_text(TINY)
-    assert replicate(tmp_path / "pool", cfg) == 0
-    assert replicate(tmp_path / "ray", cfg, "--ray") == 0
+    assert replicate(tmp_path / "pool", cfg, "--no-report") == 0
+    assert replicate(tmp_path / "ray", cfg, "--ray", "--no-report") == 0
     pool, on_ray = run_files(tmp_path / "pool"), run_files(tmp_path / "ray")
     assert pool.keys() == on_ray.keys() and len(pool) > 10
     assert pool == on_ray
-    assert (tmp_path / "ray" / "report.md").exists()
 
 
 def test_a_task_killed_mid_run_is_retried_and_gives_the_same_files(
@@ -74,13 +73,13 @@ def test_a_task_killed_mid_run_is_retried_and_gives_the_same_files(
 ):
     cfg = tmp_path / "c.toml"
     cfg.write_text(TINY)
-    assert replicate(tmp_path / "pool", cfg) == 0
+    assert replicate(tmp_path / "pool", cfg, "--no-report") == 0
     marker = tmp_path / "killed-once"
     # the first worker to reach pass 2's estimation dies (SIGKILL); Ray retries the task
     monkeypatch.setenv("EEA_FAULT", "estimation:2:1")
     monkeypatch.setenv("EEA_FAULT_ONCE", str(marker))
     ray.shutdown()  # restart so that the workers inherit the fault
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
-    assert replicate(tmp_path / "ray", cfg, "--ray") == 0
+    assert replicate(tmp_path / "ray", cfg, "--ray", "--no-report") == 0
     assert marker.exists()  # a worker was killed
     assert run_files(tmp_path / "ray") == run_files(tmp_path / "pool")

@@ -81,6 +81,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="run the EEA only (compare with a replication on the same seeds that has them)",
     )
     p.add_argument(
+        "--no-report",
+        action="store_true",
+        help="runs and baselines only; eea report DIR writes the report later",
+    )
+    p.add_argument(
         "--ray",
         nargs="?",
         const="local",

@@ -13,7 +13,7 @@ from eea.runs.targets import load_target
 
 
 def cmd_replicate(args: argparse.Namespace) -> int:
-    """``eea replicate``: N runs on W workers, baselines, then the report."""
+    """``eea replicate``: N runs on W workers, baselines, then the report (unless --no-report)."""
     from eea.config import from_dict
     from eea.outputs.report import write_report
     from eea.rollout import default_threads
@@ -69,6 +69,14 @@ def cmd_replicate(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return code
+    if args.no_report:
+        if not args.quiet:
+            print(
+                ("\n" if live else "") + f"replication written to {out}; its report: eea "
+                f"report {out}",
+                file=sys.stderr,
+            )
+        return 0
     report = write_report(out, engine=engine_for(config.run.engine, workers))
     if not args.quiet:
         print(("\n" if live else "") + f"report written to {report}", file=sys.stderr)
