@@ -116,6 +116,9 @@ def test_the_cycle_adds_what_is_missing_and_then_fits_the_declared_truth():
     (added,) = records[1].added
     assert (added.kind, added.name) == ("servo_kp", "*")
     assert records[2].estimate_status == "ok" and records[2].estimation.fitness > 0.999
+    # refined with the declared unknowns (a gene): nearer the truth than its grid value
+    (again,) = records[2].added
+    assert abs(again.value[0] - 56.0) < abs(added.value[0] - 56.0)
     np.testing.assert_allclose(records[2].parameters, [1.2, 0.0], atol=0.02)
 
 
@@ -130,7 +133,7 @@ CONFIG = (
 def test_a_run_records_exports_and_resumes_its_additions_bit_for_bit(tmp_path):
     out, args = target_run(tmp_path, CONFIG, {"parameters": TRUTH, "model": WEAK_SERVOS})
     rows = read_passes(out)
-    (added,) = parse(rows[1]["added"])
+    (added,) = parse(rows[2]["added"])  # refined in pass 3: the exported value
     assert rows[0]["added"] == "" and (added.kind, added.name) == ("servo_kp", "*")
     assert added.value[0] == pytest.approx(56.0, abs=0.7)
     document, p = export_pass(out)

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import mujoco
 import numpy as np
 
 from eea.cycle.estimation import estimate
@@ -41,6 +42,7 @@ from eea.cycle.scoring import estimation_fitness, guided_fitness
 from eea.cycle.trial import Recording
 from eea.errors import ConfigError
 from eea.robot.model import Robot
+from eea.robot.parameters import Parameter, is_servo
 from eea.robot.reality import Change, entities, model_value, reality
 from eea.rollout import Engine
 from eea.search.base import ADDITION, pass_rng
@@ -110,12 +112,36 @@ def library(robot: Robot) -> list[tuple[str, str, np.ndarray]]:
     return out
 
 
+def gene(model: mujoco.MjModel, change: Change) -> Parameter | None:
+    """The unknown an addition is from the pass after it was added, or None: a model edit.
+
+    A servo's kp or a motor's gear is what the engines write as ``actuator_gain`` (a
+    factor on the model's value), so the estimation refines it with the declared unknowns
+    (`eea.cycle.added_genes`): an exact addition then fits like a declared one. It must
+    name actuators of one type (servos for ``servo_kp``, motors for ``actuator_gear``)
+    sharing one value; the other kinds stay model edits, refitted after each misfit.
+    """
+    if change.kind not in ("servo_kp", "actuator_gear"):
+        return None
+    every = change.name == "*"
+    ids = list(range(model.nu)) if every else [model.actuator(change.name).id]
+    servo = [is_servo(model, a) for a in ids]
+    if servo != [change.kind == "servo_kp"] * len(ids):
+        return None
+    column = model.actuator_gainprm[ids, 0] if servo[0] else model.actuator_gear[ids, 0]
+    if not ids or len(np.unique(column)) != 1 or not column[0] > 0:
+        return None
+    low, high, _ = LIBRARY[change.kind]
+    label = f"added_{'all' if every else change.name}"
+    return Parameter("actuator_gain", change.name, low, high, label)
+
+
 def augmented(problem: Problem, added: tuple[Change, ...]) -> Problem:
     """The problem whose simulator has the additions written into its model."""
     if not added:
         return problem
     try:
-        robot = reality(problem.robot, added, "[estimation] find_missing")
+        robot = reality(problem.robot, added, "[estimation] find_missing", exact=True)
     except ConfigError:  # a model the addition cannot take: the problem as it is
         return problem
     return dataclasses.replace(problem, robot=robot)
@@ -284,6 +310,8 @@ def find_missing(
     starts = np.vstack([genome[None], mostly_model[None]])
     kept = list(added)
     for i, change in enumerate(kept):  # refit what was added, the others held
+        if gene(problem.robot.model, change) is not None:
+            continue  # estimated with the declared unknowns (`eea.cycle.added_genes`)
         others = tuple(kept[:i] + kept[i + 1 :])
         key = (change.kind, change.name)
         values = next((v for k, n, v in library(problem.robot) if (k, n) == key), None)

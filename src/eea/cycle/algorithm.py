@@ -14,6 +14,7 @@ from collections.abc import Callable, Iterator
 import numpy as np
 
 from eea.config import Config
+from eea.cycle.added_genes import refined
 from eea.cycle.additions import augmented, missing_after
 from eea.cycle.champion import champion, spread, worth_retesting
 from eea.cycle.change import check_change, fitted
@@ -180,13 +181,18 @@ def run_cycle(
             reporter(p, "estimation", *stages),
             state.estimation_population,
         )
+        estimated, added = refined(
+            problem, engine, recordings, estimated, state.added, pass_rng(seed, p, ESTIMATION, 1),
+            reporter(p, "estimation", *stages),
+        )  # fmt: skip
+        here = augmented(problem, added)
         repeat = repeat_fitness(problem, [recording, *retests])
         repeats = _repeat(state, repeat)  # this pass's value counted in
         target_repeat = mean_of(float(repeats["repeat_sum"]), int(repeats["repeat_passes"]))
         before = -np.inf if check.found else state.best_fitness
         consistent = config.estimation.uncertainty_tolerance
         status = estimate_status(space, estimated, before, consistent, repeat=target_repeat)
-        searches, added = (), state.added
+        searches: tuple[float, ...] = ()
         if config.estimation.misfit_check == "restarts":
             checked = check_misfit(
                 here, engine, recordings, estimated, status, before, target_repeat, p,

@@ -88,6 +88,8 @@ W_GEAR = 3
 W_FORCE_LIMIT = 4
 W_DOF_DAMPING = 5
 
+ACTUATOR = mujoco.mjtObj.mjOBJ_ACTUATOR
+
 
 @dataclass(frozen=True)
 class Field:
@@ -282,11 +284,13 @@ def resolve(model: mujoco.MjModel, fields: tuple[Field, ...]) -> Writes:
             for g in geom_ids(model, f.name):
                 add(c, W_GEOM_FRICTION, g)
         elif f.kind in ("actuator_gain", "actuator_force_limit"):
-            a = _id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f.name, "actuator")
-            if f.kind == "actuator_force_limit":
-                add(c, W_FORCE_LIMIT, a)
-            else:
-                add(c, W_SERVO_GAIN if is_servo(model, a) else W_GEAR, a)
+            every = f.name == EVERY_GEOM  # one value over every actuator (an addition's)
+            ids = range(model.nu) if every else [_id(model, ACTUATOR, f.name, "actuator")]
+            for a in ids:
+                if f.kind == "actuator_force_limit":
+                    add(c, W_FORCE_LIMIT, a)
+                else:
+                    add(c, W_SERVO_GAIN if is_servo(model, a) else W_GEAR, a)
         elif f.kind == "joint_damping":
             j = _id(model, mujoco.mjtObj.mjOBJ_JOINT, f.name, "joint")
             dof, ndof = int(model.jnt_dofadr[j]), _joint_dofs(model, j)

@@ -19,9 +19,13 @@ top, and the oracle explores in it (`eea.study.baselines.oracle`).
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import dataclasses
 import fnmatch
 import math
+from collections.abc import Iterator
+from pathlib import Path
 from typing import Any
 
 import mujoco
@@ -149,8 +153,42 @@ def _apply(model_spec: mujoco.MjSpec, change: Change, at: str) -> None:
                 actuator.biasprm[2] = -v[0]
 
 
-def reality(robot: Robot, changes: tuple[Change, ...], where: str) -> Robot:
+@contextlib.contextmanager
+def exact_xml() -> Iterator[None]:
+    """Within it, MuJoCo writes every number of an XML to 17 digits (it reads back exact).
+
+    MuJoCo's XML writer prints 6 significant digits: an addition refined to 135.0618
+    would be simulated as 135.062, and an estimate fitted with the exact value would not
+    fit the model written. MuJoCo's own tests widen it with ``_mjPRIVATE__set_xml_precision``
+    (the library pinned in pyproject.toml has it); where a build lacks it, 6 digits stay.
+    """
+    setter = getter = None
+    try:
+        lib = ctypes.CDLL(_library())
+        setter, getter = lib._mjPRIVATE__set_xml_precision, lib._mjPRIVATE__get_xml_precision
+    except (OSError, AttributeError, StopIteration):
+        pass
+    if setter is None or getter is None:
+        yield
+        return
+    before = int(getter())
+    setter(ctypes.c_int(17))
+    try:
+        yield
+    finally:
+        setter(ctypes.c_int(before))
+
+
+def _library() -> str:
+    folder = Path(mujoco.__file__).parent
+    return str(next(p for p in sorted(folder.iterdir()) if p.name.startswith("libmujoco.so")))
+
+
+def reality(robot: Robot, changes: tuple[Change, ...], where: str, exact: bool = False) -> Robot:
     """The robot with its undeclared differences written into a copy of its model.
+
+    ``exact``: every number written to 17 digits (`exact_xml`: the additions' models); a
+    target's model keeps MuJoCo's 6 (the published targets were made so).
 
     Raises:
         ConfigError: one line, for a name the model lacks or a change it cannot take.
@@ -167,7 +205,8 @@ def reality(robot: Robot, changes: tuple[Change, ...], where: str) -> Robot:
         raise ConfigError(
             f"{where} [[target.model]]: the changed model does not compile: {first}"
         ) from None
-    text = model_spec.to_xml()
+    with exact_xml() if exact else contextlib.nullcontext():
+        text = model_spec.to_xml()
     changed = dataclasses.replace(robot, mjcf=text, notes=())
     if changed.wiring.sensor_names != robot.wiring.sensor_names or not np.array_equal(
         changed.wiring.act_id, robot.wiring.act_id

@@ -1,0 +1,72 @@
+"""Additions the estimation refines as genes (`eea.cycle.added_genes`), written exactly."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from eea.cycle.added_genes import refined, widened
+from eea.cycle.additions import augmented, gene
+from eea.cycle.estimation import estimate
+from eea.cycle.scoring import estimation_fitness
+from eea.robot.reality import Change, exact_xml
+from eea.rollout import make_engine
+from eea.search.base import SearchResult
+from tests.test_additions import WEAK_SERVOS, _problem, _target, _trials
+
+
+def test_a_servo_gain_is_a_gene_and_a_joint_or_contact_change_is_not():
+    model = _problem().robot.model  # the quadruped: position servos, kp 80
+    q = gene(model, Change("servo_kp", "*", (56.0,)))
+    assert (q.kind, q.name, q.low, q.high) == ("actuator_gain", "*", 0.5, 1.2)
+    assert gene(model, Change("actuator_gear", "*", (0.8,))) is None  # servos, not motors
+    for kind in ("servo_kv", "joint_armature", "joint_frictionloss"):
+        assert gene(model, Change(kind, "*", (0.1,))) is None
+
+
+@pytest.mark.parametrize("engine", ["auto", "numpy"])
+def test_the_widened_search_scores_the_model_its_values_are_written_into(engine):
+    # narrow(wide) gives the declared genome back, and the additions it returns, written
+    # into the model, are the simulator the widened search scored, to the bit
+    problem, rollout = _problem(), make_engine(engine, 1)
+    trials = _trials(problem, _target(problem, WEAK_SERVOS))
+    wide = widened(problem, (Change("servo_kp", "*", (56.3,)),))
+    assert wide.problem.space.n_genes == problem.space.n_genes + 1
+    genome = problem.space.encode(np.array([[1.2, 0.0]]))[0]
+    g = wide.wide(genome)
+    assert wide.problem.space.decode(g[None])[0][-1] * 80.0 == pytest.approx(56.3, rel=1e-12)
+    g[-1] = 0.1234567
+    narrowed, added = wide.narrow(SearchResult(g, 0.0, 0, 0, 0, g[None], np.zeros(1)))
+    np.testing.assert_array_equal(narrowed.genome, genome)
+    assert added[0].value[0] == pytest.approx(80.0 * (0.5 + 0.7 * 1.1234567 / 2), rel=1e-12)
+    scored = estimation_fitness(wide.problem, rollout, trials)(g[None])[0][0]
+    written = estimation_fitness(augmented(problem, added), rollout, trials)(genome[None])[0][0]
+    assert scored == written
+
+
+def test_refining_the_addition_fits_better_than_holding_it_and_never_worse():
+    problem, engine = _problem(), make_engine("auto", 1)
+    trials = _trials(problem, _target(problem, WEAK_SERVOS))
+    held = (Change("servo_kp", "*", (54.0,)),)  # 0.675 of the model's 80; the truth 0.7
+    rng = np.random.default_rng(0)
+    found = estimate(augmented(problem, held), engine, trials, rng)
+    better, added = refined(problem, engine, trials, found, held, np.random.default_rng(1))
+    assert better.fitness > found.fitness and better.genome.shape == found.genome.shape
+    assert abs(added[0].value[0] - 56.0) < abs(54.0 - 56.0) / 2
+    assert better.evaluations > found.evaluations  # both searches counted
+    # nothing refinable: the estimate as it was
+    assert refined(problem, engine, trials, found, (), rng) == (found, ())
+
+
+def test_an_additions_model_keeps_every_digit_and_a_targets_keeps_mujocos_six():
+    spec = mujoco.MjSpec.from_string(
+        '<mujoco><worldbody><body><joint name="j"/><geom size=".1"/></body></worldbody>'
+        '<actuator><motor joint="j" gear="150"/></actuator></mujoco>'
+    )
+    value = 150 * 0.9004123456789
+    spec.actuators[0].gear[0] = value
+    with exact_xml():
+        exact = mujoco.MjModel.from_xml_string(spec.to_xml())
+    assert exact.actuator_gear[0, 0] == value
+    assert mujoco.MjModel.from_xml_string(spec.to_xml()).actuator_gear[0, 0] == 135.062
