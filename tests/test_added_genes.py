@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from eea.cycle.added_genes import refined, widened
-from eea.cycle.additions import augmented, gene
+from eea.cycle.additions import as_change, augmented, gene
 from eea.cycle.estimation import estimate
 from eea.cycle.scoring import estimation_fitness
 from eea.robot.reality import Change, exact_xml
@@ -16,30 +16,50 @@ from eea.search.base import SearchResult
 from tests.test_additions import WEAK_SERVOS, _problem, _target, _trials
 
 
-def test_a_servo_gain_is_a_gene_and_a_joint_or_contact_change_is_not():
-    model = _problem().robot.model  # the quadruped: position servos, kp 80
+def test_every_library_kind_is_a_gene_where_the_engines_write_what_the_edit_does():
+    model = _problem().robot.model  # the quadruped: position servos, kp 80, kv 5
     q = gene(model, Change("servo_kp", "*", (56.0,)))
-    assert (q.kind, q.name, q.low, q.high) == ("actuator_gain", "*", 0.5, 1.2)
+    assert (q.kind, q.name, q.low, q.high) == ("actuator_gain", "*", 0.5, 1.2)  # a factor
+    q = gene(model, Change("servo_kv", "knee_left", (3.0,)))
+    assert (q.kind, q.name, q.low, q.high) == ("servo_kv", "knee_left", 1.25, 15.0)  # kv 5
+    for kind, low, high in [("joint_armature", 0, 0.06), ("geom_solref", 0.01, 0.08)]:
+        q = gene(model, as_change(kind, "*", 0.02))
+        assert (q.kind, q.name, q.low, q.high) == (kind, "*", low, high)  # absolute
     assert gene(model, Change("actuator_gear", "*", (0.8,))) is None  # servos, not motors
-    for kind in ("servo_kv", "joint_armature", "joint_frictionloss"):
-        assert gene(model, Change(kind, "*", (0.1,))) is None
+    softer = mujoco.MjModel.from_xml_string(
+        _problem().robot.mjcf.replace("<geom ", '<geom solref="0.02 0.5" ', 1)
+    )
+    assert gene(softer, as_change("geom_solref", "*", 0.03)) is None  # the edit writes ratio 1
+
+
+ADDITIONS = [
+    ("servo_kp", "*", 56.3),
+    ("servo_kv", "knee_left", 3.1),
+    ("joint_armature", "*", 0.013),
+    ("joint_frictionloss", "hip_front", 0.2),
+    ("geom_solref", "*", 0.031),
+]
 
 
 @pytest.mark.parametrize("engine", ["auto", "numpy"])
-def test_the_widened_search_scores_the_model_its_values_are_written_into(engine):
+@pytest.mark.parametrize(("kind", "name", "value"), ADDITIONS)
+def test_the_widened_search_scores_the_model_its_values_are_written_into(engine, kind, name, value):
     # narrow(wide) gives the declared genome back, and the additions it returns, written
     # into the model, are the simulator the widened search scored, to the bit
     problem, rollout = _problem(), make_engine(engine, 1)
     trials = _trials(problem, _target(problem, WEAK_SERVOS))
-    wide = widened(problem, (Change("servo_kp", "*", (56.3,)),))
+    wide = widened(problem, (as_change(kind, name, value),))
     assert wide.problem.space.n_genes == problem.space.n_genes + 1
     genome = problem.space.encode(np.array([[1.2, 0.0]]))[0]
     g = wide.wide(genome)
-    assert wide.problem.space.decode(g[None])[0][-1] * 80.0 == pytest.approx(56.3, rel=1e-12)
+    factor = wide.problem.space.decode(g[None])[0][-1]
+    assert factor * wide.base[0] == pytest.approx(value, rel=1e-12)
     g[-1] = 0.1234567
     narrowed, added = wide.narrow(SearchResult(g, 0.0, 0, 0, 0, g[None], np.zeros(1)))
     np.testing.assert_array_equal(narrowed.genome, genome)
-    assert added[0].value[0] == pytest.approx(80.0 * (0.5 + 0.7 * 1.1234567 / 2), rel=1e-12)
+    q = wide.problem.space.parameters[-1]
+    expected = wide.base[0] * (q.low + (q.high - q.low) * 1.1234567 / 2)
+    assert added[0].value[0] == pytest.approx(expected, rel=1e-12)
     scored = estimation_fitness(wide.problem, rollout, trials)(g[None])[0][0]
     written = estimation_fitness(augmented(problem, added), rollout, trials)(genome[None])[0][0]
     assert scored == written

@@ -15,8 +15,9 @@ from eea.cycle.estimation import estimate
 from eea.cycle.problem import Problem
 from eea.outputs.export import estimated_mjcf, run_controller
 from eea.robot.build import robot_for
-from eea.robot.parameters import Field, changed_model
+from eea.robot.parameters import Field
 from eea.robot.simparams import SimParams, estimation_space
+from eea.robot.writes import changed_model
 from eea.rollout import NumpyEngine, load_error, make_engine
 from eea.runs.targets import SimulatedTarget, parse_target
 
@@ -78,10 +79,14 @@ def test_both_engines_agree_on_a_robot_with_other_sizes(robot):
         Field("actuator_gain", "wag"),
     )
     fields += (Field("actuator_force_limit", "swing"), Field("joint_damping", "wag"))
-    fields += (Field("body_mass", "leg"),)
+    fields += (Field("body_mass", "leg"), Field("joint_armature", "swing"))
+    fields += (Field("joint_frictionloss", "wag"), Field("servo_kv", "swing"))
+    fields += (Field("geom_solref", "*"),)
     values = np.column_stack(
         [rng.uniform(0.3, 1.2, 6), rng.uniform(0.5, 2, 6), rng.uniform(0.5, 2, 6)]
         + [rng.uniform(1, 3, 6), rng.uniform(0, 0.2, 6), rng.uniform(0.1, 0.5, 6)]
+        + [rng.uniform(0, 0.01, 6), rng.uniform(0, 0.05, 6), rng.uniform(0, 0.3, 6)]
+        + [rng.uniform(0.01, 0.05, 6)]
     )
     sims = SimParams(values, rng.integers(0, 6, (6, 6)), fields)
     controllers = rng.uniform(-1, 1, (6, robot.shape.weights))
@@ -107,6 +112,10 @@ def test_both_engines_agree_on_a_robot_with_other_sizes(robot):
             {"actuator_forcerange", "actuator_forcelimited"},
         ),
         (Field("joint_damping", "swing"), 0.3, {"dof_damping"}),
+        (Field("joint_armature", "swing"), 0.004, {"dof_armature"}),
+        (Field("joint_frictionloss", "wag"), 0.02, {"dof_frictionloss"}),
+        (Field("servo_kv", "swing"), 0.2, {"actuator_biasprm"}),
+        (Field("geom_solref", "*"), 0.03, {"geom_solref"}),
     ],
 )
 def test_every_parameter_kind_changes_exactly_the_field_it_names(robot, field, value, changed):
@@ -130,6 +139,10 @@ def test_every_parameter_kind_changes_exactly_the_field_it_names(robot, field, v
         "actuator_gain": lambda: base.actuator(field.name).id,
         "actuator_force_limit": lambda: base.actuator(field.name).id,
         "joint_damping": lambda: base.joint(field.name).dofadr[0],
+        "joint_armature": lambda: base.joint(field.name).dofadr[0],
+        "joint_frictionloss": lambda: base.joint(field.name).dofadr[0],
+        "servo_kv": lambda: base.actuator(field.name).id,
+        "geom_solref": lambda: slice(None),
     }[field.kind]()
     if field.kind == "body_mass":
         assert model.body_mass[i] == value
@@ -150,8 +163,15 @@ def test_every_parameter_kind_changes_exactly_the_field_it_names(robot, field, v
     elif field.kind == "actuator_force_limit":
         np.testing.assert_array_equal(model.actuator_forcerange[i], [-value, value])
         assert model.actuator_forcelimited[i] == 1
+    elif field.kind == "servo_kv":
+        assert model.actuator_biasprm[i, 2] == -value
+        assert model.actuator_biasprm[i, 1] == base.actuator_biasprm[i, 1]  # kp kept
+    elif field.kind == "geom_solref":
+        np.testing.assert_array_equal(model.geom_solref[i, 0], value)
+        np.testing.assert_array_equal(model.geom_solref[i, 1], base.geom_solref[i, 1])
     else:
-        assert model.dof_damping[i] == value
+        table = {"joint_armature": "dof_armature", "joint_frictionloss": "dof_frictionloss"}
+        assert getattr(model, table.get(field.kind, "dof_damping"))[i] == value
 
 
 @needs_c
@@ -163,10 +183,13 @@ def test_export_writes_every_kind_and_retraces_the_engine(robot):
         Field("actuator_gain", "wag"),
         Field("actuator_force_limit", "swing"),
         Field("joint_damping", "wag"),
+        Field("joint_armature", "swing"),
+        Field("joint_frictionloss", "wag"),
+        Field("servo_kv", "swing"),
+        Field("geom_solref", "*"),
     )
-    sim = SimParams(
-        np.array([[0.25, 0.55, 1.3, 0.7, 2.5, 0.11]]), np.array([[2, 1, 0, 3, 0, 1]]), fields
-    )
+    values = [0.25, 0.55, 1.3, 0.7, 2.5, 0.11, 0.004, 0.03, 0.15, 0.025]
+    sim = SimParams(np.array([values]), np.array([[2, 1, 0, 3, 0, 1]]), fields)
     controller = np.random.default_rng(5).uniform(-1, 1, (1, robot.shape.weights))
     expected = make_engine("c", 1).rollout(robot, sim, controller, 60)
     model = mujoco.MjModel.from_xml_string(estimated_mjcf(robot, sim, "test"))
@@ -174,6 +197,8 @@ def test_export_writes_every_kind_and_retraces_the_engine(robot):
     for name in ("body_mass", "body_inertia", "geom_friction", "actuator_gainprm"):
         np.testing.assert_array_equal(getattr(model, name), getattr(engine_model, name))
     for name in ("actuator_biasprm", "actuator_gear", "actuator_forcerange", "dof_damping"):
+        np.testing.assert_array_equal(getattr(model, name), getattr(engine_model, name))
+    for name in ("dof_armature", "dof_frictionloss", "geom_solref"):
         np.testing.assert_array_equal(getattr(model, name), getattr(engine_model, name))
     com = run_controller(model, controller[0], sim.lags[0], 60, robot.spec.substeps)
     np.testing.assert_array_equal(com, expected.com[0])
@@ -293,6 +318,8 @@ def test_an_mjcf_robot_runs_end_to_end(tmp_path, engine):
         ("", [{"kind": "geom_friction", "geom": "base", "range": [1.5, 0.5]}], "low <= high"),
         ("", [{"kind": "joint_damping", "joint": "swing", "range": [-1, 1]}], "must lie in [0"),
         ("", [{"kind": "wheel_radius", "body": "base", "range": [0, 1]}], "kind must be one of"),
+        ("", [{"kind": "servo_kv", "actuator": "wag", "range": [0, 1]}], "'wag' is not a position"),
+        ("", [{"kind": "geom_solref", "geom": "*", "range": [0, 0.1]}], "must lie in [0.0001"),
     ],
 )
 def test_bad_robot_descriptions_get_one_line(tmp_path, capsys, robot_lines, unknowns, message):
@@ -461,3 +488,37 @@ def test_a_model_without_joints_is_refused_in_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert err.startswith("eea: error: config [robot] root: the model has no joints")
     assert len(err.splitlines()) == 1
+
+
+def test_a_hidden_armature_and_servo_damping_are_recovered_from_their_declared_kinds(robot):
+    """Known answer (the kinds since 0.25.0): armature 0.006 and kv 0.3, from 3 trials."""
+    unknowns = [
+        {"kind": "joint_armature", "joint": "swing", "range": [0.0, 0.02]},
+        {"kind": "servo_kv", "actuator": "swing", "range": [0.0, 1.0]},
+    ]
+    config = from_dict(
+        {
+            "run": {"threads": 1},
+            "estimation": {
+                "population": 20,
+                "generations": 20,
+                "header": 40,
+                "parameters": unknowns,
+            },
+            "robot": {"mjcf": str(CRAWLER), "sensors": ["tip", "swing", "wag", "gyro", "where"]},
+        }
+    )
+    bot = robot_for(config)
+    hidden = {
+        "parameters": [
+            {"kind": "joint_armature", "joint": "swing", "value": 0.006},
+            {"kind": "servo_kv", "actuator": "swing", "value": 0.3},
+        ]
+    }
+    engine = make_engine("auto", 1)
+    target = SimulatedTarget(bot, parse_target({"target": hidden}, "hidden"), engine)
+    rng = np.random.default_rng(1)
+    recordings = [target.trial(rng.uniform(-1, 1, bot.shape.weights), 80) for _ in range(3)]
+    found = estimate(Problem.build(config, bot), engine, recordings, np.random.default_rng(0))
+    armature, kv = estimation_space(config, bot).decode(found.genome)[0]
+    assert abs(armature - 0.006) < 0.001 and abs(kv - 0.3) < 0.05  # ranges 0.02 and 1 wide

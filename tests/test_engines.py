@@ -151,7 +151,7 @@ def test_engine_names():
         ("wiring", {"act_id": [0, 1, 2, 3, 4, 5, 6, 8]}),  # an actuator the model lacks
         ("wiring", {"root": 0}),  # the world is not a robot
         ("writes", {"index": [1, 2, 3, 4, 5, 6, 7, 8, -1]}),  # NumPy reads -1 as the last body
-        ("writes", {"code": [0] * 8 + [9]}),  # an unknown field kind
+        ("writes", {"code": [0] * 8 + [99]}),  # an unknown field kind
     ],
 )
 def test_compiled_engine_refuses_a_job_that_does_not_fit_the_model(what, change):

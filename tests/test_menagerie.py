@@ -13,9 +13,9 @@ from eea.cli import main
 from eea.config import from_dict, load_config
 from eea.cycle.problem import Problem
 from eea.robot.build import robot_for
-from eea.robot.parameters import resolve
 from eea.robot.simparams import SimParams
 from eea.robot.start_check import start_report
+from eea.robot.writes import resolve
 from eea.rollout import make_engine
 from eea.runs.store import read_passes
 

@@ -3,15 +3,16 @@
 Why (docs/spec.md §17, the Ant's named target in §10): an addition found after a misfit
 (`eea.cycle.additions`) has the value its grids found, 0.9004 of the back hip's gear where
 the truth is 0.9. Held there, the declared unknowns fit the trials to 7e-6, never the 1e-8
-that trusts an estimate, and exploration never leaves the ensemble. A servo's kp and a
-motor's gear are what the engines write as ``actuator_gain`` (`eea.cycle.additions.gene`),
-so after each pass's estimation (the additions held) a second search, from its result,
-refines such additions as genes on top of the declared unknowns (`refined`), and the pass
-keeps what fits better (passes.csv ``added``, to its last bit). Searching the genes from
-the first pass on would start them from an estimate fitted without the addition: on the
-weak-servo test that search fitted 0.944 where the held one fits 0.999. The other kinds
-(a kv, armature, dry friction, the contacts' softness) stay model edits, refitted after
-each confirmed misfit.
+that trusts an estimate, and exploration never leaves the ensemble. Every kind of the
+library is a field the engines write (`eea.cycle.additions.gene`: a servo's kp or a
+motor's gear as ``actuator_gain``, a kv, armature, dry friction and the contacts' time
+constant as themselves), so after each pass's estimation (the additions held) a second
+search, from its result, refines the additions as genes on top of the declared unknowns
+(`refined`), and the pass keeps what fits better (passes.csv ``added``, to its last bit).
+Searching the genes from the first pass on would start them from an estimate fitted
+without the addition: on the weak-servo test that search fitted 0.944 where the held one
+fits 0.999. An addition no write can be (`gene` is None) stays a model edit, refitted
+after each confirmed misfit.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from eea.cycle.additions import augmented, gene
+from eea.cycle.additions import as_change, augmented, gene
 from eea.cycle.estimation import estimate
 from eea.cycle.problem import Problem
 from eea.cycle.trial import Recording
@@ -82,7 +83,7 @@ class Widened:
         added = list(self.added)
         for j, i in enumerate(self.genes):
             c = added[i]
-            added[i] = Change(c.kind, c.name, (float(self.base[j] * factors[j]),))
+            added[i] = as_change(c.kind, c.name, float(self.base[j] * factors[j]))
         narrowed = dataclasses.replace(
             found,
             genome=found.genome[:p].copy(),
@@ -106,11 +107,10 @@ def widened(problem: Problem, added: tuple[Change, ...]) -> Widened | None:
         return None
     model = problem.robot.model
     declared = problem.space.parameters
-    gained = {q.name for q in declared if q.kind == "actuator_gain"}
     genes: list[tuple[int, Parameter]] = []
     for i, change in enumerate(added):
         q = gene(model, change)
-        if q is not None and not (gained and (q.name == "*" or q.name in gained)):
+        if q is not None and not any(_same_field(q, d) for d in declared):
             genes.append((i, q))
     if not genes:
         return None
@@ -119,9 +119,12 @@ def widened(problem: Problem, added: tuple[Change, ...]) -> Widened | None:
     base_problem = augmented(problem, edits)
     robot = base_problem.robot
     space = make_space(robot, (*declared, *(q for _, q in genes)))
-    base = []
-    for i, _ in genes:
+    base = []  # a factor's model value; 1 for the absolute kinds
+    for i, q in genes:
         c = added[i]
+        if q.kind != "actuator_gain":
+            base.append(1.0)
+            continue
         a = 0 if c.name == "*" else robot.model.actuator(c.name).id
         column = robot.model.actuator_gainprm if c.kind == "servo_kp" else robot.model.actuator_gear
         base.append(float(column[a, 0]))
@@ -132,6 +135,11 @@ def widened(problem: Problem, added: tuple[Change, ...]) -> Widened | None:
         added,
         np.array(base),
     )
+
+
+def _same_field(q: Parameter, declared: Parameter) -> bool:
+    """Whether a declared unknown writes the field of an addition's gene."""
+    return q.kind == declared.kind and (q.name == declared.name or "*" in (q.name, declared.name))
 
 
 def refined(

@@ -22,11 +22,13 @@ model:
    (`_refined`), the declared unknowns estimated again with it and the value refined
    again; the one whose simulator then fits every trial best by the estimation's fitness
    is added, where that beats the estimate without it by `GAIN`; at most `MAX_ADDED`, and
-   each later confirmed misfit refits the values of those added.
+   each later confirmed misfit refits the values of those added that are not estimated.
 
 From the next pass on, the estimation and the exploration run in the model with the
-additions (`augmented`), the declared unknowns on top; passes.csv ``added`` names them
-(``servo_kp * 56.078125``), and ``eea export`` writes them into the exported model.
+additions (`augmented`, every digit kept), the declared unknowns on top, and each pass's
+estimation refines their values with the declared unknowns (`gene`,
+`eea.cycle.added_genes`); passes.csv ``added`` names them (``servo_kp * 56.078125``), and
+``eea export`` writes them into the exported model.
 """
 
 from __future__ import annotations
@@ -42,8 +44,9 @@ from eea.cycle.scoring import estimation_fitness, guided_fitness
 from eea.cycle.trial import Recording
 from eea.errors import ConfigError
 from eea.robot.model import Robot
-from eea.robot.parameters import Parameter, is_servo
+from eea.robot.parameters import Parameter
 from eea.robot.reality import Change, entities, model_value, reality
+from eea.robot.writes import is_servo
 from eea.rollout import Engine
 from eea.search.base import ADDITION, pass_rng
 
@@ -74,7 +77,8 @@ NEAR = 0.05
 value is not one: it would tune the model, not say what it lacks."""
 
 
-def _change(kind: str, name: str, value: float) -> Change:
+def as_change(kind: str, name: str, value: float) -> Change:
+    """The addition of ``kind`` on ``name`` with ``value`` (contacts: damping ratio 1)."""
     return Change(kind, name, (value, 1.0) if kind == "geom_solref" else (value,))
 
 
@@ -93,7 +97,7 @@ def parse(value: object) -> tuple[Change, ...]:
     out = []
     for part in value.split(";"):
         kind, name, number = part.split()
-        out.append(_change(kind, name, float(number)))
+        out.append(as_change(kind, name, float(number)))
     return tuple(out)
 
 
@@ -115,24 +119,37 @@ def library(robot: Robot) -> list[tuple[str, str, np.ndarray]]:
 def gene(model: mujoco.MjModel, change: Change) -> Parameter | None:
     """The unknown an addition is from the pass after it was added, or None: a model edit.
 
-    A servo's kp or a motor's gear is what the engines write as ``actuator_gain`` (a
-    factor on the model's value), so the estimation refines it with the declared unknowns
-    (`eea.cycle.added_genes`): an exact addition then fits like a declared one. It must
-    name actuators of one type (servos for ``servo_kp``, motors for ``actuator_gear``)
-    sharing one value; the other kinds stay model edits, refitted after each misfit.
+    Every kind of `LIBRARY` is a field the engines write (`eea.robot.writes`), so the
+    estimation refines an addition with the declared unknowns (`eea.cycle.added_genes`)
+    and an exact addition fits like a declared one: a servo's kp or a motor's gear as
+    ``actuator_gain`` (a factor; on actuators of that one type sharing one value), a
+    servo's kv, a joint's armature or dry friction and the contacts' time constant as
+    themselves (absolute; ``"*"`` writes every degree of freedom or geom, as the edit
+    does). None where the write would not be the edit: kv on an actuator that is not a
+    servo, contacts whose damping ratio is not the 1 the edit writes.
     """
-    if change.kind not in ("servo_kp", "actuator_gear"):
+    kind, every = change.kind, change.name == "*"
+    low, high, factor = LIBRARY.get(kind, (0.0, 0.0, False))
+    if kind not in LIBRARY:
         return None
-    every = change.name == "*"
+    label = f"added_{'all' if every else change.name}"
+    if kind == "geom_solref":
+        if not every or not (model.geom_solref[:, 1] == 1.0).all():
+            return None
+        return Parameter("geom_solref", "*", low, high, label)
+    if kind.startswith("joint_"):
+        return Parameter(kind, change.name, low, high, label)
     ids = list(range(model.nu)) if every else [model.actuator(change.name).id]
     servo = [is_servo(model, a) for a in ids]
-    if servo != [change.kind == "servo_kp"] * len(ids):
+    if not ids or servo != [kind != "actuator_gear"] * len(ids):
         return None
+    if kind == "servo_kv":
+        names = entities(model, kind) if every else [change.name]
+        scale = model_value(model, kind, names)
+        return Parameter("servo_kv", change.name, low * scale, high * scale, label)
     column = model.actuator_gainprm[ids, 0] if servo[0] else model.actuator_gear[ids, 0]
-    if not ids or len(np.unique(column)) != 1 or not column[0] > 0:
+    if len(np.unique(column)) != 1 or not column[0] > 0 or not factor:
         return None
-    low, high, _ = LIBRARY[change.kind]
-    label = f"added_{'all' if every else change.name}"
     return Parameter("actuator_gain", change.name, low, high, label)
 
 
@@ -186,7 +203,7 @@ def _worlds(
     """
     out: list[Problem | None] = []
     for v in values:
-        wide = augmented(problem, (*others, _change(kind, name, float(v))))
+        wide = augmented(problem, (*others, as_change(kind, name, float(v))))
         out.append(None if wide is problem else wide)
     return out
 
@@ -317,7 +334,7 @@ def find_missing(
         values = next((v for k, n, v in library(problem.robot) if (k, n) == key), None)
         if values is not None:
             value = _refined(problem, engine, (others, *key, values), genome[None], trials)
-            kept[i] = _change(*key, value)
+            kept[i] = as_change(*key, value)
     if len(trials) < 2 or len(kept) >= MAX_ADDED:
         return tuple(kept)
     now = augmented(problem, tuple(kept))
@@ -328,13 +345,13 @@ def find_missing(
     ):
         candidate = (tuple(kept), kind, name, values)
         value = _refined(problem, engine, candidate, starts[s : s + 1], trials)
-        wide = augmented(problem, (*kept, _change(kind, name, value)))
+        wide = augmented(problem, (*kept, as_change(kind, name, value)))
         found = estimate(wide, engine, trials, pass_rng(*seed, ADDITION, k), starts[s])
         value = _refined(problem, engine, candidate, found.genome[None], trials)
-        wide = augmented(problem, (*kept, _change(kind, name, value)))
+        wide = augmented(problem, (*kept, as_change(kind, name, value)))
         fit = float(estimation_fitness(wide, engine, trials)(found.genome[None])[0][0])
         if fit > best_fit:
-            best, best_fit = _change(kind, name, value), fit
+            best, best_fit = as_change(kind, name, value), fit
     return tuple(kept) if best is None else (*kept, best)
 
 

@@ -25,8 +25,9 @@ import numpy as np
 
 from eea.errors import ConfigError
 from eea.robot.model import Robot
-from eea.robot.parameters import Field, Parameter, default_values
+from eea.robot.parameters import Field, Parameter
 from eea.robot.simparams import SimParams
+from eea.robot.writes import default_values
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,10 @@ parameter kind at full double precision, exactly what the engines simulate:
 * ``actuator_gain``: ``kp`` of a ``<position>`` servo (``gainprm``/``biasprm`` of a
   ``<general>`` one), else the ``gear``;
 * ``actuator_force_limit``: ``forcerange`` and ``forcelimited``;
-* ``joint_damping``: the joint's ``damping``.
+* ``joint_damping``, ``joint_armature``, ``joint_frictionloss``: the joint's ``damping``,
+  ``armature``, ``frictionloss``;
+* ``servo_kv``: ``kv`` of a ``<position>`` servo (``biasprm`` of a ``<general>`` one);
+* ``geom_solref``: the geom's ``solref`` (its time constant).
 
 MuJoCo has no notion of the project's sensor lag (a whole number of control steps by
 which the delivered value trails the raw one, 0 before the first arrival, with most
@@ -42,17 +45,21 @@ from eea.cycle.additions import augmented, parse, text
 from eea.errors import EeaError
 from eea.robot.controller import Shape
 from eea.robot.model import Robot
-from eea.robot.parameters import (
-    W_BODY_MASS,
-    W_DOF_DAMPING,
-    W_FORCE_LIMIT,
-    W_GEAR,
-    W_GEOM_FRICTION,
-    W_SERVO_GAIN,
-)
 from eea.robot.quadruped import SENSOR_NAMES
 from eea.robot.simparams import SimParams
 from eea.robot.wiring import FORWARDS, IN_JOINTPOS, IN_TOUCH, wire
+from eea.robot.writes import (
+    W_BODY_MASS,
+    W_DOF_ARMATURE,
+    W_DOF_DAMPING,
+    W_DOF_FRICTIONLOSS,
+    W_FORCE_LIMIT,
+    W_GEAR,
+    W_GEOM_FRICTION,
+    W_GEOM_SOLREF,
+    W_SERVO_GAIN,
+    W_SERVO_KV,
+)
 from eea.runs.pinned import run_problem
 from eea.runs.runner import read_run
 from eea.runs.store import finished_pass, load_pass, read_passes
@@ -144,9 +151,23 @@ def estimated_mjcf(robot: Robot, sim: SimParams, header: str) -> str:
             friction = model.geom_friction[i].copy()
             friction[0] = v
             geom.set("friction", _fs(friction))
-        elif code in (W_SERVO_GAIN, W_GEAR, W_FORCE_LIMIT):
+        elif code == W_GEOM_SOLREF:
+            geom = geoms[int(i)] if len(geoms) == model.ngeom else None
+            if geom is None:
+                geom = _named(root, ("geom",), model.geom(int(i)).name)
+            solref = model.geom_solref[i].copy()
+            solref[0] = v
+            geom.set("solref", _fs(solref))
+        elif code in (W_SERVO_GAIN, W_GEAR, W_FORCE_LIMIT, W_SERVO_KV):
             act = _named(root, _ACTUATOR_TAGS, actuator_names[int(i)])
-            if code == W_FORCE_LIMIT:
+            if code == W_SERVO_KV:
+                if act.tag == "position":
+                    act.set("kv", _f(v))
+                else:
+                    bias = model.actuator_biasprm[i].copy()
+                    bias[2] = -v
+                    act.set("biasprm", _fs(bias))
+            elif code == W_FORCE_LIMIT:
                 act.set("forcelimited", "true")
                 act.set("forcerange", f"{_f(-v)} {_f(v)}")
             elif code == W_GEAR:
@@ -162,9 +183,10 @@ def estimated_mjcf(robot: Robot, sim: SimParams, header: str) -> str:
                 act.set("biasprm", _fs(bias))
             else:
                 raise EeaError(f"eea export cannot write the gain of a <{act.tag}> actuator")
-        elif code == W_DOF_DAMPING:
+        elif code in (W_DOF_DAMPING, W_DOF_ARMATURE, W_DOF_FRICTIONLOSS):
             joint = _named(root, ("joint",), model.joint(int(model.dof_jntid[i])).name)
-            joint.set("damping", _f(v))
+            attribute = {W_DOF_ARMATURE: "armature", W_DOF_FRICTIONLOSS: "frictionloss"}
+            joint.set(attribute.get(int(code), "damping"), _f(v))
     w = robot.wiring
     s = robot.spec
     custom = ET.SubElement(root, "custom")

@@ -10,10 +10,11 @@ import numpy as np
 
 from eea.robot.controller import Shape
 from eea.robot.health import Health, health_rule
-from eea.robot.parameters import Field, Writes, resolve
+from eea.robot.parameters import Field
 from eea.robot.quadruped import BODY_NAMES
 from eea.robot.spec import RobotSpec
 from eea.robot.wiring import IN_JOINTPOS, IN_TOUCH, Wiring, wire
+from eea.robot.writes import Writes, resolve
 
 
 @dataclass(frozen=True)

@@ -22,6 +22,14 @@ kind                        names a   value
                                       on)
 ``joint_damping``           joint     damping of each of the joint's degrees of freedom,
                                       absolute
+``joint_armature``          joint     armature (rotor inertia) of each of the joint's
+                                      degrees of freedom, absolute
+``joint_frictionloss``      joint     dry friction of each of the joint's degrees of freedom,
+                                      absolute
+``servo_kv``                actuator  a position servo's damping kv (its velocity bias),
+                                      absolute
+``geom_solref``             geom      the contacts' time constant (solref's first number),
+                                      absolute, shared by every geom named (as friction)
 ==========================  ========  ======================================================
 
 Lags are applied by the engines to the sensor series; every other kind writes model
@@ -41,11 +49,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-import mujoco
-import numpy as np
-
 from eea.errors import ConfigError
-from eea.robot.contacts import EVERY_GEOM, GEOM_LIST, geom_ids
+from eea.robot.contacts import EVERY_GEOM, GEOM_LIST
 
 MAX_MASS = 10_000.0
 """The largest body mass (kg) a configuration or a target file may give."""
@@ -57,6 +62,10 @@ KINDS: tuple[str, ...] = (
     "actuator_gain",
     "actuator_force_limit",
     "joint_damping",
+    "joint_armature",
+    "joint_frictionloss",
+    "servo_kv",
+    "geom_solref",
 )
 """Every parameter kind, in the order of the documentation."""
 
@@ -67,6 +76,10 @@ ENTITY: dict[str, str] = {
     "actuator_gain": "actuator",
     "actuator_force_limit": "actuator",
     "joint_damping": "joint",
+    "joint_armature": "joint",
+    "joint_frictionloss": "joint",
+    "servo_kv": "actuator",
+    "geom_solref": "geom",
 }
 """The key that names what each kind changes."""
 
@@ -77,18 +90,15 @@ PREFIX: dict[str, str] = {
     "actuator_gain": "gain",
     "actuator_force_limit": "force_limit",
     "joint_damping": "damping",
+    "joint_armature": "armature",
+    "joint_frictionloss": "frictionloss",
+    "servo_kv": "kv",
+    "geom_solref": "solref",
 }
 """Column prefix of each kind in passes.csv (``PREFIX_LABEL``)."""
 
-# Codes of the writes the engines perform (mirrored in rollout/_fastloop.c).
-W_BODY_MASS = 0
-W_GEOM_FRICTION = 1
-W_SERVO_GAIN = 2
-W_GEAR = 3
-W_FORCE_LIMIT = 4
-W_DOF_DAMPING = 5
-
-ACTUATOR = mujoco.mjtObj.mjOBJ_ACTUATOR
+SHARED = ("geom_friction", "geom_solref")
+"""Kinds whose one value may be shared by several geoms (a list or a pattern)."""
 
 
 @dataclass(frozen=True)
@@ -139,21 +149,6 @@ class Parameter:
         return Field(self.kind, self.name)
 
 
-@dataclass(frozen=True)
-class Writes:
-    """A resolved field table: what each engine writes for each field column.
-
-    Attributes:
-        column: (w,) int32 the field column whose value is written.
-        code: (w,) int32 the write's kind (``W_*``).
-        index: (w,) int32 the body, geom, actuator or dof index.
-    """
-
-    column: np.ndarray
-    code: np.ndarray
-    index: np.ndarray
-
-
 def parse_head(at: str, table: dict, value_key: str) -> tuple[str, str]:
     """The kind and the name of one ``[[...parameters]]`` table, checked.
 
@@ -176,14 +171,17 @@ def parse_head(at: str, table: dict, value_key: str) -> tuple[str, str]:
                 f"{at} has an unknown key {k!r}; allowed: {', '.join(sorted(allowed))}"
             )
     name = table.get(key)
-    if kind == "geom_friction" and isinstance(name, list):  # one value over several geoms
+    shared = kind in SHARED  # one value over several geoms: a list or a pattern
+    if shared and isinstance(name, list):
         if not name or not all(isinstance(n, str) and n and GEOM_LIST not in n for n in name):
             raise ConfigError(f"{at} {key} must be a name or a list of names, got {name!r}")
         name = GEOM_LIST.join(name)
     if not isinstance(name, str) or not name:
         raise ConfigError(f'{at} needs {key} = "NAME" (what the {kind} changes)')
-    if kind != "geom_friction" and any(c in name for c in "*?[|"):
-        raise ConfigError(f"{at} {key} = {name!r}: patterns are only allowed for geom_friction")
+    if not shared and any(c in name for c in "*?[|"):
+        raise ConfigError(
+            f"{at} {key} = {name!r}: patterns are only allowed for {' and '.join(SHARED)}"
+        )
     return kind, name
 
 
@@ -194,6 +192,10 @@ _PARAMETER_BOUNDS: dict[str, tuple[float, float]] = {
     "actuator_gain": (0.0, 1000.0),
     "actuator_force_limit": (0.0, 1e7),
     "joint_damping": (0.0, 1e7),
+    "joint_armature": (0.0, 1e4),
+    "joint_frictionloss": (0.0, 1e7),
+    "servo_kv": (0.0, 1e7),
+    "geom_solref": (1e-4, 10.0),
 }
 """Where each kind's range must lie (kg added, steps, coefficient, factor, N or N m, N s/m)."""
 
@@ -235,163 +237,3 @@ def parse_parameters(
             raise ConfigError(f"{at} declares {kind} of {name!r} a second time")
         out.append(p)
     return tuple(out)
-
-
-def _id(model: mujoco.MjModel, obj: mujoco.mjtObj, name: str, what: str) -> int:
-    i = mujoco.mj_name2id(model, obj, name)
-    if i < 0:
-        count = {"body": model.nbody, "actuator": model.nu, "joint": model.njnt}.get(what, 0)
-        names = [mujoco.mj_id2name(model, obj, k) for k in range(count)]
-        shown = [n for n in names if n][:40]
-        more = " ..." if len(shown) == 40 else ""
-        plural = {"body": "bodies"}.get(what, what + "s")
-        raise ValueError(
-            f"{what} {name!r} is not in the robot's model (its {plural}: "
-            f"{', '.join(shown) or 'none named'}{more})"
-        )
-    return int(i)
-
-
-def is_servo(model: mujoco.MjModel, actuator: int) -> bool:
-    """Whether an actuator is a position servo (affine bias with bias[1] = -gain[0])."""
-    return bool(
-        int(model.actuator_biastype[actuator]) == int(mujoco.mjtBias.mjBIAS_AFFINE)
-        and model.actuator_gainprm[actuator, 0] != 0.0
-        and model.actuator_biasprm[actuator, 1] == -model.actuator_gainprm[actuator, 0]
-    )
-
-
-def resolve(model: mujoco.MjModel, fields: tuple[Field, ...]) -> Writes:
-    """The writes of a field table, every name resolved against the model.
-
-    Raises:
-        ValueError: for a name the model does not have, or a kind that writes no field.
-    """
-    column, code, index = [], [], []
-
-    def add(c: int, k: int, i: int) -> None:
-        column.append(c)
-        code.append(k)
-        index.append(i)
-
-    for c, f in enumerate(fields):
-        if f.kind == "body_mass":
-            b = _id(model, mujoco.mjtObj.mjOBJ_BODY, f.name, "body")
-            if b == 0 or not model.body_mass[b] > 0.0:
-                raise ValueError(f"body {f.name!r} has no mass to change (world or massless)")
-            add(c, W_BODY_MASS, b)
-        elif f.kind == "geom_friction":
-            for g in geom_ids(model, f.name):
-                add(c, W_GEOM_FRICTION, g)
-        elif f.kind in ("actuator_gain", "actuator_force_limit"):
-            every = f.name == EVERY_GEOM  # one value over every actuator (an addition's)
-            ids = range(model.nu) if every else [_id(model, ACTUATOR, f.name, "actuator")]
-            for a in ids:
-                if f.kind == "actuator_force_limit":
-                    add(c, W_FORCE_LIMIT, a)
-                else:
-                    add(c, W_SERVO_GAIN if is_servo(model, a) else W_GEAR, a)
-        elif f.kind == "joint_damping":
-            j = _id(model, mujoco.mjtObj.mjOBJ_JOINT, f.name, "joint")
-            dof, ndof = int(model.jnt_dofadr[j]), _joint_dofs(model, j)
-            for d in range(dof, dof + ndof):
-                add(c, W_DOF_DAMPING, d)
-        else:
-            raise ValueError(f"parameter kind {f.kind!r} writes no model field")
-    as32 = lambda v: np.array(v, dtype=np.int32)  # noqa: E731
-    return Writes(as32(column), as32(code), as32(index))
-
-
-def _joint_dofs(model: mujoco.MjModel, joint: int) -> int:
-    kind = int(model.jnt_type[joint])
-    return {int(mujoco.mjtJoint.mjJNT_FREE): 6, int(mujoco.mjtJoint.mjJNT_BALL): 3}.get(kind, 1)
-
-
-def default_values(model: mujoco.MjModel, fields: tuple[Field, ...]) -> np.ndarray:
-    """Each field's value in the unchanged model, shape (q,).
-
-    Masses are absolute (kg), gains the factor 1, an unlimited force limit infinite.
-
-    Raises:
-        ValueError: for a name the model does not have, or a friction of every geom in a
-            model whose geoms do not share one sliding friction (the unchanged robot would
-            then have no single value).
-    """
-    writes = resolve(model, fields)
-    out = np.empty(len(fields))
-    for f in fields:
-        if f.kind == "geom_friction":
-            values = np.unique(model.geom_friction[geom_ids(model, f.name), 0])
-            if len(values) > 1:
-                raise ValueError(
-                    f"geom_friction of geom {f.name!r} needs one sliding friction shared by "
-                    f"the geoms it names (the model has {values.min():g} to {values.max():g}); "
-                    "name geoms that share one, as a list or a pattern (the feet: "
-                    '["FL", "FR", "RL", "RR"]), or declare one parameter per geom'
-                )
-    for c in range(len(fields)):
-        k = int(np.flatnonzero(writes.column == c)[0])
-        code, i = int(writes.code[k]), int(writes.index[k])
-        if code == W_BODY_MASS:
-            out[c] = model.body_mass[i]
-        elif code == W_GEOM_FRICTION:
-            out[c] = model.geom_friction[i, 0]
-        elif code in (W_SERVO_GAIN, W_GEAR):
-            out[c] = 1.0
-        elif code == W_FORCE_LIMIT:
-            limited = model.actuator_forcelimited[i] != 0
-            out[c] = model.actuator_forcerange[i, 1] if limited else np.inf
-        else:
-            out[c] = model.dof_damping[i]
-    return out
-
-
-def write_model(
-    model: mujoco.MjModel, base: mujoco.MjModel, writes: Writes, values: np.ndarray
-) -> None:
-    """Write one simulator's field values into ``model`` (the engines' rule, in Python).
-
-    Args:
-        model: the model to change (a copy of ``base``).
-        base: the unchanged model (default masses, inertias, gains, gears).
-        writes: the resolved table.
-        values: (q,) the field values.
-
-    The caller runs ``mj_setConst`` afterwards.
-    """
-    for c, code, i in zip(writes.column, writes.code, writes.index):
-        v = float(values[c])
-        if code == W_BODY_MASS:
-            model.body_mass[i] = v
-            model.body_inertia[i] = base.body_inertia[i] * (v / base.body_mass[i])
-        elif code == W_GEOM_FRICTION:
-            model.geom_friction[i, 0] = v
-        elif code == W_SERVO_GAIN:
-            model.actuator_gainprm[i, 0] = base.actuator_gainprm[i, 0] * v
-            model.actuator_biasprm[i, 1] = base.actuator_biasprm[i, 1] * v
-        elif code == W_GEAR:
-            model.actuator_gear[i, 0] = base.actuator_gear[i, 0] * v
-        elif code == W_FORCE_LIMIT:
-            model.actuator_forcelimited[i] = 1
-            model.actuator_forcerange[i] = (-v, v)
-        else:
-            model.dof_damping[i] = v
-
-
-def changed_model(
-    base: mujoco.MjModel, fields: tuple[Field, ...], values: np.ndarray
-) -> mujoco.MjModel:
-    """A copy of ``base`` with one simulator's field values written in (for single runs).
-
-    Args:
-        base: the unchanged model.
-        fields: the field table.
-        values: (q,) the field values.
-
-    Returns:
-        A new MjModel with the fields and the derived constants (``mj_setConst``) updated.
-    """
-    model = base.__copy__()
-    write_model(model, base, resolve(base, fields), np.asarray(values, dtype=np.float64))
-    mujoco.mj_setConst(model, mujoco.MjData(model))
-    return model

@@ -27,8 +27,9 @@ import numpy as np
 
 from eea.errors import ConfigError
 from eea.robot.model import Robot
-from eea.robot.parameters import Field, Parameter, changed_model, default_values
+from eea.robot.parameters import Field, Parameter
 from eea.robot.quadruped import BODY_NAMES, SENSOR_NAMES
+from eea.robot.writes import changed_model, default_values
 
 N_BODIES = len(BODY_NAMES)
 N_SENSORS = len(SENSOR_NAMES)

@@ -37,6 +37,10 @@
 #define W_GEAR 3
 #define W_FORCE_LIMIT 4
 #define W_DOF_DAMPING 5
+#define W_DOF_ARMATURE 6
+#define W_DOF_FRICTIONLOSS 7
+#define W_SERVO_KV 8
+#define W_GEOM_SOLREF 9
 
 typedef struct {
   int32_t n, steps, substeps, key, root;
@@ -121,7 +125,7 @@ static void network(const eea_job* job, const double* w, const double* x, double
 }
 
 /* Write one simulation's field values into m (a copy of base), as
- * eea.robot.parameters.write_model does, then recompute the derived constants. */
+ * eea.robot.writes.write_model does, then recompute the derived constants. */
 static void set_fields(mjModel* m, mjData* d, const mjModel* base, const eea_job* job,
                        const double* values) {
   for (int k = 0; k < job->n_writes; k++) {
@@ -148,6 +152,18 @@ static void set_fields(mjModel* m, mjData* d, const mjModel* base, const eea_job
         m->actuator_forcelimited[i] = 1;
         m->actuator_forcerange[2 * i] = -v;
         m->actuator_forcerange[2 * i + 1] = v;
+        break;
+      case W_SERVO_KV:
+        m->actuator_biasprm[mjNBIAS * i + 2] = -v;
+        break;
+      case W_GEOM_SOLREF:
+        m->geom_solref[mjNREF * i] = v;
+        break;
+      case W_DOF_ARMATURE:
+        m->dof_armature[i] = v;
+        break;
+      case W_DOF_FRICTIONLOSS:
+        m->dof_frictionloss[i] = v;
         break;
       default: /* W_DOF_DAMPING */
         m->dof_damping[i] = v;
@@ -346,14 +362,18 @@ static int job_fits_model(const mjModel* m, const eea_job* job) {
         if (i < 1 || i >= m->nbody || !(m->body_mass[i] > 0.0)) return 0;
         break;
       case W_GEOM_FRICTION:
+      case W_GEOM_SOLREF:
         if (i < 0 || i >= m->ngeom) return 0;
         break;
       case W_SERVO_GAIN:
       case W_GEAR:
       case W_FORCE_LIMIT:
+      case W_SERVO_KV:
         if (i < 0 || i >= m->nu) return 0;
         break;
       case W_DOF_DAMPING:
+      case W_DOF_ARMATURE:
+      case W_DOF_FRICTIONLOSS:
         if (i < 0 || i >= m->nv) return 0;
         break;
       default:

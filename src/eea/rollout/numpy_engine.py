@@ -12,16 +12,20 @@ from mujoco.batch import Batch
 
 from eea.robot.controller import network_step, unpack
 from eea.robot.model import Robot
-from eea.robot.parameters import (
+from eea.robot.simparams import SimParams
+from eea.robot.wiring import IN_JOINTPOS, IN_SCALED, IN_TOUCH
+from eea.robot.writes import (
     W_BODY_MASS,
+    W_DOF_ARMATURE,
+    W_DOF_FRICTIONLOSS,
     W_FORCE_LIMIT,
     W_GEAR,
     W_GEOM_FRICTION,
+    W_GEOM_SOLREF,
     W_SERVO_GAIN,
+    W_SERVO_KV,
     Writes,
 )
-from eea.robot.simparams import SimParams
-from eea.robot.wiring import IN_JOINTPOS, IN_SCALED, IN_TOUCH
 from eea.rollout.base import (
     Perturbation,
     RolloutResult,
@@ -197,7 +201,7 @@ def _perturbed(x: np.ndarray, t: int, touch: np.ndarray, perturb: Perturbation) 
 def write_fields(batch: Batch, robot: Robot, writes: Writes, values: np.ndarray) -> None:
     """Write each simulation's field values into a batch's per-simulation model fields.
 
-    The same rule as `eea.robot.parameters.write_model` and the compiled engine's.
+    The same rule as `eea.robot.writes.write_model` and the compiled engine's.
 
     Args:
         batch: the batch (one simulation per row of ``values``).
@@ -226,5 +230,10 @@ def write_fields(batch: Batch, robot: Robot, writes: Writes, values: np.ndarray)
             forcerange = batch.expand("actuator_forcerange")
             forcerange[:, idx, 0] = -v
             forcerange[:, idx, 1] = v
+        elif code == W_SERVO_KV:
+            batch.expand("actuator_biasprm")[:, idx, 2] = -v
+        elif code == W_GEOM_SOLREF:
+            batch.expand("geom_solref")[:, idx, 0] = v
         else:
-            batch.expand("dof_damping")[:, idx] = v
+            field = {W_DOF_ARMATURE: "dof_armature", W_DOF_FRICTIONLOSS: "dof_frictionloss"}
+            batch.expand(field.get(int(code), "dof_damping"))[:, idx] = v

@@ -65,6 +65,10 @@ _BOUNDS: dict[str, tuple[float, float]] = {
     "actuator_gain": (0.0, 1000.0),
     "actuator_force_limit": (0.0, 1e7),
     "joint_damping": (0.0, 1e7),
+    "joint_armature": (0.0, 1e4),
+    "joint_frictionloss": (0.0, 1e7),
+    "servo_kv": (0.0, 1e7),
+    "geom_solref": (1e-4, 10.0),
     STUCK: (-1.0, 1.0),
 }
 

@@ -32,9 +32,10 @@ import numpy as np
 
 from eea.errors import ConfigError
 from eea.robot.model import Robot
-from eea.robot.parameters import MAX_MASS, Field, default_values, parse_head
+from eea.robot.parameters import MAX_MASS, Field, parse_head
 from eea.robot.simparams import SimParams
 from eea.robot.wiring import IN_TOUCH, SENSOR_KINDS
+from eea.robot.writes import default_values
 from eea.rollout import Perturbation
 
 NOISE_KEYS = ("seed", "sensor_sd", "touch_flip", "start_qpos_sd", "actuator_sd", "parameters")

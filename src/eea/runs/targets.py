@@ -26,9 +26,10 @@ from eea.config.toml_io import dump_toml, read_toml, toml_value
 from eea.cycle.trial import Recording
 from eea.errors import ConfigError
 from eea.robot.model import Robot
-from eea.robot.parameters import ENTITY, MAX_MASS, Field, default_values, parse_head
+from eea.robot.parameters import ENTITY, MAX_MASS, Field, parse_head
 from eea.robot.reality import Change, parse_changes, reality
 from eea.robot.simparams import EstimationSpace, SimParams
+from eea.robot.writes import default_values
 from eea.rollout import Engine, NumpyEngine
 from eea.rollout.base import Perturbation
 from eea.runs.events import STUCK, Event, happened, parse_events, stuck_inputs
