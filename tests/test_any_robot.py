@@ -13,6 +13,7 @@ from eea.cli import main
 from eea.config import from_dict
 from eea.cycle.estimation import estimate
 from eea.cycle.problem import Problem
+from eea.errors import ConfigError
 from eea.outputs.export import estimated_mjcf, run_controller
 from eea.robot.build import robot_for
 from eea.robot.parameters import Field
@@ -522,3 +523,11 @@ def test_a_hidden_armature_and_servo_damping_are_recovered_from_their_declared_k
     found = estimate(Problem.build(config, bot), engine, recordings, np.random.default_rng(0))
     armature, kv = estimation_space(config, bot).decode(found.genome)[0]
     assert abs(armature - 0.006) < 0.001 and abs(kv - 0.3) < 0.05  # ranges 0.02 and 1 wide
+
+
+def test_a_target_contact_time_constant_of_zero_is_refused_in_one_line():
+    table = {"parameters": [{"kind": "geom_solref", "geom": "*", "value": 0.0}]}
+    with pytest.raises(
+        ConfigError, match=r"value must be a finite number in \[0.0001, 10\], got 0.0"
+    ):
+        parse_target({"target": table}, "t.toml")

@@ -201,6 +201,14 @@ def _number(where: str, value: object, low: float, high: float, integer: bool = 
     return float(value)  # type: ignore[arg-type]
 
 
+TARGET_BOUNDS: dict[str, tuple[float, float]] = {
+    "actuator_gain": (0, 1000),
+    "joint_armature": (0, 1e4),
+    "geom_solref": (1e-4, 10),
+}
+"""Where a target's value of these kinds must lie (others: [0, 1e7]; masses: +-MAX_MASS)."""
+
+
 def _parameters(where: str, raw: object, max_lag: int) -> tuple[tuple[str, str, float], ...]:
     if not isinstance(raw, list) or not all(isinstance(t, dict) for t in raw):
         raise ConfigError(f"{where} [[target.parameters]] must be a list of tables")
@@ -210,7 +218,7 @@ def _parameters(where: str, raw: object, max_lag: int) -> tuple[tuple[str, str, 
         kind, name = parse_head(at, table, "value")
         if "value" not in table:
             raise ConfigError(f"{at} is missing value")
-        bounds = {"sensor_lag": (0, max_lag), "actuator_gain": (0, 1000)}.get(kind, (0, 1e7))
+        bounds = {"sensor_lag": (0, max_lag), **TARGET_BOUNDS}.get(kind, (0, 1e7))
         if kind == "body_mass":
             bounds = (-MAX_MASS, MAX_MASS)
         value = _number(f"{at} value", table["value"], *bounds, integer=kind == "sensor_lag")
