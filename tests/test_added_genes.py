@@ -90,3 +90,11 @@ def test_an_additions_model_keeps_every_digit_and_a_targets_keeps_mujocos_six():
         exact = mujoco.MjModel.from_xml_string(spec.to_xml())
     assert exact.actuator_gear[0, 0] == value
     assert mujoco.MjModel.from_xml_string(spec.to_xml()).actuator_gear[0, 0] == 135.062
+
+
+def test_two_additions_on_one_field_stay_edits_in_their_order():
+    problem = _problem()
+    both = (Change("servo_kp", "*", (60.0,)), Change("servo_kp", "hip_front", (70.0,)))
+    assert widened(problem, both) is None
+    one = widened(problem, (both[0], Change("joint_armature", "*", (0.01,))))
+    assert one.genes == (0, 1) and one.problem.space.n_genes == problem.space.n_genes + 2

@@ -95,9 +95,9 @@ class Widened:
 def widened(problem: Problem, added: tuple[Change, ...]) -> Widened | None:
     """The estimation's problem with the refinable additions as genes (None: there are none).
 
-    None also where the run declares trial parameters (their space is the declared one's),
-    and a refinable addition stays a model edit where a declared ``actuator_gain`` already
-    writes its actuator.
+    None also where the run declares trial parameters (their space is the declared one's).
+    An addition stays a model edit where a declared unknown or another addition writes
+    its field (the edits then apply in their order, the later one winning, as before).
 
     Args:
         problem: the run's problem, without additions.
@@ -107,11 +107,13 @@ def widened(problem: Problem, added: tuple[Change, ...]) -> Widened | None:
         return None
     model = problem.robot.model
     declared = problem.space.parameters
+    found = [(i, gene(model, change)) for i, change in enumerate(added)]
+    candidates = [(i, q) for i, q in found if q is not None]
     genes: list[tuple[int, Parameter]] = []
-    for i, change in enumerate(added):
-        q = gene(model, change)
-        if q is not None and not any(_same_field(q, d) for d in declared):
-            genes.append((i, q))
+    for i, q in candidates:
+        others = [p for j, p in candidates if j != i]
+        if not any(_same_field(q, d) for d in (*declared, *others)):
+            genes.append((i, q))  # two additions on one field stay edits, in their order
     if not genes:
         return None
     chosen = {i for i, _ in genes}
