@@ -211,35 +211,37 @@ def test_export_writes_every_kind_and_retraces_the_engine(robot):
 )
 def test_a_hidden_friction_and_gain_are_recovered(robot, drive, optimizer, evaluations):
     """Known answer: friction 0.6 and servo gain x1.4, from 3 trials, 315 evaluations."""
+    hidden = [
+        {"kind": "geom_friction", "geom": "*", "value": 0.6},
+        {"kind": "actuator_gain", "actuator": "swing", "value": 1.4},
+    ]
+    found, (friction, gain) = _recovered(UNKNOWNS[1:3], hidden, optimizer=optimizer, drive=drive)
+    assert found.evaluations == evaluations
+    assert abs(friction - 0.6) < 0.05 and abs(gain - 1.4) < 0.05  # ranges 1.3 and 1.5 wide
+
+
+def _recovered(unknowns: list[dict], hidden: list[dict], **estimation: object):
+    """The crawler's estimate from 3 trials of a target with ``hidden`` values.
+
+    Returns:
+        (the search's result, (p,) its decoded values).
+    """
+    est = {"population": 20, "generations": 20, "header": 40, **estimation}
     config = from_dict(
         {
             "run": {"threads": 1},
-            "estimation": {
-                "population": 20,
-                "generations": 20,
-                "header": 40,
-                "optimizer": optimizer,
-                "drive": drive,
-                "parameters": UNKNOWNS[1:3],
-            },
+            "estimation": {**est, "parameters": unknowns},
             "robot": {"mjcf": str(CRAWLER), "sensors": ["tip", "swing", "wag", "gyro", "where"]},
         }
     )
     bot = robot_for(config)
-    hidden = {
-        "parameters": [
-            {"kind": "geom_friction", "geom": "*", "value": 0.6},
-            {"kind": "actuator_gain", "actuator": "swing", "value": 1.4},
-        ]
-    }
     engine = make_engine("auto", 1)
-    target = SimulatedTarget(bot, parse_target({"target": hidden}, "hidden"), engine)
+    spec = parse_target({"target": {"parameters": hidden}}, "hidden")
+    target = SimulatedTarget(bot, spec, engine)
     rng = np.random.default_rng(1)
     recordings = [target.trial(rng.uniform(-1, 1, bot.shape.weights), 80) for _ in range(3)]
     found = estimate(Problem.build(config, bot), engine, recordings, np.random.default_rng(0))
-    friction, gain = estimation_space(config, bot).decode(found.genome)[0]
-    assert found.evaluations == evaluations
-    assert abs(friction - 0.6) < 0.05 and abs(gain - 1.4) < 0.05  # ranges 1.3 and 1.5 wide
+    return found, estimation_space(config, bot).decode(found.genome)[0]
 
 
 def _config_file(tmp_path, robot_lines: str = "", unknowns: list[dict] | None = None) -> Path:
@@ -497,31 +499,11 @@ def test_a_hidden_armature_and_servo_damping_are_recovered_from_their_declared_k
         {"kind": "joint_armature", "joint": "swing", "range": [0.0, 0.02]},
         {"kind": "servo_kv", "actuator": "swing", "range": [0.0, 1.0]},
     ]
-    config = from_dict(
-        {
-            "run": {"threads": 1},
-            "estimation": {
-                "population": 20,
-                "generations": 20,
-                "header": 40,
-                "parameters": unknowns,
-            },
-            "robot": {"mjcf": str(CRAWLER), "sensors": ["tip", "swing", "wag", "gyro", "where"]},
-        }
-    )
-    bot = robot_for(config)
-    hidden = {
-        "parameters": [
-            {"kind": "joint_armature", "joint": "swing", "value": 0.006},
-            {"kind": "servo_kv", "actuator": "swing", "value": 0.3},
-        ]
-    }
-    engine = make_engine("auto", 1)
-    target = SimulatedTarget(bot, parse_target({"target": hidden}, "hidden"), engine)
-    rng = np.random.default_rng(1)
-    recordings = [target.trial(rng.uniform(-1, 1, bot.shape.weights), 80) for _ in range(3)]
-    found = estimate(Problem.build(config, bot), engine, recordings, np.random.default_rng(0))
-    armature, kv = estimation_space(config, bot).decode(found.genome)[0]
+    hidden = [
+        {"kind": "joint_armature", "joint": "swing", "value": 0.006},
+        {"kind": "servo_kv", "actuator": "swing", "value": 0.3},
+    ]
+    _, (armature, kv) = _recovered(unknowns, hidden)
     assert abs(armature - 0.006) < 0.001 and abs(kv - 0.3) < 0.05  # ranges 0.02 and 1 wide
 
 

@@ -49,10 +49,8 @@ from eea.robot.quadruped import SENSOR_NAMES
 from eea.robot.simparams import SimParams
 from eea.robot.wiring import FORWARDS, IN_JOINTPOS, IN_TOUCH, wire
 from eea.robot.writes import (
+    DOF_FIELDS,
     W_BODY_MASS,
-    W_DOF_ARMATURE,
-    W_DOF_DAMPING,
-    W_DOF_FRICTIONLOSS,
     W_FORCE_LIMIT,
     W_GEAR,
     W_GEOM_FRICTION,
@@ -144,20 +142,14 @@ def estimated_mjcf(robot: Robot, sim: SimParams, header: str) -> str:
                 diaginertia=_fs(inertia),
             )
             body.insert(0, element)
-        elif code == W_GEOM_FRICTION:
+        elif code in (W_GEOM_FRICTION, W_GEOM_SOLREF):
             geom = geoms[int(i)] if len(geoms) == model.ngeom else None
             if geom is None:
                 geom = _named(root, ("geom",), model.geom(int(i)).name)
-            friction = model.geom_friction[i].copy()
-            friction[0] = v
-            geom.set("friction", _fs(friction))
-        elif code == W_GEOM_SOLREF:
-            geom = geoms[int(i)] if len(geoms) == model.ngeom else None
-            if geom is None:
-                geom = _named(root, ("geom",), model.geom(int(i)).name)
-            solref = model.geom_solref[i].copy()
-            solref[0] = v
-            geom.set("solref", _fs(solref))
+            attribute = "friction" if code == W_GEOM_FRICTION else "solref"
+            numbers = getattr(model, f"geom_{attribute}")[i].copy()
+            numbers[0] = v
+            geom.set(attribute, _fs(numbers))
         elif code in (W_SERVO_GAIN, W_GEAR, W_FORCE_LIMIT, W_SERVO_KV):
             act = _named(root, _ACTUATOR_TAGS, actuator_names[int(i)])
             if code == W_SERVO_KV:
@@ -183,10 +175,9 @@ def estimated_mjcf(robot: Robot, sim: SimParams, header: str) -> str:
                 act.set("biasprm", _fs(bias))
             else:
                 raise EeaError(f"eea export cannot write the gain of a <{act.tag}> actuator")
-        elif code in (W_DOF_DAMPING, W_DOF_ARMATURE, W_DOF_FRICTIONLOSS):
+        elif code in DOF_FIELDS:
             joint = _named(root, ("joint",), model.joint(int(model.dof_jntid[i])).name)
-            attribute = {W_DOF_ARMATURE: "armature", W_DOF_FRICTIONLOSS: "frictionloss"}
-            joint.set(attribute.get(int(code), "damping"), _f(v))
+            joint.set(DOF_FIELDS[int(code)].removeprefix("dof_"), _f(v))
     w = robot.wiring
     s = robot.spec
     custom = ET.SubElement(root, "custom")

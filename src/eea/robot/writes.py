@@ -129,11 +129,12 @@ def resolve(model: mujoco.MjModel, fields: tuple[Field, ...]) -> Writes:
     return Writes(as32(column), as32(code), as32(index))
 
 
-_DOF_FIELD = {
-    W_DOF_DAMPING: lambda m: m.dof_damping,
-    W_DOF_ARMATURE: lambda m: m.dof_armature,
-    W_DOF_FRICTIONLOSS: lambda m: m.dof_frictionloss,
+DOF_FIELDS = {
+    W_DOF_DAMPING: "dof_damping",
+    W_DOF_ARMATURE: "dof_armature",
+    W_DOF_FRICTIONLOSS: "dof_frictionloss",
 }
+"""The MjModel field each per-dof write code writes (the engines and export read it)."""
 
 
 def _joint_dofs(model: mujoco.MjModel, joint: int) -> int:
@@ -182,7 +183,7 @@ def default_values(model: mujoco.MjModel, fields: tuple[Field, ...]) -> np.ndarr
         elif code == W_GEOM_SOLREF:
             out[c] = model.geom_solref[i, 0]
         else:
-            out[c] = _DOF_FIELD[code](model)[i]
+            out[c] = getattr(model, DOF_FIELDS[code])[i]
     return out
 
 
@@ -219,7 +220,7 @@ def write_model(
         elif code == W_GEOM_SOLREF:
             model.geom_solref[i, 0] = v
         else:
-            _DOF_FIELD[code](model)[i] = v
+            getattr(model, DOF_FIELDS[int(code)])[i] = v
 
 
 def changed_model(

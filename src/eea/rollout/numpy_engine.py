@@ -15,9 +15,8 @@ from eea.robot.model import Robot
 from eea.robot.simparams import SimParams
 from eea.robot.wiring import IN_JOINTPOS, IN_SCALED, IN_TOUCH
 from eea.robot.writes import (
+    DOF_FIELDS,
     W_BODY_MASS,
-    W_DOF_ARMATURE,
-    W_DOF_FRICTIONLOSS,
     W_FORCE_LIMIT,
     W_GEAR,
     W_GEOM_FRICTION,
@@ -235,5 +234,4 @@ def write_fields(batch: Batch, robot: Robot, writes: Writes, values: np.ndarray)
         elif code == W_GEOM_SOLREF:
             batch.expand("geom_solref")[:, idx, 0] = v
         else:
-            field = {W_DOF_ARMATURE: "dof_armature", W_DOF_FRICTIONLOSS: "dof_frictionloss"}
-            batch.expand(field.get(int(code), "dof_damping"))[:, idx] = v
+            batch.expand(DOF_FIELDS[int(code)])[:, idx] = v
