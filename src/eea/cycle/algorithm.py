@@ -185,7 +185,8 @@ def run_cycle(
             problem, engine, recordings, estimated, state.added, pass_rng(seed, p, ESTIMATION, 1),
             reporter(p, "estimation", *stages),
         )  # fmt: skip
-        here = augmented(problem, added)
+        if added != state.added:  # refined: the model with the new values written in
+            here = augmented(problem, added)
         repeat = repeat_fitness(problem, [recording, *retests])
         repeats = _repeat(state, repeat)  # this pass's value counted in
         target_repeat = mean_of(float(repeats["repeat_sum"]), int(repeats["repeat_passes"]))
