@@ -30,6 +30,7 @@ def _extensions() -> list[Extension]:
         Extension(
             "eea.rollout._fastloop",
             sources=["src/eea/rollout/_fastloop.c"],
+            depends=["src/eea/rollout/_lengths.h"],
             include_dirs=[include],
             extra_compile_args=["-O2", "-std=c11", "-ffp-contract=off", "-fno-fast-math"],
             extra_link_args=[lib, "-lpthread", "-lm", "-Wl,-rpath,$ORIGIN/../../mujoco"],

@@ -323,6 +323,8 @@ def test_an_mjcf_robot_runs_end_to_end(tmp_path, engine):
         ("", [{"kind": "wheel_radius", "body": "base", "range": [0, 1]}], "kind must be one of"),
         ("", [{"kind": "servo_kv", "actuator": "wag", "range": [0, 1]}], "'wag' is not a position"),
         ("", [{"kind": "geom_solref", "geom": "*", "range": [0, 0.1]}], "must lie in [0.0001"),
+        ("", [{"kind": "body_length", "body": "base", "range": [0.5, 1]}], "no segment to short"),
+        ("", [{"kind": "body_length", "body": "leg", "range": [0.5, 2]}], "must lie in [0.05, 1]"),
     ],
 )
 def test_bad_robot_descriptions_get_one_line(tmp_path, capsys, robot_lines, unknowns, message):

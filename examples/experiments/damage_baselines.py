@@ -33,6 +33,7 @@ import numpy as np
 from eea.cli import main as eea
 from eea.config import load_config
 from eea.cycle.problem import Problem
+from eea.robot.parameters import ENTITY
 from eea.rollout import make_engine
 from eea.runs.events import STUCK
 from eea.runs.store import read_passes
@@ -55,10 +56,9 @@ def _from_scratch(path: Path, config: Path, runs: Path, trials: int) -> list[flo
     event = min(spec.events, key=lambda e: e.after)
     if event.kind == STUCK:
         return None
-    entity = {"actuator_gain": "actuator", "body_mass": "body", "geom_friction": "geom"}
     text = path.read_text().split("[[target.events]]")[0] + (
         f'[[target.parameters]]\nkind = "{event.kind}"\n'
-        f'{entity.get(event.kind, "joint")} = "{event.name}"\nvalue = {event.value!r}\n'
+        f'{ENTITY[event.kind]} = "{event.name}"\nvalue = {event.value!r}\n'
     )
     out = runs / f"{path.stem}_scratch"
     file = runs / f"{path.stem}_scratch.toml"

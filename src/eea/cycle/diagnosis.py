@@ -11,16 +11,20 @@ assumption of fault diagnosis):
    where it did not in some trial before is ``sensor_stuck`` at that value;
 2. otherwise each unknown of a **library** is swept over its range alone, every other
    value held at the estimate before the change: the declared unknowns
-   (``[[estimation.parameters]]``) and, for every actuator not declared, its gain in
-   [0, 1.2] (a dead, weak or strong motor). Each candidate re-enacts the trials after the
-   change for `DIAGNOSIS_HEADER` steps (longer than the estimation's header: a motor's
-   failure shows in the walk more than in its first steps); the best fit names what broke,
+   (``[[estimation.parameters]]``); for every actuator not declared, its gain in
+   [0, 1.2] (a dead, weak or strong motor); and for every end segment (a body without
+   children that `eea.robot.stretch` can shorten: a lower leg, a calf) not declared, its
+   ``body_length`` in [0.05, 1] (a leg lost or shortened). Each candidate re-enacts the
+   trials after the change for `DIAGNOSIS_HEADER` steps (longer than the estimation's
+   header: a motor's failure shows in the walk more than in its first steps); the best
+   fit names what broke,
    with the values that fit within the estimation's ``uncertainty_tolerance`` of it as its
    spread, and the fit of the unchanged estimate beside it.
 
 The diagnosis is reported (passes.csv ``change_diagnosis``, the status line) for the user
 to read, and to declare; it never changes the estimate. Where it names a change the
-declared unknowns cannot express (an actuator's gain no unknown names), the next pass
+declared unknowns cannot express (an actuator's gain or a segment's length no unknown
+names), the next pass
 explores in the simulator it found instead (`damaged_exploration`): the estimate from
 before the change with that one change, the robot as the trials after the change show it.
 """
@@ -40,6 +44,7 @@ from eea.cycle.state import CycleState
 from eea.cycle.trial import Recording
 from eea.robot.parameters import Parameter
 from eea.robot.simparams import EstimationSpace, make_space
+from eea.robot.stretch import LENGTH_MIN, length_writes
 from eea.rollout import Engine
 
 DIAGNOSIS_HEADER = 100
@@ -48,6 +53,8 @@ GRID = 25
 """Values swept over each continuous unknown's range (ends included)."""
 GAIN_RANGE = (0.0, 1.2)
 """The library's range of an actuator's gain factor (0: dead; 1: as in the model)."""
+LENGTH_RANGE = (LENGTH_MIN, 1.0)
+"""The library's range of an end segment's length factor (1: as in the model)."""
 
 
 def stuck_sensor(
@@ -76,19 +83,39 @@ def stuck_sensor(
     return None
 
 
+def end_segments(model: mujoco.MjModel) -> tuple[str, ...]:
+    """The named bodies without children that ``body_length`` can shorten, in model order."""
+    parents = set(model.body_parentid[1:].tolist())
+    out = []
+    for b in range(1, model.nbody):
+        name = model.body(b).name
+        if b in parents or not name:
+            continue
+        try:
+            length_writes(model, b)
+        except ValueError:
+            continue
+        out.append(name)
+    return tuple(out)
+
+
 def library(problem: Problem) -> tuple[Parameter, ...]:
-    """The declared unknowns and the gain of every actuator not declared, in that order."""
+    """The declared unknowns, then every actuator's gain and end segment's length not declared."""
     declared = problem.space.parameters
-    gains = {p.name for p in declared if p.kind == "actuator_gain"}
+    named = {(p.kind, p.name) for p in declared}
     model = problem.robot.model
-    added = tuple(
+    actuators = (mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(model.nu))
+    gains = tuple(
         Parameter("actuator_gain", name, *GAIN_RANGE, f"{name}_added")
-        for name in (
-            mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(model.nu)
-        )
-        if name and name not in gains
+        for name in actuators
+        if name and ("actuator_gain", name) not in named
     )
-    return (*declared, *added)
+    lengths = tuple(
+        Parameter("body_length", name, *LENGTH_RANGE, f"{name}_added")
+        for name in end_segments(model)
+        if ("body_length", name) not in named
+    )
+    return (*declared, *gains, *lengths)
 
 
 def _grid(p: Parameter) -> np.ndarray:

@@ -12,7 +12,11 @@ parameter kind at full double precision, exactly what the engines simulate:
 * ``joint_damping``, ``joint_armature``, ``joint_frictionloss``: the joint's ``damping``,
   ``armature``, ``frictionloss``;
 * ``servo_kv``: ``kv`` of a ``<position>`` servo (``biasprm`` of a ``<general>`` one);
-* ``geom_solref``: the geom's ``solref`` (its time constant).
+* ``geom_solref``: the geom's ``solref`` (its time constant);
+* ``body_length``: the body's ``<inertial>``, and the ``pos``, ``size`` and ``quat`` of its
+  geoms and sites (``fromto`` dropped) and the ``pos`` of its children, as the engines
+  wrote them (an ``inertiafromgeom="true"`` compiler becomes ``"auto"`` wherever an
+  ``<inertial>`` is written, so that it is read).
 
 MuJoCo has no notion of the project's sensor lag (a whole number of control steps by
 which the delivered value trails the raw one, 0 before the first arrival, with most
@@ -43,6 +47,15 @@ import numpy as np
 from eea.config import config_toml
 from eea.cycle.additions import augmented, parse, text
 from eea.errors import EeaError
+from eea.outputs.mjcf_edits import (
+    body_element,
+    elements_in_id_order,
+    fs,
+    inertial,
+    named,
+    num,
+    shortened,
+)
 from eea.robot.controller import Shape
 from eea.robot.model import Robot
 from eea.robot.quadruped import SENSOR_NAMES
@@ -50,6 +63,7 @@ from eea.robot.simparams import SimParams
 from eea.robot.wiring import FORWARDS, IN_JOINTPOS, IN_TOUCH, wire
 from eea.robot.writes import (
     DOF_FIELDS,
+    LENGTH_CODES,
     W_BODY_MASS,
     W_FORCE_LIMIT,
     W_GEAR,
@@ -61,38 +75,6 @@ from eea.robot.writes import (
 from eea.runs.pinned import run_problem
 from eea.runs.runner import read_run
 from eea.runs.store import finished_pass, load_pass, read_passes
-
-
-def _f(x: float) -> str:
-    return repr(float(x))
-
-
-def _fs(values: np.ndarray) -> str:
-    return " ".join(_f(v) for v in values)
-
-
-def _geoms_in_id_order(root: ET.Element) -> list[ET.Element]:
-    """The geom elements in MuJoCo's numbering: bodies depth first, each body's own first."""
-    out: list[ET.Element] = []
-
-    def visit(body: ET.Element) -> None:
-        out.extend(c for c in body if c.tag == "geom")
-        for child in body:
-            if child.tag in ("body", "frame"):
-                visit(child)
-
-    world = root.find("worldbody")
-    if world is not None:
-        visit(world)
-    return out
-
-
-def _named(root: ET.Element, tags: tuple[str, ...], name: str) -> ET.Element:
-    for element in root.iter():
-        if element.tag in tags and element.get("name") == name:
-            return element
-    raise EeaError(f"eea export: no <{tags[0]}> named {name!r} in the robot's MJCF")
-
 
 _ACTUATOR_TAGS = (
     "general",
@@ -125,59 +107,52 @@ def estimated_mjcf(robot: Robot, sim: SimParams, header: str) -> str:
     model = robot.model
     writes = robot.writes(sim.table(robot))
     values = sim.values[0]
-    geoms = _geoms_in_id_order(root)
+    geoms = elements_in_id_order(root)
     actuator_names = [model.actuator(i).name for i in range(model.nu)]
     for column, code, i in zip(writes.column, writes.code, writes.index):
         v = float(values[column])
         if code == W_BODY_MASS:
-            body = _named(root, ("body",), model.body(int(i)).name)
-            for old in body.findall("inertial"):
-                body.remove(old)
             inertia = model.body_inertia[i] * (v / model.body_mass[i])
-            element = ET.Element(
-                "inertial",
-                pos=_fs(model.body_ipos[i]),
-                quat=_fs(model.body_iquat[i]),
-                mass=_f(v),
-                diaginertia=_fs(inertia),
-            )
-            body.insert(0, element)
+            frame = (model.body_ipos[i], model.body_iquat[i])
+            inertial(root, body_element(root, model, int(i)), v, *frame, inertia)
+        elif code in LENGTH_CODES:
+            shortened(root, model, sim.model(robot), int(code), int(i))
         elif code in (W_GEOM_FRICTION, W_GEOM_SOLREF):
             geom = geoms[int(i)] if len(geoms) == model.ngeom else None
             if geom is None:
-                geom = _named(root, ("geom",), model.geom(int(i)).name)
+                geom = named(root, ("geom",), model.geom(int(i)).name)
             attribute = "friction" if code == W_GEOM_FRICTION else "solref"
             numbers = getattr(model, f"geom_{attribute}")[i].copy()
             numbers[0] = v
-            geom.set(attribute, _fs(numbers))
+            geom.set(attribute, fs(numbers))
         elif code in (W_SERVO_GAIN, W_GEAR, W_FORCE_LIMIT, W_SERVO_KV):
-            act = _named(root, _ACTUATOR_TAGS, actuator_names[int(i)])
+            act = named(root, _ACTUATOR_TAGS, actuator_names[int(i)])
             if code == W_SERVO_KV:
                 if act.tag == "position":
-                    act.set("kv", _f(v))
+                    act.set("kv", num(v))
                 else:
                     bias = model.actuator_biasprm[i].copy()
                     bias[2] = -v
-                    act.set("biasprm", _fs(bias))
+                    act.set("biasprm", fs(bias))
             elif code == W_FORCE_LIMIT:
                 act.set("forcelimited", "true")
-                act.set("forcerange", f"{_f(-v)} {_f(v)}")
+                act.set("forcerange", f"{num(-v)} {num(v)}")
             elif code == W_GEAR:
                 gear = model.actuator_gear[i].copy()
                 gear[0] = gear[0] * v
-                act.set("gear", _fs(gear))
+                act.set("gear", fs(gear))
             elif act.tag in ("position", "intvelocity"):
-                act.set("kp", _f(model.actuator_gainprm[i, 0] * v))
+                act.set("kp", num(model.actuator_gainprm[i, 0] * v))
             elif act.tag == "general":
                 gain, bias = model.actuator_gainprm[i].copy(), model.actuator_biasprm[i].copy()
                 gain[0], bias[1] = gain[0] * v, bias[1] * v
-                act.set("gainprm", _fs(gain))
-                act.set("biasprm", _fs(bias))
+                act.set("gainprm", fs(gain))
+                act.set("biasprm", fs(bias))
             else:
                 raise EeaError(f"eea export cannot write the gain of a <{act.tag}> actuator")
         elif code in DOF_FIELDS:
-            joint = _named(root, ("joint",), model.joint(int(model.dof_jntid[i])).name)
-            joint.set(DOF_FIELDS[int(code)].removeprefix("dof_"), _f(v))
+            joint = named(root, ("joint",), model.joint(int(model.dof_jntid[i])).name)
+            joint.set(DOF_FIELDS[int(code)].removeprefix("dof_"), num(v))
     w = robot.wiring
     s = robot.spec
     custom = ET.SubElement(root, "custom")
@@ -185,7 +160,7 @@ def estimated_mjcf(robot: Robot, sim: SimParams, header: str) -> str:
         "eea_lags": " ".join(str(int(x)) for x in sim.lags[0]),
         "eea_substeps": str(s.substeps),
         "eea_hidden": str(robot.hidden),
-        "eea_scales": _fs(np.array(list(s.scales.values()))),
+        "eea_scales": fs(np.array(list(s.scales.values()))),
     }
     for name, data in numeric.items():
         ET.SubElement(custom, "numeric", name=name, data=data)

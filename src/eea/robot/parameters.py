@@ -30,6 +30,10 @@ kind                        names a   value
                                       absolute
 ``geom_solref``             geom      the contacts' time constant (solref's first number),
                                       absolute, shared by every geom named (as friction)
+``body_length``             body      a factor in [0.05, 1] on the body's segment (joint to
+                                      centre of mass): a lost or shortened leg, its geoms,
+                                      sites, children, mass and inertia shrunk with it
+                                      (`eea.robot.stretch`)
 ==========================  ========  ======================================================
 
 Lags are applied by the engines to the sensor series; every other kind writes model
@@ -51,6 +55,7 @@ from typing import Any
 
 from eea.errors import ConfigError
 from eea.robot.contacts import EVERY_GEOM, GEOM_LIST
+from eea.robot.stretch import LENGTH_MIN
 
 MAX_MASS = 10_000.0
 """The largest body mass (kg) a configuration or a target file may give."""
@@ -66,6 +71,7 @@ KINDS: tuple[str, ...] = (
     "joint_frictionloss",
     "servo_kv",
     "geom_solref",
+    "body_length",
 )
 """Every parameter kind, in the order of the documentation."""
 
@@ -80,6 +86,7 @@ ENTITY: dict[str, str] = {
     "joint_frictionloss": "joint",
     "servo_kv": "actuator",
     "geom_solref": "geom",
+    "body_length": "body",
 }
 """The key that names what each kind changes."""
 
@@ -94,6 +101,7 @@ PREFIX: dict[str, str] = {
     "joint_frictionloss": "frictionloss",
     "servo_kv": "kv",
     "geom_solref": "solref",
+    "body_length": "length",
 }
 """Column prefix of each kind in passes.csv (``PREFIX_LABEL``)."""
 
@@ -196,6 +204,7 @@ _PARAMETER_BOUNDS: dict[str, tuple[float, float]] = {
     "joint_frictionloss": (0.0, 1e7),
     "servo_kv": (0.0, 1e7),
     "geom_solref": (1e-4, 10.0),
+    "body_length": (LENGTH_MIN, 1.0),
 }
 """Where each kind's range must lie (kg added, steps, coefficient, factor, N or N m, N s/m)."""
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from eea.robot import stretch
 from eea.robot.contacts import EVERY_GEOM, geom_ids
 from eea.robot.parameters import Field
 
@@ -29,6 +30,12 @@ W_DOF_ARMATURE = 6
 W_DOF_FRICTIONLOSS = 7
 W_SERVO_KV = 8
 W_GEOM_SOLREF = 9
+W_LENGTH_BODY = stretch.LENGTH_BODY  # 10-14: a body_length field's writes (eea.robot.stretch)
+W_LENGTH_GEOM = stretch.LENGTH_GEOM
+W_LENGTH_SITE = stretch.LENGTH_SITE
+W_LENGTH_CHILD = stretch.LENGTH_CHILD
+W_LENGTH_TREE = stretch.LENGTH_TREE
+LENGTH_CODES = (W_LENGTH_BODY, W_LENGTH_GEOM, W_LENGTH_SITE, W_LENGTH_CHILD, W_LENGTH_TREE)
 
 DOF_CODES = {
     "joint_damping": W_DOF_DAMPING,
@@ -47,12 +54,16 @@ class Writes:
     Attributes:
         column: (w,) int32 the field column whose value is written.
         code: (w,) int32 the write's kind (``W_*``).
-        index: (w,) int32 the body, geom, actuator or dof index.
+        index: (w,) int32 the body, geom, site, actuator or dof index.
+        aux: (w,) int32 what else a write needs: the size component a ``body_length``
+            geom or site write scales (-1: none); for its body write, 1 where a
+            ``body_mass`` write of the body comes first.
     """
 
     column: np.ndarray
     code: np.ndarray
     index: np.ndarray
+    aux: np.ndarray
 
 
 def _id(model: mujoco.MjModel, obj: mujoco.mjtObj, name: str, what: str) -> int:
@@ -82,15 +93,20 @@ def is_servo(model: mujoco.MjModel, actuator: int) -> bool:
 def resolve(model: mujoco.MjModel, fields: tuple[Field, ...]) -> Writes:
     """The writes of a field table, every name resolved against the model.
 
+    ``body_length`` writes come last, in field order (they scale the mass and inertia a
+    ``body_mass`` write of the same body left).
+
     Raises:
         ValueError: for a name the model does not have, or a kind that writes no field.
     """
-    column, code, index = [], [], []
+    column, code, index, aux = [], [], [], []
+    lengths: list[tuple[int, int, int, int]] = []
 
-    def add(c: int, k: int, i: int) -> None:
+    def add(c: int, k: int, i: int, a: int = -1) -> None:
         column.append(c)
         code.append(k)
         index.append(i)
+        aux.append(a)
 
     for c, f in enumerate(fields):
         if f.kind == "body_mass":
@@ -123,10 +139,16 @@ def resolve(model: mujoco.MjModel, fields: tuple[Field, ...]) -> Writes:
                 dofs = range(dof, dof + _joint_dofs(model, j))
             for d in dofs:
                 add(c, DOF_CODES[f.kind], d)
+        elif f.kind == "body_length":
+            b = _id(model, mujoco.mjtObj.mjOBJ_BODY, f.name, "body")
+            lengths.extend((c, k, i, a) for k, i, a in stretch.length_writes(model, b))
         else:
             raise ValueError(f"parameter kind {f.kind!r} writes no model field")
+    massed = {i for k, i in zip(code, index) if k == W_BODY_MASS}
+    for c, k, i, a in lengths:
+        add(c, k, i, int(i in massed) if k == W_LENGTH_BODY else a)
     as32 = lambda v: np.array(v, dtype=np.int32)  # noqa: E731
-    return Writes(as32(column), as32(code), as32(index))
+    return Writes(as32(column), as32(code), as32(index), as32(aux))
 
 
 DOF_FIELDS = {
@@ -182,6 +204,8 @@ def default_values(model: mujoco.MjModel, fields: tuple[Field, ...]) -> np.ndarr
             out[c] = -model.actuator_biasprm[i, 2]
         elif code == W_GEOM_SOLREF:
             out[c] = model.geom_solref[i, 0]
+        elif code == W_LENGTH_BODY:
+            out[c] = 1.0
         else:
             out[c] = getattr(model, DOF_FIELDS[code])[i]
     return out
@@ -200,9 +224,12 @@ def write_model(
 
     The caller runs ``mj_setConst`` afterwards.
     """
-    for c, code, i in zip(writes.column, writes.code, writes.index):
+    for c, code, i, aux in zip(writes.column, writes.code, writes.index, writes.aux):
         v = float(values[c])
-        if code == W_BODY_MASS:
+        if code in LENGTH_CODES:
+            view = lambda name: getattr(model, name)[None]  # noqa: E731
+            stretch.apply(view, base, int(code), int(i), int(aux), np.array([v]))
+        elif code == W_BODY_MASS:
             model.body_mass[i] = v
             model.body_inertia[i] = base.body_inertia[i] * (v / base.body_mass[i])
         elif code == W_GEOM_FRICTION:

@@ -41,6 +41,13 @@
 #define W_DOF_FRICTIONLOSS 7
 #define W_SERVO_KV 8
 #define W_GEOM_SOLREF 9
+/* a body_length field's writes (eea/robot/stretch.py: the same rule, operation for operation) */
+#define W_LENGTH_BODY 10
+#define W_LENGTH_GEOM 11
+#define W_LENGTH_SITE 12
+#define W_LENGTH_CHILD 13
+#define W_LENGTH_TREE 14
+#include "_lengths.h"
 
 typedef struct {
   int32_t n, steps, substeps, key, root;
@@ -63,6 +70,7 @@ typedef struct {
   const int32_t* write_column;  /* (n_writes,) */
   const int32_t* write_code;    /* (n_writes,) */
   const int32_t* write_index;   /* (n_writes,) */
+  const int32_t* write_aux;     /* (n_writes,) a length write's size component or axis */
   const double* values;   /* (n, n_fields) */
   const int64_t* lags;    /* (n, n_sensors) */
   const double* weights;  /* (n, n_weights) */
@@ -131,6 +139,10 @@ static void set_fields(mjModel* m, mjData* d, const mjModel* base, const eea_job
   for (int k = 0; k < job->n_writes; k++) {
     double v = values[job->write_column[k]];
     int i = job->write_index[k];
+    if (job->write_code[k] >= W_LENGTH_BODY) {
+      set_length(m, base, job->write_code[k], i, job->write_aux[k], v);
+      continue;
+    }
     switch (job->write_code[k]) {
       case W_BODY_MASS: {
         double factor = v / base->body_mass[i];
@@ -375,6 +387,13 @@ static int job_fits_model(const mjModel* m, const eea_job* job) {
       case W_DOF_ARMATURE:
       case W_DOF_FRICTIONLOSS:
         if (i < 0 || i >= m->nv) return 0;
+        break;
+      case W_LENGTH_BODY:
+      case W_LENGTH_GEOM:
+      case W_LENGTH_SITE:
+      case W_LENGTH_CHILD:
+      case W_LENGTH_TREE:
+        if (!length_fits(m, job->write_code[k], i, job->write_aux[k])) return 0;
         break;
       default:
         return 0;

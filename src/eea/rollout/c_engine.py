@@ -70,6 +70,7 @@ class _Job(ctypes.Structure):
         ("write_column", _I32),
         ("write_code", _I32),
         ("write_index", _I32),
+        ("write_aux", _I32),
         ("values", _F64),
         ("lags", _P(ctypes.c_int64)),
         ("weights", _F64),
@@ -224,6 +225,7 @@ class CEngine:
                 (writes.column, np.int32),
                 (writes.code, np.int32),
                 (writes.index, np.int32),
+                (writes.aux, np.int32),
             )
         ]
         i32, f64 = ctypes.c_int32, ctypes.c_double
@@ -257,6 +259,7 @@ class CEngine:
             write_column=_ptr(keep[8], i32),
             write_code=_ptr(keep[9], i32),
             write_index=_ptr(keep[10], i32),
+            write_aux=_ptr(keep[11], i32),
             values=_ptr(values, f64),
             lags=_ptr(lags, ctypes.c_int64),
             weights=_ptr(weights, f64),

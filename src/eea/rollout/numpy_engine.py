@@ -10,12 +10,14 @@ import mujoco
 import numpy as np
 from mujoco.batch import Batch
 
+from eea.robot import stretch
 from eea.robot.controller import network_step, unpack
 from eea.robot.model import Robot
 from eea.robot.simparams import SimParams
 from eea.robot.wiring import IN_JOINTPOS, IN_SCALED, IN_TOUCH
 from eea.robot.writes import (
     DOF_FIELDS,
+    LENGTH_CODES,
     W_BODY_MASS,
     W_FORCE_LIMIT,
     W_GEAR,
@@ -209,7 +211,8 @@ def write_fields(batch: Batch, robot: Robot, writes: Writes, values: np.ndarray)
         values: (n, q) field values.
     """
     base = robot.model
-    for code in np.unique(writes.code):
+    lengths = np.isin(writes.code, LENGTH_CODES)
+    for code in np.unique(writes.code[~lengths]):
         sel = writes.code == code
         cols, idx = writes.column[sel], writes.index[sel]
         v = values[:, cols]  # (n, w)
@@ -235,3 +238,7 @@ def write_fields(batch: Batch, robot: Robot, writes: Writes, values: np.ndarray)
             batch.expand("geom_solref")[:, idx, 0] = v
         else:
             batch.expand(DOF_FIELDS[int(code)])[:, idx] = v
+    for c, code, i, aux in zip(
+        *(a[lengths] for a in (writes.column, writes.code, writes.index, writes.aux))
+    ):
+        stretch.apply(batch.expand, base, int(code), int(i), int(aux), values[:, c])

@@ -27,6 +27,7 @@ import numpy as np
 from eea.errors import ConfigError
 from eea.robot.model import Robot
 from eea.robot.parameters import ENTITY, MAX_MASS, parse_head
+from eea.robot.stretch import LENGTH_MIN
 from eea.robot.wiring import IN_TOUCH
 
 STUCK = "sensor_stuck"
@@ -69,6 +70,7 @@ _BOUNDS: dict[str, tuple[float, float]] = {
     "joint_frictionloss": (0.0, 1e7),
     "servo_kv": (0.0, 1e7),
     "geom_solref": (1e-4, 10.0),
+    "body_length": (LENGTH_MIN, 1.0),
     STUCK: (-1.0, 1.0),
 }
 

@@ -29,6 +29,7 @@ from eea.robot.model import Robot
 from eea.robot.parameters import ENTITY, MAX_MASS, Field, parse_head
 from eea.robot.reality import Change, parse_changes, reality
 from eea.robot.simparams import EstimationSpace, SimParams
+from eea.robot.stretch import LENGTH_MIN
 from eea.robot.writes import default_values
 from eea.rollout import Engine, NumpyEngine
 from eea.rollout.base import Perturbation
@@ -205,6 +206,7 @@ TARGET_BOUNDS: dict[str, tuple[float, float]] = {
     "actuator_gain": (0, 1000),
     "joint_armature": (0, 1e4),
     "geom_solref": (1e-4, 10),
+    "body_length": (LENGTH_MIN, 1.0),
 }
 """Where a target's value of these kinds must lie (others: [0, 1e7]; masses: +-MAX_MASS)."""
 
