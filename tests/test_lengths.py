@@ -200,3 +200,22 @@ def test_export_of_a_robot_whose_inertia_comes_from_its_geoms_writes_its_mass():
     assert model.body_mass[torso] == 9.0 != robot.model.body_mass[torso]
     others = np.arange(model.nbody) != torso
     np.testing.assert_array_equal(model.body_mass[others], robot.model.body_mass[others])
+
+
+def test_an_icy_floor_is_told_apart_from_damage_to_the_body():
+    """The floor's friction falls to 0.2 after trial 2 (every contact's: MuJoCo takes the
+    larger of two geoms' coefficients), between the coarse sweep's values: named as the
+    environment's change, its value refined to within 0.05 (the range is 1.4 wide)."""
+    problem = Problem.build(Config())
+    masses = {"masses": [5.5] + [1.2] * 8, "lags": [1, 0, 2, 0, 0, 1, 0, 0]}
+    event = {"after_trial": 2, "kind": "geom_friction", "geom": "*", "value": 0.2}
+    spec = parse_target({"target": {**masses, "events": [event]}}, "t")
+    target = SimulatedTarget(problem.robot, spec, make_engine("auto", 1))
+    rng = np.random.default_rng(5)
+    weights = problem.robot.shape.weights
+    trials = [target.trial(rng.uniform(-1, 1, weights), 300) for _ in range(4)]
+    truth = spec.truth(problem.robot, problem.space)
+    found = diagnose(problem, make_engine("auto", 1), truth, trials[:2], trials[2:])
+    assert (found.kind, found.name) == ("geom_friction", "*") and found.environment
+    assert abs(found.value - 0.2) < 0.05 and found.fitness > found.unchanged
+    assert found.said().startswith("the floor changed: geom_friction * ")

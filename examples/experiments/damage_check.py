@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from eea.cycle.diagnosis import GAIN_RANGE, LENGTH_RANGE, state_diagnosis
+from eea.cycle.diagnosis import FRICTION_RANGE, GAIN_RANGE, LENGTH_RANGE, state_diagnosis
 from eea.cycle.problem import Problem
 from eea.cycle.state import CycleState
 from eea.rollout import make_engine
@@ -61,6 +61,7 @@ def graded(text: str, event) -> tuple[bool, bool]:
     kind, name, value = text.split()[:3]
     right = kind == event.kind and name == event.name
     ranges = {"sensor_stuck": (0.0, 1.0), "body_length": LENGTH_RANGE}
+    ranges["geom_friction"] = FRICTION_RANGE
     low, high = ranges.get(kind, GAIN_RANGE)
     width = high - low
     return right, right and abs(float(value) - event.value) <= 0.1 * width

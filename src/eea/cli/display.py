@@ -50,7 +50,7 @@ class Display:
         if r.change_detected:
             fell += f"  CHANGED (the champion's retest scored {r.change_score:.3g})"
         if r.change_diagnosis is not None:
-            fell += f"  what broke: {r.change_diagnosis.text()}"
+            fell += f"  {r.change_diagnosis.said()}"
         if r.added:
             fell += f"  added: {text(r.added)}"
         if r.explored_from != "estimate":

@@ -14,7 +14,10 @@ assumption of fault diagnosis):
    (``[[estimation.parameters]]``); for every actuator not declared, its gain in
    [0, 1.2] (a dead, weak or strong motor); and for every end segment (a body without
    children that `eea.robot.stretch` can shorten: a lower leg, a calf) not declared, its
-   ``body_length`` in [0.05, 1] (a leg lost or shortened). Each candidate re-enacts the
+   ``body_length`` in [0.05, 1] (a leg lost or shortened); and, where no friction is
+   declared and the model's geoms share one, the friction of every contact in [0.1, 1.5]
+   (the floor: a change of the *environment*, told apart from damage to the body by
+   which candidate fits best, `eea.cycle.fault.environment`). Each candidate re-enacts the
    trials after the change for `DIAGNOSIS_HEADER` steps (longer than the estimation's
    header: a motor's failure shows in the walk more than in its first steps); the best
    fit names what broke,
@@ -42,6 +45,7 @@ from eea.cycle.problem import Problem
 from eea.cycle.scoring import estimation_fitness
 from eea.cycle.state import CycleState
 from eea.cycle.trial import Recording
+from eea.robot.contacts import EVERY_GEOM
 from eea.robot.parameters import Parameter
 from eea.robot.simparams import EstimationSpace, make_space
 from eea.robot.stretch import LENGTH_MIN, length_writes
@@ -51,10 +55,16 @@ DIAGNOSIS_HEADER = 100
 """Steps of each trial after the change that a candidate re-enacts (at most the trial's)."""
 GRID = 25
 """Values swept over each continuous unknown's range (ends included)."""
+REFINE = 3
+"""The continuous unknowns whose sweep fits best that are swept again, finer."""
+FINE = 13
+"""Values of the finer sweep: between the grid's neighbours of the best value (ends included)."""
 GAIN_RANGE = (0.0, 1.2)
 """The library's range of an actuator's gain factor (0: dead; 1: as in the model)."""
 LENGTH_RANGE = (LENGTH_MIN, 1.0)
 """The library's range of an end segment's length factor (1: as in the model)."""
+FRICTION_RANGE = (0.1, 1.5)
+"""The library's range of the contacts' sliding friction (ice to rubber on concrete)."""
 
 
 def stuck_sensor(
@@ -100,7 +110,7 @@ def end_segments(model: mujoco.MjModel) -> tuple[str, ...]:
 
 
 def library(problem: Problem) -> tuple[Parameter, ...]:
-    """The declared unknowns, then every actuator's gain and end segment's length not declared."""
+    """The declared unknowns, then the undeclared gains, lengths and floor (`diagnose`)."""
     declared = problem.space.parameters
     named = {(p.kind, p.name) for p in declared}
     model = problem.robot.model
@@ -115,7 +125,11 @@ def library(problem: Problem) -> tuple[Parameter, ...]:
         for name in end_segments(model)
         if ("body_length", name) not in named
     )
-    return (*declared, *gains, *lengths)
+    floor: tuple[Parameter, ...] = ()
+    shared = len(np.unique(model.geom_friction[:, 0])) == 1
+    if shared and not any(p.kind == "geom_friction" for p in declared):
+        floor = (Parameter("geom_friction", EVERY_GEOM, *FRICTION_RANGE, "floor"),)
+    return (*declared, *gains, *lengths, *floor)
 
 
 def _grid(p: Parameter) -> np.ndarray:
@@ -160,17 +174,37 @@ def diagnose(
     steps = min(len(r.sensors) for r in after)
     config = problem.config.replace("estimation", header=min(DIAGNOSIS_HEADER, steps))
     wide = dataclasses.replace(problem, config=config, space=space, trials=None)
+    score = estimation_fitness(wide, engine, after)
+
+    def sweep(grids: list[tuple[int, np.ndarray]]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(rows, q) candidates each changing one unknown, their owners, their fitness."""
+        values = np.repeat(base[None], sum(len(g) for _, g in grids), axis=0)
+        owner = np.concatenate([np.full(len(g), k) for k, g in grids])
+        row = 0
+        for k, g in grids:
+            values[row : row + len(g), k] = g
+            row += len(g)
+        fitness, unstable = score(space.encode(values))
+        fitness = np.where(np.asarray(unstable, bool), -np.inf, np.asarray(fitness, np.float64))
+        return values, owner, fitness
+
+    unchanged = sweep([(0, base[:1])])[2][0]
     grids = [_grid(p) for p in params]
-    values = np.repeat(base[None], 1 + sum(len(g) for g in grids), axis=0)
-    owner = np.full(len(values), -1)
-    row = 1
-    for k, g in enumerate(grids):
-        values[row : row + len(g), k] = g
-        owner[row : row + len(g)] = k
-        row += len(g)
-    fitness, unstable = estimation_fitness(wide, engine, after)(space.encode(values))
-    fitness = np.where(np.asarray(unstable, bool), -np.inf, np.asarray(fitness, np.float64))
-    best = int(np.argmax(fitness[1:])) + 1
+    values, owner, fitness = sweep(list(enumerate(grids)))
+    # Refine the REFINE best unknowns between their best value's neighbours on the grid: a
+    # chaotic walk is reproduced by a value near the truth, not by one 0.04 of a range off.
+    ranked = sorted(range(len(params)), key=lambda k: -fitness[owner == k].max())
+    fine = []
+    for k in [k for k in ranked if not params[k].integer][:REFINE]:
+        g = grids[k]
+        j = int(np.argmax(fitness[owner == k]))
+        fine.append((k, np.linspace(g[max(j - 1, 0)], g[min(j + 1, len(g) - 1)], FINE)))
+    if fine:
+        more = sweep(fine)
+        values, owner, fitness = (
+            np.concatenate([a, b]) for a, b in zip((values, owner, fitness), more)
+        )
+    best = int(np.argmax(fitness))
     k = int(owner[best])
     tolerance = problem.config.estimation.uncertainty_tolerance
     close = values[(owner == k) & (fitness >= fitness[best] - tolerance), k]
@@ -182,7 +216,7 @@ def diagnose(
         float(close.min()),
         float(close.max()),
         float(fitness[best]),
-        float(fitness[0]),
+        float(unchanged),
     )
 
 

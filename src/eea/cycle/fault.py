@@ -8,6 +8,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+ENVIRONMENT = ("geom_friction", "geom_solref")
+"""Kinds whose change is the environment's (the contacts with the floor), not the body's."""
+
+
+def environment(kind: str) -> bool:
+    """Whether a diagnosis of this kind names a change of the environment."""
+    return kind in ENVIRONMENT
+
 
 @dataclass(frozen=True)
 class Diagnosis:
@@ -32,6 +40,15 @@ class Diagnosis:
     high: float
     fitness: float = math.nan
     unchanged: float = math.nan
+
+    @property
+    def environment(self) -> bool:
+        """Whether it names the world the robot walks on (`environment`), not the robot."""
+        return environment(self.kind)
+
+    def said(self) -> str:
+        """The status line's words: ``what broke: ...`` or ``the floor changed: ...``."""
+        return f"{'the floor changed' if self.environment else 'what broke'}: {self.text()}"
 
     def text(self) -> str:
         """One line, no commas: ``actuator_gain knee_back 0 (0..0.05; fit 0.9983 from 0.9412)``."""

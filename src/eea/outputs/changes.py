@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from eea.cycle.fault import environment
 from eea.runs.store import read_passes
 
 
@@ -19,13 +20,14 @@ def changes(rows: list[dict[str, Any]]) -> list[str]:
     found = [r for r in rows if r["change_detected"]]
     if not found:
         return []
-    broke = rows[-1].get("change_diagnosis") or "not named"
+    named = rows[-1].get("change_diagnosis") or ""
+    said = "the floor changed" if named and environment(named.split()[0]) else "what broke"
     passes = ", ".join(
         f"pass {int(r['pass'])} (retest scored {r['change_score']:.3g})" for r in found
     )
     return [
         f"the target changed: found in {passes}; the estimation fits trials "
-        f"{int(rows[-1]['change_since'])} on; what broke: {broke}"
+        f"{int(rows[-1]['change_since'])} on; {said}: {named or 'not named'}"
     ]
 
 
