@@ -10,7 +10,8 @@ middle of a run, unannounced. A simulated target can schedule such changes::
     value = 0.0              # the left knee's servo dead
 
 Each event sets one value in the words of the unknowns (`eea.robot.parameters`: a mass
-in kg added to the default, a gain factor, a friction, ...), or ``sensor_stuck``: the
+in kg added to the default, a gain factor, a lower leg's length factor (``body_length``:
+a leg lost or shortened), a friction, ...), or ``sensor_stuck``: the
 sensor's delivered value held at ``value`` (a touch sensor at 0 or 1, any other in
 [-1, 1]). Events depend only on the trial's number, so a resumed run, and a target program
 answering a request for trial k, see each event at the same trial.
