@@ -80,7 +80,8 @@ def check(run: Path) -> dict:
         walk = math.nan
         if best:
             target.trials = AFTER
-            trial = target.trial(np.asarray(load_pass(run, best)["controller"]), 1000)
+            steps = config.exploration.steps  # the trials' own length
+            trial = target.trial(np.asarray(load_pass(run, best)["controller"]), steps)
             walk = 0.0 if trial.fell >= 0 else trial.distance
         passes.append(
             {
@@ -153,10 +154,17 @@ def main() -> None:
 
 
 def summarise(results: dict) -> None:
-    """Per group of runs (their folder): detections, diagnoses and the champion's walks."""
+    """Per group of runs, then per damage kind: detections, diagnoses, the champion's walks.
+
+    A group is the runs' folder; a kind, the run's name up to its first ``_`` (dead, weak,
+    short, stuck, icy).
+    """
     groups: dict[str, list[dict]] = {}
     for key, v in sorted(results.items()):
         groups.setdefault(key.split("/")[0], []).append(v)
+    for key, v in sorted(results.items()):
+        folder, name = key.split("/")
+        groups.setdefault(f"{folder}, {name.split('_')[0]}", []).append(v)
     for group, runs in groups.items():
         n = len(runs)
         found = sum(v["in_time"] for v in runs)
