@@ -49,7 +49,7 @@ from eea.cycle.additions import augmented, parse, text
 from eea.errors import EeaError
 from eea.outputs.mjcf_edits import (
     body_element,
-    elements_in_id_order,
+    element_of,
     fs,
     inertial,
     named,
@@ -107,8 +107,8 @@ def estimated_mjcf(robot: Robot, sim: SimParams, header: str) -> str:
     model = robot.model
     writes = robot.writes(sim.table(robot))
     values = sim.values[0]
-    geoms = elements_in_id_order(root)
     actuator_names = [model.actuator(i).name for i in range(model.nu)]
+    written = sim.model(robot) if np.isin(writes.code, LENGTH_CODES).any() else None
     for column, code, i in zip(writes.column, writes.code, writes.index):
         v = float(values[column])
         if code == W_BODY_MASS:
@@ -116,11 +116,9 @@ def estimated_mjcf(robot: Robot, sim: SimParams, header: str) -> str:
             frame = (model.body_ipos[i], model.body_iquat[i])
             inertial(root, body_element(root, model, int(i)), v, *frame, inertia)
         elif code in LENGTH_CODES:
-            shortened(root, model, sim.model(robot), int(code), int(i))
+            shortened(root, model, written, int(code), int(i))
         elif code in (W_GEOM_FRICTION, W_GEOM_SOLREF):
-            geom = geoms[int(i)] if len(geoms) == model.ngeom else None
-            if geom is None:
-                geom = named(root, ("geom",), model.geom(int(i)).name)
+            geom = element_of(root, model, "geom", int(i))
             attribute = "friction" if code == W_GEOM_FRICTION else "solref"
             numbers = getattr(model, f"geom_{attribute}")[i].copy()
             numbers[0] = v

@@ -49,6 +49,18 @@ def named(root: ET.Element, tags: tuple[str, ...], name: str) -> ET.Element:
     raise EeaError(f"eea export: no <{tags[0]}> named {name!r} in the robot's MJCF")
 
 
+def element_of(root: ET.Element, model: mujoco.MjModel, tag: str, i: int) -> ET.Element:
+    """The element of geom or site ``i`` (``tag``).
+
+    By MuJoCo's numbering where the file holds every one of them as an element, else by
+    its name.
+    """
+    elements = elements_in_id_order(root, tag)
+    if len(elements) == (model.ngeom if tag == "geom" else model.nsite):
+        return elements[i]
+    return named(root, (tag,), getattr(model, tag)(i).name)
+
+
 def body_element(root: ET.Element, model: mujoco.MjModel, i: int) -> ET.Element:
     """The element of body ``i`` (by name, else by MuJoCo's numbering: document order)."""
     name = model.body(i).name
@@ -91,9 +103,7 @@ def shortened(
         inertial(root, body_element(root, model, i), float(written.body_mass[i]), *frame)
     elif code in (W_LENGTH_GEOM, W_LENGTH_SITE):
         tag = "geom" if code == W_LENGTH_GEOM else "site"
-        elements = elements_in_id_order(root, tag)
-        name = getattr(model, tag)(i).name
-        element = named(root, (tag,), name) if name else elements[i]
+        element = element_of(root, model, tag, i)
         for key in _ORIENTATION:
             element.attrib.pop(key, None)
         kind = int((written.geom_type if tag == "geom" else written.site_type)[i])

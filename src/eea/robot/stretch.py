@@ -129,9 +129,7 @@ def length_writes(model: mujoco.MjModel, body: int) -> list[tuple[int, int, int]
         what = f"site {model.site(int(s)).name or int(s)!r} of body {name!r}"
         kind = int(model.site_type[s])
         out.append((LENGTH_SITE, int(s), _scaled_axis(kind, model.site_quat[s], u, what)))
-    for child in np.flatnonzero(model.body_parentid == body):
-        if child != body:
-            out.append((LENGTH_CHILD, int(child), -1))
+    out.extend((LENGTH_CHILD, int(c), -1) for c in np.flatnonzero(model.body_parentid == body))
     if model.body_bvhnum[body] > 1:
         out.append((LENGTH_TREE, body, -1))
     return out
