@@ -17,6 +17,11 @@ def environment(kind: str) -> bool:
     return kind in ENVIRONMENT
 
 
+def heading(kind: str) -> str:
+    """How a diagnosis of this kind is introduced: ``the floor changed`` or ``what broke``."""
+    return "the floor changed" if environment(kind) else "what broke"
+
+
 @dataclass(frozen=True)
 class Diagnosis:
     """The single change that best explains the trials after a change.
@@ -48,7 +53,7 @@ class Diagnosis:
 
     def said(self) -> str:
         """The status line's words: ``what broke: ...`` or ``the floor changed: ...``."""
-        return f"{'the floor changed' if self.environment else 'what broke'}: {self.text()}"
+        return f"{heading(self.kind)}: {self.text()}"
 
     def text(self) -> str:
         """One line, no commas: ``actuator_gain knee_back 0 (0..0.05; fit 0.9983 from 0.9412)``."""

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from eea.cycle.fault import environment
+from eea.cycle.fault import heading
 from eea.runs.store import read_passes
 
 
@@ -21,7 +21,7 @@ def changes(rows: list[dict[str, Any]]) -> list[str]:
     if not found:
         return []
     named = rows[-1].get("change_diagnosis") or ""
-    said = "the floor changed" if named and environment(named.split()[0]) else "what broke"
+    said = heading(named.split()[0]) if named else "what broke"
     passes = ", ".join(
         f"pass {int(r['pass'])} (retest scored {r['change_score']:.3g})" for r in found
     )

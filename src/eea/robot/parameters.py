@@ -193,7 +193,7 @@ def parse_head(at: str, table: dict, value_key: str) -> tuple[str, str]:
     return kind, name
 
 
-_PARAMETER_BOUNDS: dict[str, tuple[float, float]] = {
+PARAMETER_BOUNDS: dict[str, tuple[float, float]] = {
     "body_mass": (0.0, MAX_MASS),
     "sensor_lag": (0, 100_000),
     "geom_friction": (0.0, 100.0),
@@ -206,7 +206,8 @@ _PARAMETER_BOUNDS: dict[str, tuple[float, float]] = {
     "geom_solref": (1e-4, 10.0),
     "body_length": (LENGTH_MIN, 1.0),
 }
-"""Where each kind's range must lie (kg added, steps, coefficient, factor, N or N m, N s/m)."""
+"""Where each kind's range must lie (kg added, steps, coefficient, factor, N or N m, N s/m);
+an event's and a target's value too, but for masses (kg added: negative too) and lags."""
 
 
 def parse_parameters(
@@ -222,7 +223,7 @@ def parse_parameters(
     for i, table in enumerate(raw):
         at = f"config [[{table_name}]] {i + 1}"
         kind, name = parse_head(at, table, "range")
-        lo_ok, hi_ok = _PARAMETER_BOUNDS[kind]
+        lo_ok, hi_ok = PARAMETER_BOUNDS[kind]
         allowed_range = f"[{lo_ok:g}, {hi_ok:g}]"
         rng = table.get("range")
         integer = kind == "sensor_lag"

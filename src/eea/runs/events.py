@@ -27,8 +27,7 @@ import numpy as np
 
 from eea.errors import ConfigError
 from eea.robot.model import Robot
-from eea.robot.parameters import ENTITY, MAX_MASS, parse_head
-from eea.robot.stretch import LENGTH_MIN
+from eea.robot.parameters import ENTITY, MAX_MASS, PARAMETER_BOUNDS, parse_head
 from eea.robot.wiring import IN_TOUCH
 
 STUCK = "sensor_stuck"
@@ -62,16 +61,8 @@ class Event:
 
 
 _BOUNDS: dict[str, tuple[float, float]] = {
+    **{k: v for k, v in PARAMETER_BOUNDS.items() if k != "sensor_lag"},  # lags: [0, max_lag]
     "body_mass": (-MAX_MASS, MAX_MASS),
-    "geom_friction": (0.0, 100.0),
-    "actuator_gain": (0.0, 1000.0),
-    "actuator_force_limit": (0.0, 1e7),
-    "joint_damping": (0.0, 1e7),
-    "joint_armature": (0.0, 1e4),
-    "joint_frictionloss": (0.0, 1e7),
-    "servo_kv": (0.0, 1e7),
-    "geom_solref": (1e-4, 10.0),
-    "body_length": (LENGTH_MIN, 1.0),
     STUCK: (-1.0, 1.0),
 }
 

@@ -26,10 +26,9 @@ from eea.config.toml_io import dump_toml, read_toml, toml_value
 from eea.cycle.trial import Recording
 from eea.errors import ConfigError
 from eea.robot.model import Robot
-from eea.robot.parameters import ENTITY, MAX_MASS, Field, parse_head
+from eea.robot.parameters import ENTITY, MAX_MASS, PARAMETER_BOUNDS, Field, parse_head
 from eea.robot.reality import Change, parse_changes, reality
 from eea.robot.simparams import EstimationSpace, SimParams
-from eea.robot.stretch import LENGTH_MIN
 from eea.robot.writes import default_values
 from eea.rollout import Engine, NumpyEngine
 from eea.rollout.base import Perturbation
@@ -203,12 +202,11 @@ def _number(where: str, value: object, low: float, high: float, integer: bool = 
 
 
 TARGET_BOUNDS: dict[str, tuple[float, float]] = {
-    "actuator_gain": (0, 1000),
-    "joint_armature": (0, 1e4),
-    "geom_solref": (1e-4, 10),
-    "body_length": (LENGTH_MIN, 1.0),
+    **{k: v for k, v in PARAMETER_BOUNDS.items() if k != "sensor_lag"},  # lags: [0, max_lag]
+    "body_mass": (-MAX_MASS, MAX_MASS),  # kg added: negative too
+    "geom_friction": (0, 1e7),  # a target's friction has always been allowed past 100
 }
-"""Where a target's value of these kinds must lie (others: [0, 1e7]; masses: +-MAX_MASS)."""
+"""Where a target's value of each kind must lie (lags: [0, max_lag])."""
 
 
 def _parameters(where: str, raw: object, max_lag: int) -> tuple[tuple[str, str, float], ...]:
@@ -220,9 +218,7 @@ def _parameters(where: str, raw: object, max_lag: int) -> tuple[tuple[str, str, 
         kind, name = parse_head(at, table, "value")
         if "value" not in table:
             raise ConfigError(f"{at} is missing value")
-        bounds = {"sensor_lag": (0, max_lag), **TARGET_BOUNDS}.get(kind, (0, 1e7))
-        if kind == "body_mass":
-            bounds = (-MAX_MASS, MAX_MASS)
+        bounds = (0, max_lag) if kind == "sensor_lag" else TARGET_BOUNDS[kind]
         value = _number(f"{at} value", table["value"], *bounds, integer=kind == "sensor_lag")
         out.append((kind, name, value))
     return tuple(out)
