@@ -94,6 +94,30 @@ def after_one_trial(problem, engine, target, estimate) -> list:
     return list(run_cycle(problem, engine, target, start=start))
 
 
+DAMAGE_MASSES = {"masses": [5.5] + [1.2] * 8, "lags": [1, 0, 2, 0, 0, 1, 0, 0]}
+"""The quadruped target whose trials the diagnosis tests break mid-run."""
+
+
+def damaged_trials(event: dict, n: int = 2, steps: int = 120) -> tuple:
+    """The quadruped's problem, the truth of `DAMAGE_MASSES` (p,), its 2 trials before
+    ``event`` (after trial 2) and ``n`` after it, of random controllers, ``steps`` long."""
+    import numpy as np
+
+    from eea.config import Config
+    from eea.cycle.problem import Problem
+    from eea.rollout import make_engine
+    from eea.runs.targets import SimulatedTarget, parse_target
+
+    problem = Problem.build(Config())
+    table = {**DAMAGE_MASSES, "events": [{**event, "after_trial": 2}]}
+    spec = parse_target({"target": table}, "t")
+    target = SimulatedTarget(problem.robot, spec, make_engine("auto", 1))
+    rng = np.random.default_rng(5)
+    weights = problem.robot.shape.weights
+    trials = [target.trial(rng.uniform(-1, 1, weights), steps) for _ in range(2 + n)]
+    return problem, spec.truth(problem.robot, problem.space), trials[:2], trials[2:]
+
+
 def refused_config(root, capsys, config_text: str) -> str:
     """``eea config`` on a configuration's text: refused, in one line; that line."""
     from eea.cli import main

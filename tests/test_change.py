@@ -19,10 +19,10 @@ from eea.outputs.summary import run_summary
 from eea.rollout import make_engine
 from eea.runs.ledger import Ledger
 from eea.runs.store import CHANGE_COLUMNS, load_pass, read_passes
-from eea.runs.targets import SimulatedTarget, parse_target
-from tests.helpers import killed_run, refused_config
+from eea.runs.targets import parse_target
+from tests.helpers import DAMAGE_MASSES, damaged_trials, killed_run, refused_config
 
-MASSES = {"masses": [5.5] + [1.2] * 8, "lags": [1, 0, 2, 0, 0, 1, 0, 0]}
+MASSES = DAMAGE_MASSES
 CONFIG = (
     "[run]\npasses = 5\nseed = 2\nthreads = 1\n[exploration]\npopulation = 8\ngenerations = 2\n"
     "steps = 60\nensemble = 1\n[estimation]\npopulation = 8\ngenerations = 2\n"
@@ -126,21 +126,9 @@ def test_a_run_with_the_check_resumes_bit_for_bit_across_the_change(tmp_path):
         assert (half / "passes.csv").read_bytes() == (out / "passes.csv").read_bytes()
 
 
-def _damaged_trials(event, n=2):
-    """The truth of MASSES (p,), trials before and ``n`` after ``event`` (after trial 2)."""
-    problem = Problem.build(Config())
-    spec = parse_target({"target": {**MASSES, "events": [{**event, "after_trial": 2}]}}, "t")
-    target = SimulatedTarget(problem.robot, spec, make_engine("auto", 1))
-    rng = np.random.default_rng(5)
-    trials = [
-        target.trial(rng.uniform(-1, 1, problem.robot.shape.weights), 120) for _ in range(2 + n)
-    ]
-    return problem, spec.truth(problem.robot, problem.space), trials[:2], trials[2:]
-
-
 def test_a_dead_motor_is_named_from_two_trials_after_it():
     dead = {"kind": "actuator_gain", "actuator": "knee_left", "value": 0.0}
-    problem, truth, before, after = _damaged_trials(dead)
+    problem, truth, before, after = damaged_trials(dead)
     found = diagnose(problem, make_engine("auto", 1), truth, before, after)
     assert (found.kind, found.name, found.value) == ("actuator_gain", "knee_left", 0.0)
     assert found.fitness == 1.0 > found.unchanged  # the damaged truth repeats them exactly
@@ -149,7 +137,7 @@ def test_a_dead_motor_is_named_from_two_trials_after_it():
 
 def test_a_stuck_foot_sensor_is_named_from_its_readings():
     stuck = {"kind": "sensor_stuck", "sensor": "T3", "value": 1}
-    problem, truth, before, after = _damaged_trials(stuck)
+    problem, truth, before, after = damaged_trials(stuck)
     found = diagnose(problem, make_engine("auto", 1), truth, before, after)
     assert (found.kind, found.name, found.value) == ("sensor_stuck", "T3", 1.0)
 

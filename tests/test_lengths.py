@@ -10,7 +10,6 @@ import pytest
 
 from eea.config import Config, from_dict
 from eea.cycle.diagnosis import diagnose, library
-from eea.cycle.problem import Problem
 from eea.errors import ConfigError
 from eea.outputs.export import estimated_mjcf, run_controller
 from eea.robot.build import robot_for
@@ -19,7 +18,8 @@ from eea.robot.simparams import SimParams
 from eea.robot.stretch import length_writes
 from eea.robot.writes import changed_model
 from eea.rollout import NumpyEngine, load_error, make_engine
-from eea.runs.targets import SimulatedTarget, parse_target
+from eea.runs.targets import parse_target
+from tests.helpers import damaged_trials
 
 needs_c = pytest.mark.skipif(bool(load_error()), reason=f"compiled engine: {load_error()}")
 GO1 = Path(__file__).parents[1] / "examples" / "robots" / "go1" / "go1.xml"
@@ -138,22 +138,15 @@ def test_a_shortened_back_leg_tilts_the_standing_robot_backwards(robots):
 
 
 def test_an_undeclared_leg_shortened_mid_run_is_named_from_two_trials_after_it():
-    problem = Problem.build(Config())
+    event = {"kind": "body_length", "body": "lower_back", "value": 0.525}
+    problem, truth, before, after = damaged_trials(event)
     assert [p.name for p in library(problem) if p.kind == "body_length"] == [
         "lower_front",
         "lower_back",
         "lower_left",
         "lower_right",
     ]
-    masses = {"masses": [5.5] + [1.2] * 8, "lags": [1, 0, 2, 0, 0, 1, 0, 0]}
-    event = {"after_trial": 2, "kind": "body_length", "body": "lower_back", "value": 0.525}
-    spec = parse_target({"target": {**masses, "events": [event]}}, "t")
-    target = SimulatedTarget(problem.robot, spec, make_engine("auto", 1))
-    rng = np.random.default_rng(5)
-    weights = problem.robot.shape.weights
-    trials = [target.trial(rng.uniform(-1, 1, weights), 120) for _ in range(4)]
-    truth = spec.truth(problem.robot, problem.space)
-    found = diagnose(problem, make_engine("auto", 1), truth, trials[:2], trials[2:])
+    found = diagnose(problem, make_engine("auto", 1), truth, before, after)
     assert (found.kind, found.name) == ("body_length", "lower_back")
     assert abs(found.value - 0.525) < 0.01 and found.fitness > 0.999 > found.unchanged
 
@@ -206,16 +199,9 @@ def test_an_icy_floor_is_told_apart_from_damage_to_the_body():
     """The floor's friction falls to 0.2 after trial 2 (every contact's: MuJoCo takes the
     larger of two geoms' coefficients), between the coarse sweep's values: named as the
     environment's change, its value refined to within 0.05 (the range is 1.4 wide)."""
-    problem = Problem.build(Config())
-    masses = {"masses": [5.5] + [1.2] * 8, "lags": [1, 0, 2, 0, 0, 1, 0, 0]}
-    event = {"after_trial": 2, "kind": "geom_friction", "geom": "*", "value": 0.2}
-    spec = parse_target({"target": {**masses, "events": [event]}}, "t")
-    target = SimulatedTarget(problem.robot, spec, make_engine("auto", 1))
-    rng = np.random.default_rng(5)
-    weights = problem.robot.shape.weights
-    trials = [target.trial(rng.uniform(-1, 1, weights), 300) for _ in range(4)]
-    truth = spec.truth(problem.robot, problem.space)
-    found = diagnose(problem, make_engine("auto", 1), truth, trials[:2], trials[2:])
+    event = {"kind": "geom_friction", "geom": "*", "value": 0.2}
+    problem, truth, before, after = damaged_trials(event, steps=300)
+    found = diagnose(problem, make_engine("auto", 1), truth, before, after)
     assert (found.kind, found.name) == ("geom_friction", "*") and found.environment
     assert abs(found.value - 0.2) < 0.05 and found.fitness > found.unchanged
     assert found.said().startswith("the floor changed: geom_friction * ")
