@@ -173,3 +173,26 @@ def test_compiled_engine_refuses_a_job_that_does_not_fit_the_model(what, change)
         bad.__dict__["_writes"][bad.mass_fields] = dataclasses.replace(writes, **values)
     with pytest.raises(ValueError, match="does not fit the robot's model"):
         CEngine(1).rollout(bad, default, np.zeros((1, PAPER.weights)), 5)
+
+
+@needs_c
+def test_a_stuck_sensor_holds_in_both_engines(robot):
+    # A damaged robot's stuck foot (Robot.stuck): both engines deliver its value at every
+    # step, after the lag, to the network and the recording; the other inputs are as they
+    # are in the intact robot until the stuck reading changes the gait.
+    import dataclasses
+
+    params, controllers = random_batch(robot, 6, 8)
+    stuck = dataclasses.replace(robot, stuck=(("T2", 1.0), ("A3", -0.25)))
+    intact = CEngine(1).rollout(robot, params, controllers, 60)
+    ref = NumpyEngine(1).rollout(stuck, params, controllers, 60)
+    fast = CEngine(2).rollout(stuck, params, controllers, 60)
+    t2, a3 = (robot.wiring.sensor_names.index(n) for n in ("T2", "A3"))
+    for out in (ref, fast):
+        assert (out.sensors[:, :, t2] == 1.0).all() and (out.sensors[:, :, a3] == -0.25).all()
+    np.testing.assert_array_equal(fast.sensors[:, :, :4], ref.sensors[:, :, :4])
+    np.testing.assert_allclose(fast.com, ref.com, rtol=0, atol=1e-9)
+    assert not np.allclose(fast.com[:, -1], intact.com[:, -1], atol=1e-3)  # the gait changed
+    with pytest.raises(ValueError, match="sensor 'T9' is not read by the network"):
+        lost = dataclasses.replace(robot, stuck=(("T9", 1.0),))
+        NumpyEngine(1).rollout(lost, params, controllers, 5)

@@ -4,9 +4,8 @@ For each damage target file (one ``[[target.events]]`` change) and after n = 1..
 trials after the change:
 
 * **oracle, best of n**: explorations in the damaged truth itself (the target's simulator
-  as it is after the change; a stuck sensor is not in a simulator, so there the oracle
-  explores the intact body), each tried on the damaged target
-  (`eea.study.baselines.oracle`);
+  as it is after the change, its robot with the stuck sensor where one sticks), each
+  tried on the damaged target (`eea.study.baselines.oracle`);
 * **domain randomisation, best of n**: its controllers (evolved over prior simulators,
   the same for every target: `randomised_controller`), each tried on the damaged target;
 * **the EEA from scratch, best after n**: a fresh run (eea's defaults at the
@@ -26,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -35,7 +35,7 @@ from eea.config import load_config
 from eea.cycle.problem import Problem
 from eea.robot.parameters import ENTITY
 from eea.rollout import make_engine
-from eea.runs.events import STUCK
+from eea.runs.events import STUCK, happened, stuck_sensors
 from eea.runs.store import read_passes
 from eea.runs.targets import SimulatedTarget, load_target
 from eea.study.baselines import oracle, randomised_controller
@@ -100,7 +100,10 @@ def main() -> None:
             continue
         target = _damaged(problem, file)
         truth = target.spec.simulator(target.robot, AFTER)
-        walks = oracle(problem, engine, truth, _damaged(problem, file))["target_distances"]
+        events = happened(target.spec.events, AFTER)
+        robot = replace(target.robot, stuck=stuck_sensors(target.robot, events, file.stem))
+        damaged = replace(problem, robot=robot)
+        walks = oracle(damaged, engine, truth, _damaged(problem, file))["target_distances"]
         dr = [
             _damaged(problem, file).trial(np.asarray(c), config.exploration.steps).walked
             for c in randomised

@@ -30,9 +30,11 @@ from eea.cycle.exploration import explore_pass
 from eea.cycle.hedge import choose_source, explore_source
 from eea.cycle.metrics import miss
 from eea.cycle.misfit import RESTARTS, check_misfit
+from eea.cycle.onset import placed
 from eea.cycle.problem import Problem
 from eea.cycle.record import PassRecord, Progress, ProgressFn
 from eea.cycle.state import CycleState, mean_of
+from eea.cycle.stuck import with_stuck
 from eea.cycle.trial import Recording, Target
 from eea.cycle.trust import trusts
 from eea.rollout import Engine
@@ -142,8 +144,9 @@ def run_cycle(
         trusted = trusts(problem, state)
         here = augmented(problem, state.added)  # with what was found missing, if any
         diagnosis = state_diagnosis(here, engine, state)  # after a change: what broke
-        where = damaged_exploration(here, diagnosis, state) or (
-            here,
+        fit = with_stuck(here, diagnosis)  # a stuck sensor: simulated stuck from now on
+        where = damaged_exploration(fit, diagnosis, state) or (
+            fit,
             state.best_estimate,
             state.top_estimates,
             state.spreads,
@@ -164,8 +167,11 @@ def run_cycle(
             retests = tuple(target.trial(controller, steps) for _ in range(config.trial.retests))
         check = check_change(config, state, target, 1 + len(retests))
         every = (*state.recordings, recording, *retests, *_one(check.retest))
+        check = placed(here, engine, state, check, every)  # own trials before a change?
         recordings = fitted(every, check.since, check.skipped)
         mean, sd = spread([r.walked for r in (recording, *retests)])  # a fall: no champion
+        if check.since > len(state.recordings) + 1:  # this pass's trials: the robot before
+            mean = math.nan
         far, far_pass, best_sd, best_trials = check.champion
         best, best_pass = champion(far, far_pass, mean, p)
         champion_trial = check.champion_trial
@@ -173,7 +179,7 @@ def run_cycle(
             best_sd, best_trials = sd, 1 + len(retests)
             champion_trial = len(state.recordings) + 1 + len(retests)
         estimated = estimate(
-            here,
+            fit,
             engine,
             recordings,
             pass_rng(seed, p, ESTIMATION),
@@ -187,6 +193,7 @@ def run_cycle(
         )  # fmt: skip
         if added != state.added:  # refined: the model with the new values written in
             here = augmented(problem, added)
+            fit = with_stuck(here, diagnosis)
         repeat = repeat_fitness(problem, [recording, *retests])
         repeats = _repeat(state, repeat)  # this pass's value counted in
         target_repeat = mean_of(float(repeats["repeat_sum"]), int(repeats["repeat_passes"]))
@@ -196,7 +203,7 @@ def run_cycle(
         searches: tuple[float, ...] = ()
         if config.estimation.misfit_check == "restarts":
             checked = check_misfit(
-                here, engine, recordings, estimated, status, before, target_repeat, p,
+                fit, engine, recordings, estimated, status, before, target_repeat, p,
                 reporter(p, "misfit check", RESTARTS, "restart"),
             )  # fmt: skip
             estimated, status, searches = checked.estimation, checked.status, checked.searches
@@ -205,7 +212,7 @@ def run_cycle(
                 problem, engine, status, estimated.genome, recordings, added, seeds
             )
         decoded = space.decode(estimated.genome)[0]
-        spreads, spread_evaluations = estimate_spreads(here, engine, recordings, estimated.genome)
+        spreads, spread_evaluations = estimate_spreads(fit, engine, recordings, estimated.genome)
         change_at, before_change, diagnosis = after_change(here, engine, state, check, every)
         record = PassRecord(
             index=p,

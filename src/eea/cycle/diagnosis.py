@@ -8,8 +8,9 @@ assumption of fault diagnosis):
 
 1. **A stuck sensor** is read off the recordings: a network input that holds one value
    over every step of every trial after the change (after the lags can have reached it)
-   where it did not in some trial before is ``sensor_stuck`` at that value;
-2. otherwise each unknown of a **library** is swept over its range alone, every other
+   where it did not in some trial before is a candidate ``sensor_stuck`` at that value
+   (`eea.cycle.stuck`), scored by how well the estimate with it stuck reproduces them;
+2. each unknown of a **library** is swept over its range alone, every other
    value held at the estimate before the change: the declared unknowns
    (``[[estimation.parameters]]``); for every actuator not declared, its gain in
    [0, 1.2] (a dead, weak or strong motor); and for every end segment (a body without
@@ -22,7 +23,8 @@ assumption of fault diagnosis):
    header: a motor's failure shows in the walk more than in its first steps); the best
    fit names what broke,
    with the values that fit within the estimation's ``uncertainty_tolerance`` of it as its
-   spread, and the fit of the unchanged estimate beside it.
+   spread, and the fit of the unchanged estimate beside it. A stuck candidate that fits
+   at least as well as the library's best is named instead.
 
 The diagnosis is reported (passes.csv ``change_diagnosis``, the status line) for the user
 to read, and to declare; it never changes the estimate. Where it names a change the
@@ -44,6 +46,7 @@ from eea.cycle.fault import Diagnosis
 from eea.cycle.problem import Problem
 from eea.cycle.scoring import estimation_fitness
 from eea.cycle.state import CycleState
+from eea.cycle.stuck import STUCK, stuck_candidates, stuck_problem, with_stuck
 from eea.cycle.trial import Recording
 from eea.robot.contacts import EVERY_GEOM
 from eea.robot.parameters import Parameter
@@ -65,32 +68,6 @@ LENGTH_RANGE = (LENGTH_MIN, 1.0)
 """The library's range of an end segment's length factor (1: as in the model)."""
 FRICTION_RANGE = (0.1, 1.5)
 """The library's range of the contacts' sliding friction (ice to rubber on concrete)."""
-
-
-def stuck_sensor(
-    problem: Problem, before: list[Recording], after: list[Recording]
-) -> tuple[str, float] | None:
-    """A network input held at one value after the change and not before, or None.
-
-    Args:
-        problem: the robot's wiring and ``[estimation] max_lag`` (steps skipped at the
-            start of each trial: a lagged sensor delivers its old readings that long).
-        before: trials from before the change.
-        after: trials after it (at least one).
-
-    Returns:
-        (the sensor's name, its stuck value), the first such input in wiring order.
-    """
-    skip = problem.config.estimation.max_lag + 1
-    names = problem.robot.wiring.sensor_names
-    for j, name in enumerate(names):
-        held = [r.sensors[skip:, j] for r in after if len(r.sensors) > skip + 1]
-        if not held or not all((h == held[0][0]).all() for h in held):
-            continue
-        varied = any(len(r.sensors) > skip + 1 and np.ptp(r.sensors[skip:, j]) > 0 for r in before)
-        if varied:
-            return name, float(held[0][0])
-    return None
 
 
 def end_segments(model: mujoco.MjModel) -> tuple[str, ...]:
@@ -132,6 +109,62 @@ def library(problem: Problem) -> tuple[Parameter, ...]:
     return (*declared, *gains, *lengths, *floor)
 
 
+def library_problem(
+    problem: Problem, estimate: np.ndarray, trials: list[Recording]
+) -> tuple[Problem, np.ndarray]:
+    """The problem over the library's space, re-enacting `DIAGNOSIS_HEADER` steps of ``trials``.
+
+    Args:
+        problem: the run's problem.
+        estimate: (p,) the decoded estimate from before the change.
+        trials: the trials it will score (each at least the metric's window long).
+
+    Returns:
+        (that problem, (q,) the estimate with every library value at the model's).
+    """
+    space: EstimationSpace = make_space(problem.robot, library(problem))
+    base = np.concatenate([np.asarray(estimate, np.float64), space.model_values[len(estimate) :]])
+    steps = min(len(r.sensors) for r in trials)
+    config = problem.config.replace("estimation", header=min(DIAGNOSIS_HEADER, steps))
+    return dataclasses.replace(problem, config=config, space=space, trials=None), base
+
+
+def changed_fit(
+    problem: Problem,
+    engine: Engine,
+    estimate: np.ndarray,
+    diagnosis: Diagnosis,
+    trials: list[Recording],
+) -> tuple[float, float]:
+    """How well the estimate before a change, and it with the diagnosed change, fit trials.
+
+    Args:
+        problem: the run's problem.
+        engine: the rollout engine.
+        estimate: (p,) the decoded estimate from before the change.
+        diagnosis: the change (a stuck sensor or one of the library's unknowns).
+        trials: the trials to score (each at least the metric's window long).
+
+    Returns:
+        (the fit without the change, the fit with it), as the diagnosis scores them.
+    """
+    wide, base = library_problem(problem, estimate, trials)
+    genome = wide.space.encode(base[None])
+    unchanged = score_in(wide, engine, trials, genome)
+    if diagnosis.kind == STUCK:
+        return unchanged, score_in(with_stuck(wide, diagnosis), engine, trials, genome)
+    names = [(q.kind, q.name) for q in wide.space.parameters]
+    changed = base.copy()
+    changed[names.index((diagnosis.kind, diagnosis.name))] = diagnosis.value
+    return unchanged, score_in(wide, engine, trials, wide.space.encode(changed[None]))
+
+
+def score_in(problem: Problem, engine: Engine, after: list[Recording], genome: np.ndarray) -> float:
+    """The estimation's fitness of one genome (1, g) on ``after`` (-inf: unstable)."""
+    fitness, unstable = estimation_fitness(problem, engine, after)(genome)
+    return -np.inf if bool(np.asarray(unstable)[0]) else float(np.asarray(fitness)[0])
+
+
 def _grid(p: Parameter) -> np.ndarray:
     if p.integer:
         return np.arange(int(p.low), int(p.high) + 1, dtype=np.float64)
@@ -145,14 +178,14 @@ def diagnose(
     before: list[Recording],
     after: list[Recording],
 ) -> Diagnosis | None:
-    """What broke, by a stuck reading or the best single change of the library.
+    """What broke: a stuck reading or a single change of the library, the best fit.
 
     Args:
         problem: the run's problem (its unknowns, robot and estimation settings).
         engine: the rollout engine.
         estimate: (p,) the decoded estimate from before the change, one value per
             declared unknown (passes.csv's order).
-        before: trials from before the change (for the stuck-sensor test).
+        before: trials from before the change (for the stuck-sensor candidates).
         after: the trials after it (none: no diagnosis).
 
     Returns:
@@ -161,19 +194,17 @@ def diagnose(
     """
     if not after:
         return None
-    stuck = stuck_sensor(problem, before, after)
-    if stuck is not None:
-        return Diagnosis("sensor_stuck", stuck[0], stuck[1], stuck[1], stuck[1])
+    candidates = stuck_candidates(problem, before, after)
     window = problem.config.estimation.window
     after = [r for r in after if len(r.sensors) >= window]  # a trial that fell at once: none
     if not after:
+        if candidates:  # nothing to fit: the readings alone say it
+            name, value = candidates[0]
+            return Diagnosis(STUCK, name, value, value, value)
         return None
     params = library(problem)
-    space: EstimationSpace = make_space(problem.robot, params)
-    base = np.concatenate([np.asarray(estimate, np.float64), space.model_values[len(estimate) :]])
-    steps = min(len(r.sensors) for r in after)
-    config = problem.config.replace("estimation", header=min(DIAGNOSIS_HEADER, steps))
-    wide = dataclasses.replace(problem, config=config, space=space, trials=None)
+    wide, base = library_problem(problem, estimate, after)
+    space = wide.space
     score = estimation_fitness(wide, engine, after)
 
     def sweep(grids: list[tuple[int, np.ndarray]]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -205,6 +236,13 @@ def diagnose(
             np.concatenate([a, b]) for a, b in zip((values, owner, fitness), more)
         )
     best = int(np.argmax(fitness))
+    stuck = [
+        score_in(stuck_problem(wide, name, v), engine, after, space.encode(base[None]))
+        for name, v in candidates
+    ]
+    if stuck and max(stuck) >= fitness[best]:  # the first of the best, in wiring order
+        name, v = candidates[int(np.argmax(stuck))]
+        return Diagnosis(STUCK, name, v, v, v, max(stuck), float(unchanged))
     k = int(owner[best])
     tolerance = problem.config.estimation.uncertainty_tolerance
     close = values[(owner == k) & (fitness >= fitness[best] - tolerance), k]
@@ -316,13 +354,13 @@ def damaged_exploration(
         state: the cycle before the pass (its estimate from before the change, spreads).
 
     Returns:
-        None where the diagnosis is missing, a stuck sensor or one of the declared
-        unknowns (the estimation itself can fit those); else (the problem over the
+        None where the diagnosis is missing, a stuck sensor (`with_stuck`) or one of the
+        declared unknowns (the estimation itself can fit those); else (the problem over the
         library's space, (g,) the genome of the estimate before the change with the
         named change, (1, g) it again as the only candidate, (g,) the spreads with 0 for
         the library's own genes).
     """
-    if diagnosis is None or diagnosis.kind == "sensor_stuck" or state.before_change is None:
+    if diagnosis is None or diagnosis.kind == STUCK or state.before_change is None:
         return None
     params = library(problem)
     n = len(problem.space.parameters)

@@ -27,6 +27,8 @@ class Robot:
         hidden: hidden neurons of its controllers (``[controller] hidden``).
         start_key: the name of the keyframe every rollout starts from.
         notes: one-line warnings about the model as eea made it (`eea.robot.declared`).
+        stuck: (sensor name, value) of each wired sensor whose inputs deliver that one
+            value at every step (a damaged robot's stuck sensor; both engines honour it).
     """
 
     spec: RobotSpec
@@ -34,6 +36,7 @@ class Robot:
     hidden: int = 3
     start_key: str = "stand"
     notes: tuple[str, ...] = ()
+    stuck: tuple[tuple[str, float], ...] = ()
 
     @cached_property
     def model(self) -> mujoco.MjModel:
@@ -117,6 +120,23 @@ class Robot:
         """The health rule (``[robot] fall_height``, ``max_tilt``) on this robot's start."""
         s = self.spec
         return health_rule(self.model, self.start_qpos, self.wiring.root, s.fall_height, s.max_tilt)
+
+    @cached_property
+    def held(self) -> np.ndarray | None:
+        """(inputs,) each network input's stuck value (NaN: free), or None where none sticks.
+
+        Raises:
+            ValueError: for a sensor `stuck` names that the network does not read.
+        """
+        if not self.stuck:
+            return None
+        w = self.wiring
+        held = np.full(w.n_inputs, np.nan)
+        for name, value in self.stuck:
+            if name not in w.sensor_names:
+                raise ValueError(f"sensor {name!r} is not read by the network")
+            held[w.in_sensor == w.sensor_names.index(name)] = value
+        return held
 
     @property
     def start_qpos(self) -> np.ndarray:

@@ -95,6 +95,9 @@ typedef struct {
   double health_zmin;
   double health_cos;
   int32_t* fell;
+  /* a stuck sensor (eea.robot.model.Robot.stuck): (n_in,) the value each input delivers at
+   * every step after its lag, NaN where the input is free; NULL where none sticks */
+  const double* held;
 } eea_job;
 
 typedef struct {
@@ -256,6 +259,7 @@ static void run_one(mjModel* m, mjData* d, const eea_job* job, int i, const doub
     for (int j = 0; j < NI; j++) {
       int64_t src = t - lags[job->in_sensor[j]];
       x[j] = src >= 0 ? raw[(size_t)src * NI + j] : 0.0;
+      if (job->held && !isnan(job->held[j])) x[j] = job->held[j];
     }
     memcpy(sensors + (size_t)t * NI, x, sizeof(double) * (size_t)NI);
     if (given) memcpy(x, given + (size_t)t * NI, sizeof(double) * (size_t)NI);
@@ -408,6 +412,9 @@ static int job_fits_model(const mjModel* m, const eea_job* job) {
   }
   if (job->inputs && job->steps_inputs < job->steps) return 0;
   if (!job->fell) return 0;
+  if (job->held)
+    for (int j = 0; j < job->n_in; j++)
+      if (isinf(job->held[j])) return 0;
   return 1;
 }
 

@@ -78,14 +78,14 @@ class Perturbation:
             (1 - value); False everywhere else.
         motor_add: (steps, outputs) added to each motor neuron's value before it becomes a
             command, the sum clipped to [-1, 1] (the recorded motors stay the network's).
-        sensor_set: (inputs,) the value a stuck sensor's inputs deliver at every step (after
-            the other terms), NaN for the inputs that are free (a damaged robot's sensor).
+
+    A damaged robot's stuck sensor is the robot's (`Robot.stuck`), not noise: it holds after
+    these terms, in both engines.
     """
 
     sensor_add: np.ndarray | None = None
     touch_flip: np.ndarray | None = None
     motor_add: np.ndarray | None = None
-    sensor_set: np.ndarray | None = None
 
 
 class Engine(Protocol):

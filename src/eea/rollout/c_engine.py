@@ -86,6 +86,7 @@ class _Job(ctypes.Structure):
         ("health_zmin", ctypes.c_double),
         ("health_cos", ctypes.c_double),
         ("fell", _I32),
+        ("held", _F64),
     ]
 
 
@@ -211,6 +212,7 @@ class CEngine:
         fell = np.full(n, -1, dtype=np.int32)
         health = robot.health
         model = robot.model
+        held = None if robot.held is None else np.ascontiguousarray(robot.held, dtype=np.float64)
         keep = [  # the arrays the job points into live until the call returns
             np.ascontiguousarray(a, dtype=t)
             for a, t in (
@@ -275,13 +277,15 @@ class CEngine:
             health_zmin=health.z_min,
             health_cos=health.cos_tilt,
             fell=_ptr(fell, i32),
+            held=_ptr(held, f64) if held is not None else None,
         )
         code = self._lib.eea_rollout(model._address, ctypes.byref(job), self.threads) if n else 0
         if code == _BADJOB:
             raise ValueError(
                 "the compiled engine refused a job that does not fit the robot's model "
                 "(network sizes, keyframe, root, input, actuator or field index, a "
-                "negative lag, a start pose that is not finite or fewer replayed inputs than steps)"
+                "negative lag, a start pose that is not finite, fewer replayed inputs than "
+                "steps or an infinite stuck value)"
             )
         if code != 0:
             raise MemoryError("the compiled engine could not allocate its MuJoCo data")

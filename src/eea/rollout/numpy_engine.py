@@ -108,6 +108,8 @@ class NumpyEngine:
         act, centre, half = wiring.act_id, wiring.act_centre, wiring.act_half
         root = wiring.root
         lags = params.lags[:, wiring.in_sensor]  # (n, inputs): each input its sensor's lag
+        held = robot.held
+        free = None if held is None else np.isnan(held)
         n_in = shape.inputs
         rows = np.arange(n)[:, None]
         cols = np.arange(n_in)[None, :]
@@ -130,6 +132,8 @@ class NumpyEngine:
             x[src < 0] = 0.0
             if perturb is not None:
                 x = _perturbed(x, t, touch, perturb)
+            if held is not None:  # a stuck sensor (`Robot.stuck`)
+                x = np.where(free, x, held)
             delivered[:, t] = x
             if inputs is not None:
                 x = inputs[:, t]
@@ -194,8 +198,6 @@ def _perturbed(x: np.ndarray, t: int, touch: np.ndarray, perturb: Perturbation) 
         x = np.where(touch & perturb.touch_flip[t], 1.0 - x, x)
     if perturb.sensor_add is not None:
         x = np.where(touch, x, np.clip(x + perturb.sensor_add[t], -1.0, 1.0))
-    if perturb.sensor_set is not None:
-        x = np.where(np.isnan(perturb.sensor_set), x, perturb.sensor_set)
     return x
 
 

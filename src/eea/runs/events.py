@@ -23,8 +23,6 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
 from eea.errors import ConfigError
 from eea.robot.model import Robot
 from eea.robot.parameters import ENTITY, MAX_MASS, PARAMETER_BOUNDS, parse_head
@@ -115,14 +113,14 @@ def happened(events: tuple[Event, ...], trial: int) -> list[Event]:
     return [e for e in events if e.after < trial]
 
 
-def stuck_inputs(robot: Robot, events: list[Event], where: str) -> np.ndarray | None:
-    """(inputs,) each network input's stuck value (NaN: free), or None where none sticks.
+def stuck_sensors(robot: Robot, events: list[Event], where: str) -> tuple[tuple[str, float], ...]:
+    """The (sensor, value) pairs the events leave stuck, for `Robot.stuck` (empty: none).
 
     Raises:
         ConfigError: for a sensor the network does not read, or a touch value not 0 or 1.
     """
     wiring = robot.wiring
-    held = np.full(wiring.n_inputs, np.nan)
+    stuck: dict[str, float] = {}
     for e in events:
         if e.kind != STUCK:
             continue
@@ -137,5 +135,5 @@ def stuck_inputs(robot: Robot, events: list[Event], where: str) -> np.ndarray | 
                 f"{where} [[target.events]]: touch sensor {e.name!r} sticks at 0 or 1, "
                 f"got {e.value:g}"
             )
-        held[inputs] = e.value
-    return None if np.isnan(held).all() else held
+        stuck[e.name] = e.value
+    return tuple(stuck.items())

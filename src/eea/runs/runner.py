@@ -29,7 +29,7 @@ from eea.errors import ConfigError, EeaError, RunDirError
 from eea.robot.model import Robot
 from eea.rollout import Engine
 from eea.runs.checkpoint import read_checkpoint, resume_state, write_checkpoint
-from eea.runs.events import stuck_inputs
+from eea.runs.events import stuck_sensors
 from eea.runs.ledger import Ledger, LedgeredTarget
 from eea.runs.lock import locked
 from eea.runs.pinned import file_changed, pin_robot, run_robot
@@ -103,7 +103,7 @@ def checked_problem(
         if choice.spec.events:  # and its events, every one as it happens
             last = max(e.after for e in choice.spec.events) + 1
             choice.spec.simulator(problem.robot, last)
-            stuck_inputs(problem.robot, list(choice.spec.events), f"target {choice.spec.name!r}")
+            stuck_sensors(problem.robot, list(choice.spec.events), f"target {choice.spec.name!r}")
         if choice.spec.noise is not None:
             draw_noise(choice.spec.noise, problem.robot, target, 1, 1)  # the same for noise
     return problem

@@ -31,8 +31,7 @@ from eea.robot.reality import Change, parse_changes, reality
 from eea.robot.simparams import EstimationSpace, SimParams
 from eea.robot.writes import default_values
 from eea.rollout import Engine, NumpyEngine
-from eea.rollout.base import Perturbation
-from eea.runs.events import STUCK, Event, happened, parse_events, stuck_inputs
+from eea.runs.events import STUCK, Event, happened, parse_events, stuck_sensors
 from eea.runs.target_noise import NoiseSpec, draw_noise, parse_noise
 
 BUILTIN_TARGETS = ("paper",)
@@ -346,19 +345,18 @@ class SimulatedTarget:
         events = happened(self.spec.events, index)
         if events:
             params = self.spec.simulator(self.robot, index)
-        held = stuck_inputs(self.robot, events, f"target {self.spec.name!r}")
-        if (noise is not None and noise.active) or held is not None:
-            start, perturb = None, Perturbation()
-            if noise is not None and noise.active:
-                params, start, perturb = draw_noise(noise, self.robot, params, index, steps)
-            if held is not None:
-                perturb = dataclasses.replace(perturb, sensor_set=held)
+        robot = self.robot
+        stuck = stuck_sensors(robot, events, f"target {self.spec.name!r}")
+        if stuck:
+            robot = dataclasses.replace(robot, stuck=stuck)  # the same model, a sensor stuck
+        if noise is not None and noise.active:
+            params, start, perturb = draw_noise(noise, robot, params, index, steps)
             q0 = None if start is None else start[None]
             result = NumpyEngine(1).rollout(
-                self.robot, params, controller, steps, start=q0, perturb=perturb
+                robot, params, controller, steps, start=q0, perturb=perturb
             )
         else:
-            start, result = None, self.engine.rollout(self.robot, params, controller, steps)
+            start, result = None, self.engine.rollout(robot, params, controller, steps)
         self.trials = index
         return Recording(
             controller[0].copy(),
