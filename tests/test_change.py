@@ -3,11 +3,9 @@
 from __future__ import annotations
 
 import csv
-import dataclasses
 import math
 
 import numpy as np
-import pytest
 
 from eea.cli import main
 from eea.config import Config, load_config
@@ -98,10 +96,7 @@ def test_a_dead_knee_is_found_in_the_pass_of_its_first_trial_and_the_trials_befo
     assert [int(r["change_detected"]) for r in rows] == [0, 0, 1, 0, 0]
     third = rows[2]  # trials 4 (its controller, the first with the dead knee) and 5 (retest)
     since = int(third["change_since"])
-    # The change lies after the champion's reference (trial 3 or earlier) and no later than
-    # the retest; where trial 4 falls is the placement's (tested on an exact estimate
-    # below: this tiny run's estimate is too poor to place it right, and says 5).
-    assert 2 <= since <= 5 and int(rows[-1]["change_since"]) == since
+    assert 2 <= since <= 4 and int(rows[-1]["change_since"]) == since
     assert third["change_score"] > 0 and all(r["change_score"] == 0 for r in rows[3:])
     ledger = Ledger(out)
     trials = tuple(ledger.read(i)[0] for i in range(1, ledger.count() + 1))
@@ -120,52 +115,6 @@ def test_a_dead_knee_is_found_in_the_pass_of_its_first_trial_and_the_trials_befo
     said = [line for line in run_summary(out) if line.startswith("the target changed")]
     assert len(said) == 1 and "found in pass 3 " in said[0] and "what broke: " in said[0]
     assert f"- `dead`: {said[0]}" in changes_section([out])
-
-
-def test_the_passs_own_trial_from_before_the_change_is_neither_fitted_nor_the_champion(
-    tmp_path,
-):
-    # The knee dies after trial 4: pass 3 tries its controller (trial 4, the intact robot)
-    # and then the champion (trial 5, the dead knee), which finds the change. Trial 4 lies
-    # between the last trial known from before and the retest: the estimate before the
-    # change reproduces it better than the dead knee does, so it is from before.
-    out, _ = _run(tmp_path, "late", CHECKED, [{**DEAD_KNEE, "after_trial": 4}])
-    rows = read_passes(out)
-    assert [int(r["change_detected"]) for r in rows] == [0, 0, 1, 0, 0]
-    assert int(rows[2]["change_since"]) == 5  # the estimation fits from the retest on
-    ledger = Ledger(out)
-    trials = tuple(ledger.read(i)[0] for i in range(1, ledger.count() + 1))
-    assert rows[2]["best_target_distance"] == trials[4].walked  # the old champion, damaged
-    assert rows[2]["best_target_distance"] != trials[3].walked
-
-
-@pytest.mark.parametrize(("after_trial", "since"), [(2, 3), (3, 4)])
-def test_the_trial_between_a_change_and_its_retest_is_placed_by_which_robot_repeats_it(
-    after_trial, since
-):
-    # Trials 1-2 on the robot before, trial 3 a new controller, trial 4 the retest of
-    # trial 2's that finds the change: trial 3 is after the change where the knee died
-    # after trial 2, before it where it died after trial 3. The estimate before the
-    # change (the truth) repeats a trial from before exactly; the dead knee one after.
-    from eea.cycle.change import ChangeCheck
-    from eea.cycle.onset import placed
-    from eea.cycle.state import CycleState
-    from eea.runs.targets import SimulatedTarget
-
-    problem = Problem.build(Config())
-    dead = {**DEAD_KNEE, "after_trial": after_trial}
-    spec = parse_target({"target": {**MASSES, "events": [dead]}}, "t")
-    target = SimulatedTarget(problem.robot, spec, make_engine("auto", 1))
-    rng = np.random.default_rng(5)
-    trials = [target.trial(rng.uniform(-1, 1, problem.robot.shape.weights), 120) for _ in "123"]
-    retest = target.trial(trials[1].controller, 120)
-    truth = problem.space.encode(spec.truth(problem.robot, problem.space)[None])[0]
-    state = CycleState(recordings=tuple(trials[:2]), best_estimate=truth, champion_trial=2)
-    found = ChangeCheck(retest, 1.0, True, 3, frozenset(), 0.0, (retest.walked, 2, 0.0, 1), 4)
-    every = (*trials, retest)
-    assert placed(problem, make_engine("auto", 1), state, found, every).since == since
-    quiet = dataclasses.replace(found, found=False)
-    assert placed(problem, make_engine("auto", 1), state, quiet, every) is quiet
 
 
 def test_a_run_with_the_check_resumes_bit_for_bit_across_the_change(tmp_path):

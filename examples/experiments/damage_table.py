@@ -9,7 +9,9 @@ trials (7), how many runs are at 0.8 of it or more, and how many are ahead of ev
 baseline (the intact champion kept, domain randomisation's best of n and the EEA from
 scratch after n, where it exists: a stuck sensor has none). The intact champion kept is
 read off the run without the check, which has 2 trials after the change: from 3 on, its
-champion after 2.
+champion after 2; where there is no such run, it is the run's own champion from before
+the change, tried on the damaged robot. A target whose baselines were not measured is
+left out.
 
     python examples/experiments/damage_table.py --check check.json --baselines baselines.json
 """
@@ -56,11 +58,15 @@ def main() -> None:
             continue
         target = name.rsplit("_s", 1)[0]
         kept = check.get(f"runs/{name}")
+        if target not in base:  # its baselines not measured: left out
+            continue
         b = base[target]
         scratch = b.get("from_scratch")
+        before = [p["champion_damaged_walk"] for p in run["passes"] if p["after_change"] == 0]
+        held = before[-1] if before and before[-1] == before[-1] else 0.0
         row = {
             "EEA": [_champion(run, n) for n in AFTER],
-            "intact champion kept": [_champion(kept, min(n, 2)) if kept else np.nan for n in AFTER],
+            "intact champion kept": [_champion(kept, min(n, 2)) if kept else held for n in AFTER],
             "domain randomisation": [_best(b["domain_randomisation"], n) for n in AFTER],
             "EEA from scratch": [
                 scratch[min(n, len(scratch)) - 1] if scratch else np.nan for n in AFTER

@@ -30,7 +30,6 @@ from eea.cycle.exploration import explore_pass
 from eea.cycle.hedge import choose_source, explore_source
 from eea.cycle.metrics import miss
 from eea.cycle.misfit import RESTARTS, check_misfit
-from eea.cycle.onset import placed
 from eea.cycle.problem import Problem
 from eea.cycle.record import PassRecord, Progress, ProgressFn
 from eea.cycle.state import CycleState, mean_of
@@ -167,11 +166,8 @@ def run_cycle(
             retests = tuple(target.trial(controller, steps) for _ in range(config.trial.retests))
         check = check_change(config, state, target, 1 + len(retests))
         every = (*state.recordings, recording, *retests, *_one(check.retest))
-        check = placed(here, engine, state, check, every)  # own trials before a change?
         recordings = fitted(every, check.since, check.skipped)
         mean, sd = spread([r.walked for r in (recording, *retests)])  # a fall: no champion
-        if check.since > len(state.recordings) + 1:  # this pass's trials: the robot before
-            mean = math.nan
         far, far_pass, best_sd, best_trials = check.champion
         best, best_pass = champion(far, far_pass, mean, p)
         champion_trial = check.champion_trial

@@ -46,7 +46,7 @@ from eea.cycle.fault import Diagnosis
 from eea.cycle.problem import Problem
 from eea.cycle.scoring import estimation_fitness
 from eea.cycle.state import CycleState
-from eea.cycle.stuck import STUCK, stuck_candidates, stuck_problem, with_stuck
+from eea.cycle.stuck import STUCK, stuck_candidates, stuck_problem
 from eea.cycle.trial import Recording
 from eea.robot.contacts import EVERY_GEOM
 from eea.robot.parameters import Parameter
@@ -127,36 +127,6 @@ def library_problem(
     steps = min(len(r.sensors) for r in trials)
     config = problem.config.replace("estimation", header=min(DIAGNOSIS_HEADER, steps))
     return dataclasses.replace(problem, config=config, space=space, trials=None), base
-
-
-def changed_fit(
-    problem: Problem,
-    engine: Engine,
-    estimate: np.ndarray,
-    diagnosis: Diagnosis,
-    trials: list[Recording],
-) -> tuple[float, float]:
-    """How well the estimate before a change, and it with the diagnosed change, fit trials.
-
-    Args:
-        problem: the run's problem.
-        engine: the rollout engine.
-        estimate: (p,) the decoded estimate from before the change.
-        diagnosis: the change (a stuck sensor or one of the library's unknowns).
-        trials: the trials to score (each at least the metric's window long).
-
-    Returns:
-        (the fit without the change, the fit with it), as the diagnosis scores them.
-    """
-    wide, base = library_problem(problem, estimate, trials)
-    genome = wide.space.encode(base[None])
-    unchanged = score_in(wide, engine, trials, genome)
-    if diagnosis.kind == STUCK:
-        return unchanged, score_in(with_stuck(wide, diagnosis), engine, trials, genome)
-    names = [(q.kind, q.name) for q in wide.space.parameters]
-    changed = base.copy()
-    changed[names.index((diagnosis.kind, diagnosis.name))] = diagnosis.value
-    return unchanged, score_in(wide, engine, trials, wide.space.encode(changed[None]))
 
 
 def score_in(problem: Problem, engine: Engine, after: list[Recording], genome: np.ndarray) -> float:
