@@ -180,10 +180,9 @@ def test_a_stuck_sensor_holds_in_both_engines(robot):
     # A damaged robot's stuck foot (Robot.stuck): both engines deliver its value at every
     # step, after the lag, to the network and the recording; the other inputs are as they
     # are in the intact robot until the stuck reading changes the gait.
-    import dataclasses
-
     params, controllers = random_batch(robot, 6, 8)
-    stuck = dataclasses.replace(robot, stuck=(("T2", 1.0), ("A3", -0.25)))
+    stuck = robot.with_stuck((("T2", 1.0), ("A3", -0.25)))
+    assert stuck.model is robot.model and robot.held is None  # shared, not compiled again
     intact = CEngine(1).rollout(robot, params, controllers, 60)
     ref = NumpyEngine(1).rollout(stuck, params, controllers, 60)
     fast = CEngine(2).rollout(stuck, params, controllers, 60)
@@ -194,5 +193,5 @@ def test_a_stuck_sensor_holds_in_both_engines(robot):
     np.testing.assert_allclose(fast.com, ref.com, rtol=0, atol=1e-9)
     assert not np.allclose(fast.com[:, -1], intact.com[:, -1], atol=1e-3)  # the gait changed
     with pytest.raises(ValueError, match="sensor 'T9' is not read by the network"):
-        lost = dataclasses.replace(robot, stuck=(("T9", 1.0),))
+        lost = robot.with_stuck((("T9", 1.0),))
         NumpyEngine(1).rollout(lost, params, controllers, 5)

@@ -101,7 +101,7 @@ def main() -> None:
         target = _damaged(problem, file)
         truth = target.spec.simulator(target.robot, AFTER)
         events = happened(target.spec.events, AFTER)
-        robot = replace(target.robot, stuck=stuck_sensors(target.robot, events, file.stem))
+        robot = target.robot.with_stuck(stuck_sensors(target.robot, events, file.stem))
         damaged = replace(problem, robot=robot)
         walks = oracle(damaged, engine, truth, _damaged(problem, file))["target_distances"]
         dr = [

@@ -42,11 +42,11 @@ import mujoco
 import numpy as np
 
 from eea.cycle.change import ChangeCheck, fitted
-from eea.cycle.fault import Diagnosis
+from eea.cycle.fault import STUCK, Diagnosis
 from eea.cycle.problem import Problem
 from eea.cycle.scoring import estimation_fitness
 from eea.cycle.state import CycleState
-from eea.cycle.stuck import STUCK, stuck_candidates, stuck_problem
+from eea.cycle.stuck import stuck_candidates, stuck_problem
 from eea.cycle.trial import Recording
 from eea.robot.contacts import EVERY_GEOM
 from eea.robot.parameters import Parameter
@@ -206,9 +206,9 @@ def diagnose(
             np.concatenate([a, b]) for a, b in zip((values, owner, fitness), more)
         )
     best = int(np.argmax(fitness))
+    genome = space.encode(base[None])
     stuck = [
-        score_in(stuck_problem(wide, name, v), engine, after, space.encode(base[None]))
-        for name, v in candidates
+        score_in(stuck_problem(wide, name, v), engine, after, genome) for name, v in candidates
     ]
     if stuck and max(stuck) >= fitness[best]:  # the first of the best, in wiring order
         name, v = candidates[int(np.argmax(stuck))]

@@ -8,6 +8,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+STUCK = "sensor_stuck"
+"""The kind of a stuck sensor: a target event's and a diagnosis's (not a parameter kind)."""
+
 ENVIRONMENT = ("geom_friction", "geom_solref")
 """Kinds whose change is the environment's (the contacts with the floor), not the body's."""
 
@@ -58,7 +61,7 @@ class Diagnosis:
     def text(self) -> str:
         """One line, no commas: ``actuator_gain knee_back 0 (0..0.05; fit 0.9983 from 0.9412)``."""
         head = f"{self.kind} {self.name} {self.value:.3g}"
-        if self.kind == "sensor_stuck":
+        if self.kind == STUCK:
             return head
         return (
             f"{head} ({self.low:.3g}..{self.high:.3g}; fit {self.fitness:.4f} "

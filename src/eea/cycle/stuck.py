@@ -20,12 +20,9 @@ import dataclasses
 
 import numpy as np
 
-from eea.cycle.fault import Diagnosis
+from eea.cycle.fault import STUCK, Diagnosis
 from eea.cycle.problem import Problem
 from eea.cycle.trial import Recording
-
-STUCK = "sensor_stuck"
-"""The diagnosis kind of a stuck sensor."""
 
 
 def _readings(r: Recording, skip: int) -> np.ndarray:
@@ -54,10 +51,10 @@ def stuck_candidates(
     names = problem.robot.wiring.sensor_names
     held = [x for x in (_readings(r, skip) for r in after) if len(x) > 1]
     seen = [x for x in (_readings(r, skip) for r in before) if len(x) > 1]
+    if not held:
+        return []
     out = []
     for j, name in enumerate(names):
-        if not held:
-            break
         value = held[0][0, j]
         if all((x[:, j] == value).all() for x in held) and any(np.ptp(x[:, j]) > 0 for x in seen):
             out.append((name, float(value)))
@@ -78,5 +75,4 @@ def with_stuck(problem: Problem, diagnosis: Diagnosis | None) -> Problem:
 
 def stuck_problem(problem: Problem, name: str, value: float) -> Problem:
     """The problem whose robot has sensor ``name`` stuck at ``value``."""
-    robot = dataclasses.replace(problem.robot, stuck=((name, value),))
-    return dataclasses.replace(problem, robot=robot)
+    return dataclasses.replace(problem, robot=problem.robot.with_stuck(((name, value),)))

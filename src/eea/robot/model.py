@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 from functools import cached_property
 
 import mujoco
@@ -120,6 +120,17 @@ class Robot:
         """The health rule (``[robot] fall_height``, ``max_tilt``) on this robot's start."""
         s = self.spec
         return health_rule(self.model, self.start_qpos, self.wiring.root, s.fall_height, s.max_tilt)
+
+    def with_stuck(self, stuck: tuple[tuple[str, float], ...]) -> Robot:
+        """This robot with those sensors stuck (`stuck`), sharing its compiled model.
+
+        Everything cached but `held` depends on the MJCF alone, so the copy takes it over
+        instead of compiling the model again (a target trial, a pass, a diagnosis makes one).
+        """
+        robot = replace(self, stuck=stuck)
+        own = {f.name for f in fields(self)} | {"held"}  # the fields themselves, and `held`
+        robot.__dict__.update({k: v for k, v in self.__dict__.items() if k not in own})
+        return robot
 
     @cached_property
     def held(self) -> np.ndarray | None:

@@ -23,12 +23,12 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from eea.cycle.fault import STUCK
 from eea.errors import ConfigError
 from eea.robot.model import Robot
 from eea.robot.parameters import ENTITY, MAX_MASS, PARAMETER_BOUNDS, parse_head
 from eea.robot.wiring import IN_TOUCH
 
-STUCK = "sensor_stuck"
 """The event kind that holds a sensor's delivered value."""
 
 

@@ -14,7 +14,6 @@ package.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from importlib import resources
@@ -348,7 +347,7 @@ class SimulatedTarget:
         robot = self.robot
         stuck = stuck_sensors(robot, events, f"target {self.spec.name!r}")
         if stuck:
-            robot = dataclasses.replace(robot, stuck=stuck)  # the same model, a sensor stuck
+            robot = robot.with_stuck(stuck)  # the same model, a sensor stuck
         if noise is not None and noise.active:
             params, start, perturb = draw_noise(noise, robot, params, index, steps)
             q0 = None if start is None else start[None]
