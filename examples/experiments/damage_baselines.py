@@ -11,7 +11,10 @@ trials after the change:
 * **the EEA from scratch, best after n**: a fresh run (eea's defaults at the
   configuration given, no change check) on a target damaged from its first trial: the
   event's value as a ``[[target.parameters]]`` value (not for a stuck sensor, which only
-  an event can express); its champion after n passes (passes.csv).
+  an event can express); its champion after n passes (passes.csv). Where the damaged value
+  lies outside its declared unknown's range (the Go1's ice, 0.3, under a declared [0.4,
+  1.2]), the fresh run's configuration (a copy under OUT) widens that range to take in the
+  diagnosis library's (friction [0.1, 1.5]), as a user would who knew the floor had changed.
 
 The intact champion kept (no adaptation) and the EEA with the change check are read from
 `damage_check.py`'s results. Everything is resumable: results go to FILE as each target's
@@ -25,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 from dataclasses import replace
 from pathlib import Path
 
@@ -32,6 +36,7 @@ import numpy as np
 
 from eea.cli import main as eea
 from eea.config import load_config
+from eea.cycle.diagnosis import FRICTION_RANGE, GAIN_RANGE, LENGTH_RANGE
 from eea.cycle.problem import Problem
 from eea.robot.parameters import ENTITY
 from eea.rollout import make_engine
@@ -50,6 +55,44 @@ def _damaged(problem: Problem, path: Path) -> SimulatedTarget:
     return target
 
 
+LIBRARY = {
+    "geom_friction": FRICTION_RANGE,
+    "actuator_gain": GAIN_RANGE,
+    "body_length": LENGTH_RANGE,
+}
+"""The diagnosis library's range of each damage kind it has."""
+
+
+def _widened(config: Path, kind: str, value: float, runs: Path) -> Path:
+    """``config``, or a copy under ``runs`` whose unknown of ``kind`` takes in ``value``.
+
+    The copy's range is the union of the declared one and the diagnosis library's (its
+    ``mjcf`` made absolute, as the copy lives elsewhere).
+    """
+    text = config.read_text()
+    blocks = text.split("[[estimation.parameters]]")
+    for i, block in enumerate(blocks[1:], 1):
+        found = re.search(r"range\s*=\s*\[([^,\]]+),([^\]]+)\]", block)
+        if f'kind = "{kind}"' not in block or found is None:
+            continue
+        lo, hi = float(found.group(1)), float(found.group(2))
+        if lo <= value <= hi:
+            return config
+        wide = (min(lo, LIBRARY[kind][0], value), max(hi, LIBRARY[kind][1], value))
+        blocks[i] = block.replace(found.group(0), f"range = [{wide[0]!r}, {wide[1]!r}]")
+        break
+    else:
+        return config
+    text = "[[estimation.parameters]]".join(blocks)
+    mjcf = re.search(r'mjcf\s*=\s*"([^"]+)"', text)
+    if mjcf is not None:
+        where = (config.parent / mjcf.group(1)).resolve()
+        text = text.replace(mjcf.group(0), f'mjcf = "{where}"')
+    out = runs / f"{config.stem}_{kind}_{value:g}.toml"
+    out.write_text(text)
+    return out
+
+
 def _from_scratch(path: Path, config: Path, runs: Path, trials: int) -> list[float] | None:
     """The champion after each pass of a fresh run on the target damaged from trial 1."""
     spec = load_target(str(path))
@@ -64,6 +107,7 @@ def _from_scratch(path: Path, config: Path, runs: Path, trials: int) -> list[flo
     file = runs / f"{path.stem}_scratch.toml"
     runs.mkdir(parents=True, exist_ok=True)
     file.write_text(text)
+    config = _widened(config, event.kind, float(event.value), runs)
     if not (out / "passes.csv").exists() or len(read_passes(out)) < trials:
         args = ["--target", str(file), "--seed", "1", "--threads", "1", "--quiet"]
         if out.exists():
