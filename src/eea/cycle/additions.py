@@ -9,7 +9,7 @@ damping, an actuator's gear, armature, dry friction, contact softness: the kinds
 `eea.robot.reality`, on every entity of the kind or on one), written into the simulator's
 model:
 
-1. every candidate is swept over `GRID` values of its range, the declared unknowns held
+1. every candidate is swept over `SCREEN` values of its range, the declared unknowns held
    at the estimate and, separately, at the model's own values with the estimate's lags (a
    truth that is mostly the model), each trial scored on its own by the estimation's
    search guide (`per_trial`);
@@ -62,8 +62,13 @@ LIBRARY: dict[str, tuple[float, float, bool]] = {
 """The kinds an addition may be, with the range its value is searched over."""
 ONE_BY_ONE = ("servo_kp", "servo_kv", "joint_frictionloss", "actuator_gear")
 """Kinds also tried on each entity alone (the others on every entity at once)."""
+SCREEN = 33
+"""Values a candidate is swept over: steps of 1/32 of its range, so that a value on the grid
+lies within 1.6% of the range of any truth (9 values, steps of 1/8, came no nearer than
+2.5% of its range to the Ant's gear, and the nearest paid nothing on the trial left out:
+docs/results/measurements/misfit, "Why seed 2 finds it late")."""
 GRID = 9
-"""Values a candidate is swept over (the refinement: as many again between two of them)."""
+"""Values of each finer grid of the refinement (between two neighbours of the best)."""
 GAIN = 1e-3
 """The mean held-out fitness gain an addition must bring (`STATUS_TOLERANCE`'s size)."""
 MAX_ADDED = 2
@@ -102,7 +107,7 @@ def parse(value: object) -> tuple[Change, ...]:
 
 
 def library(robot: Robot) -> list[tuple[str, str, np.ndarray]]:
-    """Every candidate on this robot: (kind, entity, (GRID,) values in the model's units)."""
+    """Every candidate on this robot: (kind, entity, (SCREEN,) values in the model's units)."""
     model = robot.model
     out = []
     for kind, (low, high, factor) in LIBRARY.items():
@@ -112,7 +117,7 @@ def library(robot: Robot) -> list[tuple[str, str, np.ndarray]]:
         for name in ["*", *(names if kind in ONE_BY_ONE and len(names) > 1 else [])]:
             scale = model_value(model, kind, names if name == "*" else [name]) if factor else 1.0
             if scale > 0:
-                out.append((kind, name, np.linspace(low, high, GRID) * scale))
+                out.append((kind, name, np.linspace(low, high, SCREEN) * scale))
     return out
 
 
