@@ -14,6 +14,9 @@ the change, tried on the damaged robot. A target whose baselines were not measur
 left out.
 
     python examples/experiments/damage_table.py --check check.json --baselines baselines.json
+
+``--folder`` names the folder of the runs with the check in ``--check``'s keys (default
+``recover``; the Go1-sized robot's are ``go1``).
 """
 
 from __future__ import annotations
@@ -48,13 +51,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--check", required=True)
     parser.add_argument("--baselines", required=True)
+    parser.add_argument("--folder", default="recover")
     args = parser.parse_args()
     check = json.loads(Path(args.check).read_text())
     base = json.loads(Path(args.baselines).read_text())
     rows: dict[str, list[dict[str, list[float]]]] = defaultdict(list)
     for key, run in sorted(check.items()):
         folder, name = key.split("/")
-        if folder != "recover":
+        if folder != args.folder:
             continue
         target = name.rsplit("_s", 1)[0]
         kept = check.get(f"runs/{name}")
