@@ -84,7 +84,7 @@ def _widened(config: Path, kind: str, value: float, runs: Path) -> Path:
     else:
         return config
     text = "[[estimation.parameters]]".join(blocks)
-    mjcf = re.search(r'mjcf\s*=\s*"([^"]+)"', text)
+    mjcf = re.search(r'mjcf\s*=\s*"([^"]+)".*', text)  # the line, its comment included
     if mjcf is not None:
         where = (config.parent / mjcf.group(1)).resolve()
         text = text.replace(mjcf.group(0), f'mjcf = "{where}"')
