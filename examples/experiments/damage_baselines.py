@@ -63,8 +63,8 @@ LIBRARY = {
 """The diagnosis library's range of each damage kind it has."""
 
 
-def _widened(config: Path, kind: str, value: float, runs: Path) -> Path:
-    """``config``, or a copy under ``runs`` whose unknown of ``kind`` takes in ``value``.
+def _widened(config: Path, kind: str, name: str, value: float, runs: Path) -> Path:
+    """``config``, or a copy under ``runs`` whose unknown ``kind`` of ``name`` takes ``value``.
 
     The copy's range is the union of the declared one and the diagnosis library's (its
     ``mjcf`` made absolute, as the copy lives elsewhere).
@@ -73,7 +73,10 @@ def _widened(config: Path, kind: str, value: float, runs: Path) -> Path:
     blocks = text.split("[[estimation.parameters]]")
     for i, block in enumerate(blocks[1:], 1):
         found = re.search(r"range\s*=\s*\[([^,\]]+),([^\]]+)\]", block)
-        if f'kind = "{kind}"' not in block or found is None:
+        same = re.search(rf'kind\s*=\s*"{kind}"', block) and re.search(
+            rf'{ENTITY[kind]}\s*=\s*"{re.escape(name)}"', block
+        )  # the event's own unknown: another actuator's gain is not it
+        if not same or found is None:
             continue
         lo, hi = float(found.group(1)), float(found.group(2))
         if lo <= value <= hi:
@@ -107,7 +110,7 @@ def _from_scratch(path: Path, config: Path, runs: Path, trials: int) -> list[flo
     file = runs / f"{path.stem}_scratch.toml"
     runs.mkdir(parents=True, exist_ok=True)
     file.write_text(text)
-    config = _widened(config, event.kind, float(event.value), runs)
+    config = _widened(config, event.kind, event.name, float(event.value), runs)
     if not (out / "passes.csv").exists() or len(read_passes(out)) < trials:
         args = ["--target", str(file), "--seed", "1", "--threads", "1", "--quiet"]
         if out.exists():

@@ -29,8 +29,6 @@ from eea.robot.model import Robot
 from eea.robot.parameters import ENTITY, MAX_MASS, PARAMETER_BOUNDS, parse_head
 from eea.robot.wiring import IN_TOUCH
 
-"""The event kind that holds a sensor's delivered value."""
-
 
 @dataclass(frozen=True)
 class Event:
