@@ -26,6 +26,7 @@ from eea.rollout import Engine
 from eea.search.base import Evaluate, GuidedEvaluate, SearchResult, run_search
 from eea.search.ga import GeneticAlgorithm, evaluations_per_pass
 from eea.search.multistart import BASIN, BUDGET_FACTOR, multistart_search
+from eea.search.sparse import sparse_search
 
 TOP_ESTIMATES = 10
 """Best distinct estimation genomes kept after each pass (at least K of an ensemble)."""
@@ -188,6 +189,7 @@ def estimate(
     seed_genome: np.ndarray | None = None,
     report: Callable[[int, float], None] = lambda g, f: None,
     carried: np.ndarray | None = None,
+    from_model: bool = False,
 ) -> SearchResult:
     """Search simulator modifications that reproduce every recording (SPEC §7).
 
@@ -208,13 +210,16 @@ def estimate(
         seed_genome: (p,) the previous pass's best, placed once in the initial population.
         report: called with (generation, best fitness) after each generation.
         carried: (pop, p) the previous pass's final population (``multistart``), or None.
+        from_model: instead of ``optimizer``, the multistart budget spent by the sparse
+            candidate alone from the model as it is (`eea.search.sparse.sparse_search`:
+            the misfit check's restart for a truth that is mostly the model).
 
     Returns:
         The best estimation genome (p,) and its rolling mean fitness (and each trial's
         fitted values, ``trial_values``, with trial parameters).
     """
     trials, c = problem.trials, len(recordings)
-    found = _search(problem, engine, recordings, rng, seed_genome, report, carried)
+    found = _search(problem, engine, recordings, rng, seed_genome, report, carried, from_model)
     if trials is None:
         return found
     per_fit = trials.levels * len(trials.parameters)  # evaluations of one fit of one genome
@@ -231,13 +236,14 @@ def _search(
     seed_genome: np.ndarray | None,
     report: Callable[[int, float], None],
     carried: np.ndarray | None,
+    from_model: bool = False,
 ) -> SearchResult:
     """`estimate`'s search."""
     config, space = problem.config, problem.space
     est = config.estimation
     c = len(recordings)
     evaluate = estimation_fitness(problem, engine, recordings)
-    if est.optimizer == "ga":
+    if est.optimizer == "ga" and not from_model:
         ga = GeneticAlgorithm(
             config.ga, space.n_genes, est.population, est.generations, rng, seeds=seed_genome
         )
@@ -247,9 +253,12 @@ def _search(
     start = carried if carried is not None else _as_rows(seed_genome)
     searched = _searched(problem, engine, recordings, evaluate)
     sparse = est.optimizer == "multistart_sparse"
-    found = multistart_search(
-        searched, space, budget, est.population, rng, start, report, sparse=sparse
-    )
+    if from_model:
+        found = sparse_search(searched, space, budget, est.population, rng)
+    else:
+        found = multistart_search(
+            searched, space, budget, est.population, rng, start, report, sparse=sparse
+        )
     genomes, fitness, evaluations, unstable = found
     return SearchResult(
         genomes[0].copy(),

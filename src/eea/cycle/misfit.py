@@ -7,8 +7,7 @@ from the prior the truth reproduces every trial exactly) or a model no declared 
 make reproduce the trials (a wrong model: undeclared physics). `estimate_status` alone
 calls both ``misfit``. With ``misfit_check = "restarts"`` a suspected misfit gets
 `RESTARTS` more searches of the same recordings, each from scratch (none of the carried
-hypotheses, a generator of its own, the pass's budget each, one with the candidate for a
-truth that is mostly the model and one without: `RESTART_OPTIMIZERS`), and the verdict
+hypotheses, a generator of its own, the pass's budget each: `restart`), and the verdict
 comes from how their best fits agree (`verdict`):
 
 * one of them fits within ``tolerance`` of the bound: the first search had failed; the
@@ -40,11 +39,14 @@ RESTARTS = 2
 """Searches from scratch a suspected misfit gets, beside the pass's own."""
 AGREE = 0.25
 """The two best fits agree where they differ by at most this share of the best's shortfall."""
-RESTART_OPTIMIZERS = ("multistart_sparse", "multistart")
-"""What the restarts search with, in turn: first the multistart search with its candidate
-for a truth that is mostly the model (the plain search's trap on the bounds leaves every
-plain search a few tenths of a kilogram off on every body, alike: they would agree), then
-the plain one (two sparse candidates start from the same model and end alike too)."""
+RESTART_SEARCHES = ("model", "multistart")
+"""What the restarts search with, in turn (`restart`): first the sparse candidate alone
+from the model as it is, with the whole budget (`eea.search.sparse.sparse_search`: the
+plain search's trap on the bounds leaves every plain search a few tenths of a kilogram off
+on every body, alike, so they would agree; inside a multistart pass the candidate's fifth
+of the budget frees one unknown, and a truth with a second one, or one near the top of
+its range, failed alike in every restart: docs/results/measurements §10), then the plain
+multistart search (two sparse searches start from the same model and end alike too)."""
 SUSPECT_STATUSES = ("misfit",)
 """The `estimate_status` values the check looks into."""
 
@@ -124,13 +126,24 @@ def merged(results: list[SearchResult]) -> SearchResult:
     )
 
 
-def restart_problem(problem: Problem, k: int) -> Problem:
-    """The problem restart ``k`` searches: ``problem`` with `RESTART_OPTIMIZERS`'s ``k``-th."""
-    optimizer = RESTART_OPTIMIZERS[k % len(RESTART_OPTIMIZERS)]
-    if problem.config.estimation.optimizer == optimizer:
-        return problem
-    config = problem.config.replace("estimation", optimizer=optimizer)
-    return dataclasses.replace(problem, config=config)
+def restart(
+    problem: Problem, engine: Engine, recordings: list[Recording], k: int, rng: np.random.Generator
+) -> SearchResult:
+    """Restart ``k`` of a suspected misfit: `RESTART_SEARCHES`'s ``k``-th, from scratch.
+
+    Args:
+        problem: the configuration resolved on its robot.
+        engine: the rollout engine.
+        recordings: the trials the pass's estimation fitted.
+        k: which restart (0-based).
+        rng: its generator.
+    """
+    if RESTART_SEARCHES[k % len(RESTART_SEARCHES)] == "model":
+        return estimate(problem, engine, recordings, rng, from_model=True)
+    if problem.config.estimation.optimizer != "multistart":
+        config = problem.config.replace("estimation", optimizer="multistart")
+        problem = dataclasses.replace(problem, config=config)
+    return estimate(problem, engine, recordings, rng)
 
 
 def suspected(fitness: float, status: str, ceiling: float) -> bool:
@@ -177,7 +190,7 @@ def check_misfit(
     restarts = []
     for k in range(RESTARTS):
         rng = pass_rng(seed, pass_index, MISFIT, k)
-        restarts.append(estimate(restart_problem(problem, k), engine, recordings, rng))
+        restarts.append(restart(problem, engine, recordings, k, rng))
         report(k + 1, max(estimated.fitness, *(r.fitness for r in restarts)))
     kept = merged([estimated, *restarts])
     fits = [estimated.fitness, *(r.fitness for r in restarts)]

@@ -132,8 +132,10 @@ class PassSearch:
         self.unstable = 0
         self.genomes: list[np.ndarray] = []
         self.fitness: list[np.ndarray] = []
+        self.guides: list[np.ndarray] = []
         self.x = x.copy()
         self.fx = -np.inf
+        self.gx = -np.inf
         self.optimizer: CMA | None = None
         self.held = x.copy()
         self.score(x[None])
@@ -153,10 +155,21 @@ class PassSearch:
         self.unstable += int(bad.sum())
         self.genomes.append(genomes)
         self.fitness.append(f)
+        self.guides.append(g)
         i = int(np.argmax(f))
         if f[i] > self.fx:
-            self.x, self.fx = genomes[i].copy(), float(f[i])
+            self.x, self.fx, self.gx = genomes[i].copy(), float(f[i]), float(g[i])
         return g
+
+    def best_guided(self, since: int) -> tuple[np.ndarray, float]:
+        """The genome of best guide among the batches scored from batch ``since`` on.
+
+        Returns:
+            ((n,) the genome, its guide); the first of equals.
+        """
+        g = np.concatenate(self.guides[since:])
+        i = int(np.argmax(g))
+        return np.concatenate(self.genomes[since:])[i].copy(), float(g[i])
 
     @property
     def left(self) -> int:
@@ -181,20 +194,21 @@ class PassSearch:
         fresh: bool = True,
         use_rest: bool = False,
         population: int = LAMBDA,
+        start: np.ndarray | None = None,
     ) -> None:
         """CMA-ES over the genes ``cont``, the others held at ``x``, for ``evaluations``.
 
-        A fresh CMA-ES starts from ``x`` with ``step``; otherwise the last one goes on
-        (its held genes have not moved). Whole generations; with ``use_rest`` the
-        remainder is drawn from the final search distribution and evaluated too (not
-        told), so that the pass spends its budget.
+        A fresh CMA-ES starts from ``x`` (or ``start``, (n,), its other genes held too)
+        with ``step``; otherwise the last one goes on (its held genes have not moved).
+        Whole generations; with ``use_rest`` the remainder is drawn from the final search
+        distribution and evaluated too (not told), so that the pass spends its budget.
         """
         new = fresh or self.optimizer is None
         lam = min(population, evaluations)
         if len(cont) == 0 or (new and lam < 4):
             return
         if new:
-            self.held = self.x.copy()
+            self.held = (self.x if start is None else start).copy()
             bounds = None if self.reach_bounds else np.tile([-1.0, 1.0], (len(cont), 1))
             self.optimizer = CMA(
                 mean=self.held[cont], sigma=step, bounds=bounds, seed=seed, population_size=lam

@@ -19,11 +19,19 @@ continuous genes one at a time (forward selection, `forward_select`):
    estimate (backward elimination); lag sweeps (`eea.search.alternating.PassSearch.sweep`)
    while one moves a lag, at most `SWEEPS`;
 2. a **stage**: for every continuous gene still at the model's value, each of `GRID`
-   values across its range with every other gene held; the best frees its gene where it
-   beats the candidate; CMA-ES then moves the freed genes alone (`STAGE_EVALUATIONS`,
-   step `STEP`);
-3. stages until none improves the candidate or its share of the pass is spent; the rest
-   of the share refines the freed genes (every continuous gene, where none was freed).
+   values across its range with every other gene held; the best by the search's guide
+   (the continuous inputs' fit, `eea.cycle.scoring.guided_fitness`: the fitness itself
+   is a narrow, stepped peak that a wrong mass standing in for the right one can top by
+   a hair) frees its gene where it beats the guide of where the stage started; CMA-ES
+   then moves the freed genes alone from there (`STAGE_EVALUATIONS`, step `STEP`), and
+   the next stage starts from its best guide; where no gene beats it on `GRID` values,
+   once more on `FINE_GRID`;
+3. stages until none improves the candidate or its share of the pass is spent; one more
+   lag sweep (lags moved while the masses were off); the rest of the share refines the
+   freed genes (every continuous gene, where none was freed).
+
+The misfit check's first restart (`sparse_search`) is this candidate alone, from the model
+with its own lags, with a pass's whole budget.
 
 A gene never freed keeps the model's value exactly, so a truth that is mostly the model is
 found as such; where the truth differs everywhere, the other candidates win.
@@ -35,9 +43,14 @@ import numpy as np
 
 from eea.robot.simparams import EstimationSpace
 from eea.search.alternating import SWEEP_SHARE, PassSearch
+from eea.search.base import Evaluate, GuidedEvaluate
+from eea.search.ga import rank
 
 GRID = 9
 """Values a stage tries for each gene still at the model's value (ends included)."""
+FINE_GRID = 33
+"""Values it tries where those find nothing (a small difference between two of them: a
+mass of 0.1 kg where the coarse grid's steps are 0.375 kg), before it gives up."""
 STAGE_EVALUATIONS = 60
 """CMA-ES evaluations on the freed genes after each stage."""
 SWEEPS = 3
@@ -70,6 +83,39 @@ def sparse_start(space: EstimationSpace, pool: np.ndarray, lags: np.ndarray) -> 
     return np.where(space.is_lag, lags, model)
 
 
+def sparse_search(
+    evaluate: Evaluate | GuidedEvaluate,
+    space: EstimationSpace,
+    budget: int,
+    keep: int,
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, np.ndarray, int, int]:
+    """The sparse candidate alone, from the model as it is, with the whole ``budget``.
+
+    The misfit check's restart for a truth that is mostly the model (`eea.cycle.misfit`):
+    inside a multistart pass the candidate has `SPARSE_SHARE` of the budget, which three
+    lag sweeps and one stage nearly spend (a second unknown is never freed); alone it
+    frees one unknown after another until none pays.
+
+    Args:
+        evaluate: (k, n) genomes -> fitness, unstable flags and optionally a guide.
+        space: the parameters.
+        budget: evaluations to spend (exactly, where it allows the moves).
+        keep: genomes to return at least.
+        rng: the generator (its CMA-ES seeds).
+
+    Returns:
+        ``(genomes, fitness, evaluations, unstable)``: the best genomes evaluated, best
+        first (the estimate first), (keep', n); their fitness; evaluations spent; how many
+        were unstable.
+    """
+    run = PassSearch(evaluate, space.unchanged.copy(), budget, reach_bounds=True)
+    forward_select(run, space, int(rng.integers(0, 2**31 - 1)))
+    genomes, fitness = np.concatenate(run.genomes), np.concatenate(run.fitness)
+    best = rank(fitness)[:keep]
+    return genomes[best], fitness[best], run.spent, run.unstable
+
+
 def forward_select(run: PassSearch, space: EstimationSpace, seed: int) -> list[int]:
     """Free the continuous genes of ``run``'s estimate one at a time, within its budget.
 
@@ -96,24 +142,39 @@ def forward_select(run: PassSearch, space: EstimationSpace, seed: int) -> list[i
     for _ in range(SWEEPS):
         if not run.sweep(space, min(cap, run.left)):
             break
-    grid = np.linspace(-1.0, 1.0, GRID)
+    here, guide = run.x.copy(), run.gx  # the stages go on from the best guide
+    grids = (GRID, FINE_GRID)
+    level = 0  # the fine grid where the coarse one finds nothing
     while True:
         held = [int(j) for j in cont if j not in freed]
-        if not held or run.left < len(held) * GRID:
+        n = grids[level]
+        if not held or run.left < len(held) * n:
             break
-        trial = np.repeat(run.x[None], len(held) * GRID, axis=0)
+        trial = np.repeat(here[None], len(held) * n, axis=0)
         for k, j in enumerate(held):
-            trial[k * GRID : (k + 1) * GRID, j] = grid
-        before = run.x.copy()
-        run.score(trial)
-        moved = [j for j in held if run.x[j] != before[j]]
-        if not moved:
-            break
-        freed.append(moved[0])
-        run.cma(np.array(freed), STEP, min(STAGE_EVALUATIONS, run.left), seed + len(freed))
+            trial[k * n : (k + 1) * n, j] = np.linspace(-1.0, 1.0, n)
+        since = len(run.guides)
+        best = int(np.argmax(run.score(trial)))
+        if not run.guides[-1][best] > guide:
+            if level + 1 == len(grids):
+                break
+            level += 1
+            continue
+        level = 0
+        freed.append(held[best // n])
+        run.cma(
+            np.array(freed),
+            STEP,
+            min(STAGE_EVALUATIONS, run.left),
+            seed + len(freed),
+            start=trial[best],
+        )
+        here, guide = run.best_guided(since)
+    if run.left > 0 and run.sweep(space, min(cap, run.left)):  # lags moved while masses were off
+        here = run.x.copy()
     genes = np.array(freed) if freed else cont  # the rest refines the freed genes
     if run.left > 0 and len(genes):
-        run.cma(genes, STEP, run.left, seed, use_rest=True)
+        run.cma(genes, STEP, run.left, seed, use_rest=True, start=here)
     if run.left > 0:  # too few for a CMA-ES generation: around the estimate
         near = np.repeat(run.x[None], run.left, axis=0)
         noise = np.random.default_rng(seed).normal(0.0, STEP, (run.left, len(genes)))
