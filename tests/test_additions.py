@@ -110,16 +110,19 @@ def test_the_library_covers_every_servo_joint_and_the_contacts_and_round_trips()
 
 
 def test_the_cycle_adds_what_is_missing_and_then_fits_the_declared_truth():
-    problem, engine = _problem(), make_engine("auto", 1)
+    """Added after trial 2; by trial 4 the estimate, the addition refined with the declared
+    unknowns (a gene), reproduces every trial and is the truth (the kp to 0.2% of the
+    library's range, the masses to 0.02 kg)."""
+    problem, engine = _problem(passes=4), make_engine("auto", 1)
     records = [r for r, _ in run_cycle(problem, engine, _target(problem, WEAK_SERVOS))]
     assert records[0].estimate_status == "misfit" and records[0].added == ()  # one trial
     (added,) = records[1].added
     assert (added.kind, added.name) == ("servo_kp", "*")
-    assert records[2].estimate_status == "ok" and records[2].estimation.fitness > 0.999
-    # refined with the declared unknowns (a gene): nearer the truth than its grid value
-    (again,) = records[2].added
-    assert abs(again.value[0] - 56.0) < abs(added.value[0] - 56.0)
-    np.testing.assert_allclose(records[2].parameters, [1.2, 0.0], atol=0.02)
+    last = records[-1]
+    assert last.estimate_status == "ok" and last.estimation.fitness > 0.999
+    (again,) = last.added
+    assert (again.kind, again.name) == ("servo_kp", "*") and abs(again.value[0] - 56.0) < 0.1
+    np.testing.assert_allclose(last.parameters, [1.2, 0.0], atol=0.02)
 
 
 CONFIG = (
