@@ -159,3 +159,17 @@ def parameters_toml(tables: list[dict]) -> str:
         "[[estimation.parameters]]\n" + "".join(f"{k} = {json.dumps(v)}\n" for k, v in t.items())
         for t in tables
     )
+
+
+def toy_space(masses: int = 3, lags: int = 2, max_lag: float = 20.0):
+    """An estimation space of ``masses`` masses (0-3 kg added, ``b0``...) and ``lags``
+    lags (0-``max_lag`` steps, ``s0``...) on no robot: for searches on made-up fitnesses."""
+    import numpy as np
+
+    from eea.robot.parameters import Parameter
+    from eea.robot.simparams import EstimationSpace
+
+    params = tuple(Parameter("body_mass", f"b{i}", 0.0, 3.0, str(i)) for i in range(masses))
+    params += tuple(Parameter("sensor_lag", f"s{i}", 0.0, max_lag, str(i)) for i in range(lags))
+    fields = tuple(p.field for p in params[:masses])
+    return EstimationSpace(params, tuple(f"s{i}" for i in range(lags)), np.zeros(masses), fields)

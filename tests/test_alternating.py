@@ -9,21 +9,17 @@ from eea.config import from_dict
 from eea.cycle.estimation import estimate
 from eea.cycle.problem import Problem
 from eea.robot.build import robot_for
-from eea.robot.parameters import Parameter
 from eea.robot.simparams import EstimationSpace, estimation_space
 from eea.rollout import make_engine
 from eea.runs.targets import SimulatedTarget, parse_target
 from eea.search.alternating import snap, sweep_grids
-from tests.helpers import one_hypothesis
+from tests.helpers import one_hypothesis, toy_space
 
 NO = np.zeros(0, bool)
 
 
 def _space(masses: int = 3, lags: int = 2) -> EstimationSpace:
-    params = tuple(Parameter("body_mass", f"b{i}", 0.0, 3.0, str(i)) for i in range(masses))
-    params += tuple(Parameter("sensor_lag", f"s{i}", 0.0, 20.0, str(i)) for i in range(lags))
-    fields = tuple(p.field for p in params[:masses])
-    return EstimationSpace(params, tuple(f"s{i}" for i in range(lags)), np.zeros(masses), fields)
+    return toy_space(masses, lags)
 
 
 def _coupled(space: EstimationSpace, truth: np.ndarray):

@@ -5,18 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from eea.robot.parameters import Parameter
 from eea.robot.simparams import EstimationSpace
 from eea.search.alternating import snap
 from eea.search.multistart import HYPOTHESES, hypotheses, multistart_search, same_basin
-from tests.helpers import one_hypothesis
+from tests.helpers import one_hypothesis, toy_space
 
 
 def _space(masses: int = 3, lags: int = 1) -> EstimationSpace:
-    params = tuple(Parameter("body_mass", f"b{i}", 0.0, 3.0, str(i)) for i in range(masses))
-    params += tuple(Parameter("sensor_lag", f"s{i}", 0.0, 10.0, str(i)) for i in range(lags))
-    fields = tuple(p.field for p in params[:masses])
-    return EstimationSpace(params, tuple(f"s{i}" for i in range(lags)), np.zeros(masses), fields)
+    return toy_space(masses, lags, max_lag=10.0)
 
 
 SPACE = _space()

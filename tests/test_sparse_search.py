@@ -4,17 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from eea.robot.parameters import Parameter
 from eea.robot.simparams import EstimationSpace
 from eea.search.alternating import snap
 from eea.search.sparse import sparse_search
-
-
-def _space(masses: int = 5, lags: int = 2) -> EstimationSpace:
-    params = tuple(Parameter("body_mass", f"b{i}", 0.0, 3.0, str(i)) for i in range(masses))
-    params += tuple(Parameter("sensor_lag", f"s{i}", 0.0, 20.0, str(i)) for i in range(lags))
-    fields = tuple(p.field for p in params[:masses])
-    return EstimationSpace(params, tuple(f"s{i}" for i in range(lags)), np.zeros(masses), fields)
+from tests.helpers import toy_space
 
 
 def _landscape(space: EstimationSpace, truth: np.ndarray, width: float, decoy: float):
@@ -40,7 +33,7 @@ def _landscape(space: EstimationSpace, truth: np.ndarray, width: float, decoy: f
 def test_the_guide_frees_the_right_unknowns_where_the_fitness_prefers_a_stand_in():
     """Two masses off the model (one near the top of its range) and a lag: exact, every
     other gene at the model's value, although gene 0 alone fits better than either."""
-    space = _space()
+    space = toy_space(masses=5)
     truth = space.unchanged.copy()
     truth[[2, 4]] = [-0.35, 0.9]
     truth[5] = 0.4  # lag 14 of 0..20
@@ -57,7 +50,7 @@ def test_the_guide_frees_the_right_unknowns_where_the_fitness_prefers_a_stand_in
 def test_a_small_difference_between_the_coarse_grid_values_is_found_on_the_fine_grid():
     """A 0.29 kg payload (gene -0.8085) under a guide too narrow for the 9 values' steps of
     0.375 kg: the 33 values find it; nothing else moves."""
-    space = _space(masses=8, lags=1)
+    space = toy_space(masses=8, lags=1)
     truth = space.unchanged.copy()
     truth[1] = -0.8085
     lag = space.is_lag
@@ -73,7 +66,7 @@ def test_a_small_difference_between_the_coarse_grid_values_is_found_on_the_fine_
 
 
 def test_the_sparse_search_is_deterministic_from_its_generator():
-    space = _space()
+    space = toy_space(masses=5)
     truth = space.unchanged.copy()
     truth[[1, 3]] = [0.2, -0.5]
     evaluate = _landscape(space, truth, width=0.05, decoy=0.0)

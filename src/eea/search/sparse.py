@@ -151,11 +151,13 @@ def forward_select(run: PassSearch, space: EstimationSpace, seed: int) -> list[i
         if not held or run.left < len(held) * n:
             break
         trial = np.repeat(here[None], len(held) * n, axis=0)
+        values = np.linspace(-1.0, 1.0, n)
         for k, j in enumerate(held):
-            trial[k * n : (k + 1) * n, j] = np.linspace(-1.0, 1.0, n)
+            trial[k * n : (k + 1) * n, j] = values
         since = len(run.guides)
-        best = int(np.argmax(run.score(trial)))
-        if not run.guides[-1][best] > guide:
+        guides = run.score(trial)
+        best = int(np.argmax(guides))
+        if not guides[best] > guide:
             if level + 1 == len(grids):
                 break
             level += 1
