@@ -4,15 +4,24 @@ from __future__ import annotations
 
 import csv
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from eea.cli import main
 from eea.config import Config, load_config
-from eea.cycle.change import CHANGE_MARGIN, change_score, detected, fitted
+from eea.cycle.change import (
+    CHANGE_MARGIN,
+    RECOVERY_TRIALS,
+    change_score,
+    detected,
+    fitted,
+    recovering,
+)
 from eea.cycle.diagnosis import diagnose
 from eea.cycle.problem import Problem
 from eea.cycle.scoring import estimation_fitness
+from eea.cycle.state import CycleState
 from eea.cycle.stuck import stuck_candidates, with_stuck
 from eea.cycle.trial import Recording
 from eea.outputs.changes import changes_section
@@ -97,7 +106,8 @@ def test_a_dead_knee_is_found_in_the_pass_of_its_first_trial_and_the_trials_befo
     third = rows[2]  # trials 4 (its controller, the first with the dead knee) and 5 (retest)
     since = int(third["change_since"])
     assert 2 <= since <= 4 and int(rows[-1]["change_since"]) == since
-    assert third["change_score"] > 0 and all(r["change_score"] == 0 for r in rows[3:])
+    assert third["change_score"] > 0  # then it recovers: no retest (`test_recovery_...`)
+    assert all(math.isnan(r["change_score"]) for r in rows[3:])
     ledger = Ledger(out)
     trials = tuple(ledger.read(i)[0] for i in range(1, ledger.count() + 1))
     skipped = frozenset(int(r["target_trials"]) for r in rows[1:] if not r["change_detected"])
@@ -115,6 +125,31 @@ def test_a_dead_knee_is_found_in_the_pass_of_its_first_trial_and_the_trials_befo
     said = [line for line in run_summary(out) if line.startswith("the target changed")]
     assert len(said) == 1 and "found in pass 3 " in said[0] and "what broke: " in said[0]
     assert f"- `dead`: {said[0]}" in changes_section([out])
+
+
+def test_recovery_tries_new_controllers_on_the_changed_robot_then_watches_again(tmp_path):
+    config = CHECKED.replace("passes = 5", f"passes = {4 + RECOVERY_TRIALS}")
+    out, _ = _run(tmp_path, "recover", config, [DEAD_KNEE])
+    rows = read_passes(out)
+    found = [int(r["change_detected"]) for r in rows].index(1)
+    at = int(rows[found]["target_trials"])  # the retest that found it
+    quiet = rows[found + 1 : found + 1 + RECOVERY_TRIALS]
+    assert int(rows[found]["champion_trial"]) >= at  # known to be on the changed robot
+    assert [int(r["target_trials"]) for r in quiet] == [at + k for k in range(1, 4)]
+    assert all(math.isnan(r["change_score"]) for r in quiet)  # one new controller a trial
+    watch = rows[found + 1 + RECOVERY_TRIALS]  # then the champion is retried again
+    assert int(watch["target_trials"]) == at + RECOVERY_TRIALS + 2
+    assert watch["change_score"] == 0.0 and watch["change_detected"] == 0
+    since = int(rows[-1]["change_since"])
+    assert all(int(r["champion_trial"]) >= since for r in rows[found:])
+    # a champion whose latest trial may be from before the change is retried at once
+    state = CycleState(recordings=(_recording(np.zeros((9, 2))),) * at, change_at=at)
+    assert recovering(replace(state, champion_trial=at))
+    assert not recovering(replace(state, champion_trial=at - 1))  # the pass's own trial
+    assert not recovering(replace(state, champion_trial=0))  # none: every trial fell
+    assert not recovering(replace(state, change_at=0, champion_trial=at))  # no change yet
+    late = replace(state, champion_trial=at, recordings=state.recordings * 2)
+    assert not recovering(late)  # RECOVERY_TRIALS later: watching for a further change
 
 
 def test_a_run_with_the_check_resumes_bit_for_bit_across_the_change(tmp_path):

@@ -25,6 +25,15 @@ deterministic target), so the estimation leaves it out: on an unchanged determin
 target the run explores, estimates and selects exactly as without the check, one target
 trial dearer per pass.
 
+While the cycle recovers from a change it does not retest for `RECOVERY_TRIALS` trials:
+once the champion's latest trial is known to be on the changed robot (the retest that
+found the change, or a trial after it), a retest only watches for a further change and
+costs a trial that would otherwise try a controller evolved for the changed robot, where
+the baselines try a new controller with every trial (docs/results/measurements/damage).
+A champion whose latest trial may be from before the change (the pass's own trial in the
+pass that found it) is still retested, so that a walk of the intact robot is not kept as
+the champion. A further change in those trials is found when the retests resume.
+
 Measured (docs/results/measurements/damage): on noisy targets (the realistic and high
 levels of `eea.study.noisy_targets`) one retest cannot tell a change from the noise, by
 its series or by its walk; `CHANGE_MARGIN` is set so that it does not raise false
@@ -51,6 +60,10 @@ CHANGE_MARGIN = 3.0
 
 CHANGE_WINDOW = 5
 """The rolling window of the score (steps; the smoothed metric, so sensor noise averages)."""
+
+RECOVERY_TRIALS = 3
+"""Target trials after the retest that found a change in which no retest is made while the
+champion's latest trial is known to be after the change (`recovering`)."""
 
 
 def change_score(reference: Recording, retest: Recording) -> float:
@@ -137,6 +150,19 @@ class ChangeCheck:
     champion_trial: int
 
 
+def recovering(state: CycleState) -> bool:
+    """Whether the pass after ``state`` recovers from a change without retesting.
+
+    True within `RECOVERY_TRIALS` trials after the retest that found the latest change,
+    where the champion's latest trial is that retest or a later trial (known to be on the
+    changed robot); False before any change, and for a champion of unknown side or none.
+    """
+    at = state.change_at
+    if at == 0 or state.champion_trial < at:
+        return False
+    return len(state.recordings) - at < RECOVERY_TRIALS
+
+
 def check_change(config: Config, state: CycleState, target: Target, tried: int) -> ChangeCheck:
     """Retry the champion (else the latest earlier trial's controller) where the check is on.
 
@@ -152,7 +178,8 @@ def check_change(config: Config, state: CycleState, target: Target, tried: int) 
         tried: the trials this pass has made so far (its controller's and their retests).
 
     Returns:
-        The outcome; with the check off (or in pass 1) no trial and the state's values.
+        The outcome; with the check off, in pass 1 or while `recovering`, no trial and the
+        state's values.
     """
     kept = (
         state.best_target_distance,
@@ -160,7 +187,7 @@ def check_change(config: Config, state: CycleState, target: Target, tried: int) 
         state.best_target_sd,
         state.best_target_trials,
     )
-    if config.trial.change_check != "retest" or not state.recordings:
+    if config.trial.change_check != "retest" or not state.recordings or recovering(state):
         return ChangeCheck(
             None, math.nan, False, state.since, state.skipped, state.change_noise, kept,
             state.champion_trial,
