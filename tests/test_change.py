@@ -143,11 +143,15 @@ def test_recovery_tries_new_controllers_on_the_changed_robot_then_watches_again(
     since = int(rows[-1]["change_since"])
     assert all(int(r["champion_trial"]) >= since for r in rows[found:])
     # a champion whose latest trial may be from before the change is retried at once
-    state = CycleState(recordings=(_recording(np.zeros((9, 2))),) * at, change_at=at)
+    state = CycleState(recordings=(_recording(np.zeros((9, 2))),) * at, change_at=at, found_at=at)
     assert recovering(replace(state, champion_trial=at))
     assert not recovering(replace(state, champion_trial=at - 1))  # the pass's own trial
     assert not recovering(replace(state, champion_trial=0))  # none: every trial fell
-    assert not recovering(replace(state, change_at=0, champion_trial=at))  # no change yet
+    assert not recovering(replace(state, change_at=0, found_at=0))  # no change yet
+    # the same change found again 2 trials later (a champion of unknown side retried):
+    # recovery counts from that retest, RECOVERY_TRIALS after the first one
+    again = replace(state, champion_trial=at + 1, found_at=at + 2)
+    assert recovering(replace(again, recordings=state.recordings[:1] * (at + RECOVERY_TRIALS)))
     late = replace(state, champion_trial=at, recordings=state.recordings * 2)
     assert not recovering(late)  # RECOVERY_TRIALS later: watching for a further change
 

@@ -79,6 +79,7 @@ def _next_state(config: Config, state: CycleState, record: PassRecord) -> CycleS
         champion_trial=record.champion_trial,
         change_noise=record.change_noise,
         change_at=record.change_at,
+        found_at=record.target_trials if record.change_detected else state.found_at,
         before_change=record.before_change,
         change_diagnosis=record.change_diagnosis,
         misfits=misfits,

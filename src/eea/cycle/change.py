@@ -32,7 +32,8 @@ costs a trial that would otherwise try a controller evolved for the changed robo
 the baselines try a new controller with every trial (docs/results/measurements/damage).
 A champion whose latest trial may be from before the change (the pass's own trial in the
 pass that found it) is still retested, so that a walk of the intact robot is not kept as
-the champion. A further change in those trials is found when the retests resume.
+the champion; where that retest finds the same change again, the trials count from it. A
+further change in those trials is found when the retests resume.
 
 Measured (docs/results/measurements/damage): on noisy targets (the realistic and high
 levels of `eea.study.noisy_targets`) one retest cannot tell a change from the noise, by
@@ -153,14 +154,15 @@ class ChangeCheck:
 def recovering(state: CycleState) -> bool:
     """Whether the pass after ``state`` recovers from a change without retesting.
 
-    True within `RECOVERY_TRIALS` trials after the retest that found the latest change,
-    where the champion's latest trial is that retest or a later trial (known to be on the
-    changed robot); False before any change, and for a champion of unknown side or none.
+    True within `RECOVERY_TRIALS` trials after the latest retest that found a change (the
+    change, or the same change again: the retest of a champion of unknown side), where the
+    champion's latest trial is the retest that found the change or a later trial (known
+    to be on the changed robot); False before any change, and for a champion of unknown
+    side or none.
     """
-    at = state.change_at
-    if at == 0 or state.champion_trial < at:
+    if state.found_at == 0 or state.champion_trial < state.change_at:
         return False
-    return len(state.recordings) - at < RECOVERY_TRIALS
+    return len(state.recordings) - state.found_at < RECOVERY_TRIALS
 
 
 def check_change(config: Config, state: CycleState, target: Target, tried: int) -> ChangeCheck:

@@ -58,6 +58,8 @@ class CycleState:
         champion_trial: the champion's latest trial (1-based; 0: no champion).
         change_noise: the largest score of the unchanged change retests (NaN: none yet).
         change_at: the retest that found the latest change (its trial, 1-based; 0: none).
+        found_at: the latest retest that found a change, that one or the same change
+            again (its trial; 0: none): recovery counts from it (`eea.cycle.change`).
         before_change: (p,) the decoded estimate before that change, or None (what the
             diagnosis changes, `eea.cycle.diagnosis`).
         change_diagnosis: the last pass's diagnosis (`eea.cycle.fault.Diagnosis`), or
@@ -93,6 +95,7 @@ class CycleState:
     champion_trial: int = 0
     change_noise: float = float("nan")
     change_at: int = 0
+    found_at: int = 0
     before_change: np.ndarray | None = None
     change_diagnosis: Diagnosis | None = None
     misfits: int = 0

@@ -199,8 +199,10 @@ def change_state(out: Path, rows: list[dict[str, Any]]) -> dict[str, Any]:
     """
     if not rows or "change_score" not in rows[-1]:
         return {}
-    at, before, skipped, scores = 0, None, set(), []
+    at, found, before, skipped, scores = 0, 0, None, set(), []
     for row in rows:  # the retest is each pass's last trial
+        if row["change_detected"]:
+            found = int(row["target_trials"])
         if new_change(bool(row["change_detected"]), int(row["change_since"]), at):
             at = int(row["target_trials"])
             before = np.asarray(load_pass(out, int(row["pass"]) - 1)["parameters"], np.float64)
@@ -213,6 +215,7 @@ def change_state(out: Path, rows: list[dict[str, Any]]) -> dict[str, Any]:
         "champion_trial": int(rows[-1]["champion_trial"]),
         "change_noise": max(scores) if scores else math.nan,
         "change_at": at,
+        "found_at": found,
         "before_change": before,
     }
 
