@@ -98,9 +98,14 @@ DAMAGE_MASSES = {"masses": [5.5] + [1.2] * 8, "lags": [1, 0, 2, 0, 0, 1, 0, 0]}
 """The quadruped target whose trials the diagnosis tests break mid-run."""
 
 
-def damaged_trials(event: dict, n: int = 2, steps: int = 120) -> tuple:
+def damaged_trials(
+    event: dict, n: int = 2, steps: int = 120, config=None, truth: dict | None = None
+) -> tuple:
     """The quadruped's problem, the truth of `DAMAGE_MASSES` (p,), its 2 trials before
-    ``event`` (after trial 2) and ``n`` after it, of random controllers, ``steps`` long."""
+    ``event`` (after trial 2) and ``n`` after it, of random controllers, ``steps`` long.
+
+    ``config`` (default: eea's) and ``truth`` (the target's table, default
+    `DAMAGE_MASSES`) replace the quadruped's unknowns and its truth."""
     import numpy as np
 
     from eea.config import Config
@@ -108,8 +113,8 @@ def damaged_trials(event: dict, n: int = 2, steps: int = 120) -> tuple:
     from eea.rollout import make_engine
     from eea.runs.targets import SimulatedTarget, parse_target
 
-    problem = Problem.build(Config())
-    table = {**DAMAGE_MASSES, "events": [{**event, "after_trial": 2}]}
+    problem = Problem.build(config or Config())
+    table = {**(DAMAGE_MASSES if truth is None else truth), "events": [{**event, "after_trial": 2}]}
     spec = parse_target({"target": table}, "t")
     target = SimulatedTarget(problem.robot, spec, make_engine("auto", 1))
     rng = np.random.default_rng(5)

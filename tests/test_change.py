@@ -240,3 +240,26 @@ def test_a_change_no_unknown_expresses_is_explored_in_and_one_they_express_is_le
     assert damaged_exploration(problem, heavier, state) is None
     assert damaged_exploration(problem, stuck, state) is None
     assert damaged_exploration(problem, None, state) is None
+
+
+def test_a_declared_unknown_is_diagnosed_past_its_range_and_explored_in_beyond_it():
+    from eea.config import from_dict
+    from eea.cycle.diagnosis import FRICTION_RANGE, damaged_exploration, library
+    from eea.cycle.fault import Diagnosis
+
+    floor = {"kind": "geom_friction", "geom": "*", "range": [0.4, 1.2]}  # the Go1's own
+    config = from_dict({"estimation": {"parameters": [floor]}})
+    icy = {"kind": "geom_friction", "geom": "*", "value": 0.3}  # below the declared range
+    model = {"parameters": [{"kind": "geom_friction", "geom": "*", "value": 1.0}]}
+    problem, truth, before, after = damaged_trials(icy, config=config, truth=model)
+    (swept,) = [p for p in library(problem) if p.kind == "geom_friction"]
+    assert (swept.low, swept.high) == FRICTION_RANGE  # a change lies outside the prior
+    found = diagnose(problem, make_engine("auto", 1), truth, before, after)
+    assert (found.kind, found.name) == ("geom_friction", "*")
+    assert abs(found.value - 0.3) < 0.01 and found.fitness > found.unchanged
+    state = CycleState(before_change=truth, spreads=np.full(1, 0.1))
+    wide, genome, _, spreads = damaged_exploration(problem, found, state)
+    sim = wide.space.simulators(genome[None])
+    assert sim.values[0, 0] == found.value and spreads[0] == 0.0  # explored at 0.3
+    inside = Diagnosis("geom_friction", "*", 0.5, 0.5, 0.5, 0.99, 0.9)
+    assert damaged_exploration(problem, inside, state) is None  # the estimation's to fit

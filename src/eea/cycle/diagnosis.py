@@ -12,7 +12,9 @@ assumption of fault diagnosis):
    (`eea.cycle.stuck`), scored by how well the estimate with it stuck reproduces them;
 2. each unknown of a **library** is swept over its range alone, every other
    value held at the estimate before the change: the declared unknowns
-   (``[[estimation.parameters]]``); for every actuator not declared, its gain in
+   (``[[estimation.parameters]]``; a gain, length or friction over its declared range
+   widened to the library's for its kind, `widened`: a change lies outside the prior);
+   for every actuator not declared, its gain in
    [0, 1.2] (a dead, weak or strong motor); and for every end segment (a body without
    children that `eea.robot.stretch` can shorten: a lower leg, a calf) not declared, its
    ``body_length`` in [0.05, 1] (a leg lost or shortened); and, where no friction is
@@ -29,7 +31,7 @@ assumption of fault diagnosis):
 The diagnosis is reported (passes.csv ``change_diagnosis``, the status line) for the user
 to read, and to declare; it never changes the estimate. Where it names a change the
 declared unknowns cannot express (an actuator's gain or a segment's length no unknown
-names), the next pass
+names, or a declared one beyond its declared range), the next pass
 explores in the simulator it found instead (`damaged_exploration`): the estimate from
 before the change with that one change, the robot as the trials after the change show it.
 """
@@ -86,9 +88,32 @@ def end_segments(model: mujoco.MjModel) -> tuple[str, ...]:
     return tuple(out)
 
 
+LIBRARY_RANGES = {
+    "actuator_gain": GAIN_RANGE,
+    "body_length": LENGTH_RANGE,
+    "geom_friction": FRICTION_RANGE,
+}
+"""The library's range of each kind it holds: a declared unknown of one of these kinds is
+swept over its declared range widened to this one (`library`)."""
+
+
+def widened(p: Parameter) -> Parameter:
+    """A declared unknown as the library sweeps it: its range widened to the kind's.
+
+    A change is, by nature, outside what the prior declared: a declared floor friction in
+    [0.4, 1.2] cannot say an icy floor at 0.3, nor a declared servo gain in [0.5, 1.5] a
+    dead motor (docs/results/measurements/damage, the Go1-sized robot's icy floor).
+    """
+    low, high = LIBRARY_RANGES.get(p.kind, (p.low, p.high))
+    return dataclasses.replace(p, low=min(p.low, low), high=max(p.high, high))
+
+
 def library(problem: Problem) -> tuple[Parameter, ...]:
-    """The declared unknowns, then the undeclared gains, lengths and floor (`diagnose`)."""
-    declared = problem.space.parameters
+    """The declared unknowns (`widened`), then the undeclared gains, lengths and floor.
+
+    The candidates `diagnose` sweeps, in that order.
+    """
+    declared = tuple(widened(p) for p in problem.space.parameters)
     named = {(p.kind, p.name) for p in declared}
     model = problem.robot.model
     actuators = (mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(model.nu))
@@ -325,19 +350,21 @@ def damaged_exploration(
 
     Returns:
         None where the diagnosis is missing, a stuck sensor (`with_stuck`) or one of the
-        declared unknowns (the estimation itself can fit those); else (the problem over the
-        library's space, (g,) the genome of the estimate before the change with the
-        named change, (1, g) it again as the only candidate, (g,) the spreads with 0 for
-        the library's own genes).
+        declared unknowns at a value within its declared range (the estimation itself can
+        fit those); else (the problem over the library's space, (g,) the genome of the
+        estimate before the change with the named change, (1, g) it again as the only
+        candidate, (g,) the spreads with 0 for the named change and the library's own
+        genes).
     """
     if diagnosis is None or diagnosis.kind == STUCK or state.before_change is None:
         return None
     params = library(problem)
-    n = len(problem.space.parameters)
+    declared = problem.space.parameters
+    n = len(declared)
     k = next(
         i for i, q in enumerate(params) if (q.kind, q.name) == (diagnosis.kind, diagnosis.name)
     )
-    if k < n:
+    if k < n and declared[k].low <= diagnosis.value <= declared[k].high:
         return None
     space = make_space(problem.robot, params)
     values = np.concatenate([state.before_change, space.model_values[n:]])
@@ -346,4 +373,5 @@ def damaged_exploration(
     spreads = None
     if state.spreads is not None:
         spreads = np.concatenate([state.spreads, np.zeros(len(params) - n)])
+        spreads[k] = 0.0  # the named change: its range may be wider than the declared one
     return dataclasses.replace(problem, space=space), genome, genome[None], spreads
