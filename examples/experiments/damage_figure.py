@@ -28,27 +28,32 @@ import numpy as np  # noqa: E402
 LABELS = {
     "runs": "no change check (the intact champion kept)",
     "retest": "change check",
-    "recover": "change check, exploring in the diagnosed damage",
+    "recover": "change check, exploring in the diagnosed damage (0.27)",
+    "recovery": "the same, recovering 3 trials without retests (0.30)",
 }
 
 
 def curves(check: dict) -> dict[str, dict[int, list[float]]]:
     """Per group, per trial count: the champion's walks on the robot as it then is.
 
-    A controller that fell on the damaged robot walks 0 (`damage_check.py`); before any
-    champion (every trial fell) a pass counts nothing.
+    A run's champion at t trials is the one its last pass within t trials reported (runs
+    whose passes spend different numbers of trials, as after a change without retests,
+    share every trial count). A controller that fell on the damaged robot walks 0
+    (`damage_check.py`); before any champion (every trial fell) a pass counts nothing.
     """
     out: dict[str, dict[int, list[float]]] = defaultdict(lambda: defaultdict(list))
     for key, run in check.items():
         group = key.split("/")[0]
-        for p in run["passes"]:
+        passes = run["passes"]
+        for t in range(passes[0]["trials"], passes[-1]["trials"] + 1):
+            p = [q for q in passes if q["trials"] <= t][-1]
             walk = (
                 p["champion_damaged_walk"]
                 if p["trials"] > run["after_trial"]
                 else p["best_target_distance"]
             )
             if walk == walk:
-                out[group][p["trials"]].append(walk)
+                out[group][t].append(walk)
     return out
 
 
