@@ -135,7 +135,7 @@ def test_recovery_tries_new_controllers_on_the_changed_robot_then_watches_again(
     at = int(rows[found]["target_trials"])  # the retest that found it
     quiet = rows[found + 1 : found + 1 + RECOVERY_TRIALS]
     assert int(rows[found]["champion_trial"]) >= at  # known to be on the changed robot
-    assert [int(r["target_trials"]) for r in quiet] == [at + k for k in range(1, 4)]
+    assert [int(r["target_trials"]) for r in quiet] == [at + k + 1 for k in range(RECOVERY_TRIALS)]
     assert all(math.isnan(r["change_score"]) for r in quiet)  # one new controller a trial
     watch = rows[found + 1 + RECOVERY_TRIALS]  # then the champion is retried again
     assert int(watch["target_trials"]) == at + RECOVERY_TRIALS + 2

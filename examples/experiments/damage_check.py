@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from eea.cycle.diagnosis import FRICTION_RANGE, GAIN_RANGE, LENGTH_RANGE, state_diagnosis
+from eea.cycle.diagnosis import GAIN_RANGE, LIBRARY_RANGES, state_diagnosis
 from eea.cycle.problem import Problem
 from eea.cycle.state import CycleState
 from eea.rollout import make_engine
@@ -60,8 +60,7 @@ def graded(text: str, event) -> tuple[bool, bool]:
     """Whether a diagnosis names the event's kind and part, and its value within 10%."""
     kind, name, value = text.split()[:3]
     right = kind == event.kind and name == event.name
-    ranges = {"sensor_stuck": (0.0, 1.0), "body_length": LENGTH_RANGE}
-    ranges["geom_friction"] = FRICTION_RANGE
+    ranges = {"sensor_stuck": (0.0, 1.0), **LIBRARY_RANGES}
     low, high = ranges.get(kind, GAIN_RANGE)
     width = high - low
     return right, right and abs(float(value) - event.value) <= 0.1 * width
