@@ -5,7 +5,8 @@ check and exploring in the diagnosed damage in ``recover``) and `damage_baseline
 (the damaged oracle's and domain randomisation's walks, the EEA from scratch's champion
 after each pass), for n trials after the change: the mean champion's walk on the damaged
 robot of each method, the EEA's share of the damaged oracle's best of the baselines'
-trials (7), how many runs are at 0.8 of it or more, and how many are ahead of every
+trials (7), how many runs are at 0.8 of it or more (and after how many trials the median
+run gets there, the issue's goal), and how many are ahead of every
 baseline (the intact champion kept, domain randomisation's best of n and the EEA from
 scratch after n, where it exists: a stuck sensor has none): strictly, and at least as far
 (a tie is the same controller: the intact champion kept is also the EEA's champion until a
@@ -80,6 +81,7 @@ def main() -> None:
         held = before[-1] if before and before[-1] == before[-1] else 0.0
         row = {
             "EEA": [_champion(run, n) for n in AFTER],
+            "EEA every n": [_champion(run, n) for n in range(1, 8)],
             "intact champion kept": [_champion(kept, min(n, 2)) if kept else held for n in AFTER],
             "domain randomisation": [_best(b["domain_randomisation"], n) for n in AFTER],
             "EEA from scratch": [
@@ -111,6 +113,15 @@ def table(kind: str, group: list[dict[str, list[float]]]) -> dict:
     out["runs at 0.8 of it"] = [int(c) for c in (share >= 0.8).sum(axis=0)]
     print("  EEA / the oracle's best of 7: " + " / ".join(f"{m:.2f}" for m in share.mean(axis=0)))
     print("  runs at 0.8 of it or more: " + " / ".join(map(str, out["runs at 0.8 of it"])))
+    first = [
+        next(
+            (n for n, w in enumerate(r["EEA every n"], 1) if w >= 0.8 * r["oracle best of 7"][0]),
+            np.inf,
+        )
+        for r in group
+    ]
+    out["median trials to 0.8 of it"] = float(np.median(first))  # inf: not within 7
+    print(f"  trials after the change until 0.8 of it, median run: {np.median(first):g}")
     for name, beats in (("ahead of", np.greater), ("at least as far as", np.greater_equal)):
         counts = []
         for k in range(len(AFTER)):
