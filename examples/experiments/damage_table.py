@@ -120,7 +120,8 @@ def table(kind: str, group: list[dict[str, list[float]]]) -> dict:
         )
         for r in group
     ]
-    out["median trials to 0.8 of it"] = float(np.median(first))  # inf: not within 7
+    median = float(np.median(first))
+    out["median trials to 0.8 of it"] = median if median < np.inf else None  # not within 7
     print(f"  trials after the change until 0.8 of it, median run: {np.median(first):g}")
     for name, beats in (("ahead of", np.greater), ("at least as far as", np.greater_equal)):
         counts = []
