@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from eea.cli import main
+from eea.config import recorded_with
 from eea.errors import EeaError
 from eea.runs.target_program import CommandTarget, TrialError, make_request, parse_request
 from tests.helpers import eea
@@ -145,7 +146,13 @@ def test_a_failing_robot_stops_the_run_cleanly_keeping_what_it_had(
     csv_file = out / "passes.csv"
     lines = csv_file.read_text().splitlines() if csv_file.exists() else []
     assert len(lines[1:]) == kept
-    # the robot is repaired: resume finishes the run from where it stopped
+    # the robot is repaired: resume finishes the run from where it stopped; the run's
+    # recorded 5 s limit of the hanging robot is raised first (as a user would), so that
+    # the repaired program's start (a Python process importing MuJoCo) need not fit in
+    # 5 s on a loaded machine: no test depends on wall time
+    if mode == "hang":
+        recorded = out / "config.toml"
+        recorded.write_text(recorded_with(recorded, "trial", timeout_s=60.0))
     _, fixed = setup("ok")
     resumed = eea("resume", str(out), "--target-cmd", fixed, "--quiet")
     assert resumed.returncode == 0, resumed.stderr
