@@ -79,9 +79,10 @@ def main() -> None:
         scratch = b.get("from_scratch")
         before = [p["champion_damaged_walk"] for p in run["passes"] if p["after_change"] == 0]
         held = before[-1] if before and before[-1] == before[-1] else 0.0
+        every = [_champion(run, n) for n in range(1, AFTER[-1] + 1)]  # n = 1, 2, ...
         row = {
-            "EEA": [_champion(run, n) for n in AFTER],
-            "EEA every n": [_champion(run, n) for n in range(1, 8)],
+            "EEA": [every[n - 1] for n in AFTER],
+            "EEA every n": every,
             "intact champion kept": [_champion(kept, min(n, 2)) if kept else held for n in AFTER],
             "domain randomisation": [_best(b["domain_randomisation"], n) for n in AFTER],
             "EEA from scratch": [
@@ -122,7 +123,7 @@ def table(kind: str, group: list[dict[str, list[float]]]) -> dict:
     ]
     median = float(np.median(first))
     out["median trials to 0.8 of it"] = median if median < np.inf else None  # not within 7
-    print(f"  trials after the change until 0.8 of it, median run: {np.median(first):g}")
+    print(f"  trials after the change until 0.8 of it, median run: {median:g}")
     for name, beats in (("ahead of", np.greater), ("at least as far as", np.greater_equal)):
         counts = []
         for k in range(len(AFTER)):
