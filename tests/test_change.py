@@ -10,6 +10,7 @@ import numpy as np
 
 from eea.cli import main
 from eea.config import Config, load_config
+from eea.cycle import algorithm
 from eea.cycle.change import (
     CHANGE_MARGIN,
     RECOVERY_TRIALS,
@@ -17,8 +18,11 @@ from eea.cycle.change import (
     detected,
     fitted,
     recovering,
+    recovery_seeds,
 )
 from eea.cycle.diagnosis import diagnose
+from eea.cycle.exploration import explore
+from eea.cycle.metrics import forward_distance
 from eea.cycle.problem import Problem
 from eea.cycle.scoring import estimation_fitness
 from eea.cycle.state import CycleState
@@ -26,10 +30,12 @@ from eea.cycle.stuck import stuck_candidates, with_stuck
 from eea.cycle.trial import Recording
 from eea.outputs.changes import changes_section
 from eea.outputs.summary import run_summary
+from eea.robot.simparams import SimParams
 from eea.rollout import make_engine
 from eea.runs.ledger import Ledger
 from eea.runs.store import CHANGE_COLUMNS, load_pass, read_passes
 from eea.runs.targets import parse_target
+from eea.runs.writer import pass_simulator
 from tests.helpers import DAMAGE_MASSES, damaged_trials, killed_run, refused_config
 
 MASSES = DAMAGE_MASSES
@@ -159,7 +165,7 @@ def test_recovery_tries_new_controllers_on_the_changed_robot_then_watches_again(
 def test_a_run_with_the_check_resumes_bit_for_bit_across_the_change(tmp_path):
     out, args = _run(tmp_path, "whole", CHECKED, [DEAD_KNEE])
     assert read_passes(out)[3]["change_diagnosis"]  # what broke, said after the change
-    for cut in ("estimation:4:1",):  # after the change, mid-pass: its state from the rows
+    for cut in ("estimation:4:1", "exploration:5:1"):  # after the change, mid-pass
         half = tmp_path / cut.replace(":", "_")
         killed_run(cut, "--out", str(half), *args)
         assert main(["resume", str(half), "--quiet"]) == 0
@@ -263,3 +269,46 @@ def test_a_declared_unknown_is_diagnosed_past_its_range_and_explored_in_beyond_i
     assert sim.values[0, 0] == found.value and spreads[0] == 0.0  # explored at 0.3
     inside = Diagnosis("geom_friction", "*", 0.5, 0.5, 0.5, 0.99, 0.9)
     assert damaged_exploration(problem, inside, state) is None  # the estimation's to fit
+
+
+def test_after_a_change_each_exploration_starts_from_the_champion(tmp_path, monkeypatch):
+    seeded: dict[int, np.ndarray | None] = {}
+    real = algorithm.explore_pass
+
+    def spy(*args, seeds=None, **kwargs):
+        seeded[args[2]] = seeds  # (problem, engine, p, ...)
+        return real(*args, seeds=seeds, **kwargs)
+
+    monkeypatch.setattr(algorithm, "explore_pass", spy)
+    out, _ = _run(tmp_path, "seeded", CHECKED.replace("passes = 5", "passes = 6"), [DEAD_KNEE])
+    rows = read_passes(out)
+    found = [int(r["change_detected"]) for r in rows].index(1) + 1  # the pass that found it
+    assert sorted(seeded) == list(range(1, 7))
+    assert all(seeded[p] is None for p in range(1, found + 1))  # random, as the paper's
+    problem = Problem.build(load_config(tmp_path / "seeded_c.toml"))
+    engine, robot = make_engine("auto", 1), problem.robot
+    for p in range(found + 1, len(rows) + 1):  # the champion before the pass, alone
+        champ = load_pass(out, int(rows[p - 2]["best_pass"]))["controller"]
+        assert seeded[p].shape == (1, robot.shape.weights) and (seeded[p][0] == champ).all()
+        arrays = load_pass(out, p)
+        assert "simulator_fields" in arrays  # explored in the diagnosed robot: a dead knee
+        there = engine.rollout(robot, pass_simulator(arrays, problem.space), champ[None], 60)
+        walks = float(forward_distance(there.com[0], robot.forward))
+        assert int(there.fell[0]) >= 0 or rows[p - 1]["sim_distance"] >= walks  # kept or beaten
+    assert recovery_seeds(CycleState(), changed=True) is None  # no champion: nothing to seed
+
+
+def test_an_exploration_seeded_with_a_walking_controller_keeps_it_unless_it_finds_better(
+    robot, engine, tiny_config
+):
+    config = tiny_config(exploration={"population": 24, "generations": 6, "steps": 100})
+    problem = Problem.build(config, robot)
+    sim = SimParams.default(robot)
+    walker = explore(problem, engine, sim, np.random.default_rng(3))  # 24 + 5 x 12 evaluations
+    small = Problem.build(
+        tiny_config(exploration={"population": 6, "generations": 1, "steps": 100}), robot
+    )
+    fresh = explore(small, engine, sim, np.random.default_rng(4))
+    kept = explore(small, engine, sim, np.random.default_rng(4), seeds=walker.population[:1])
+    assert fresh.fitness < walker.fitness  # six random controllers walk less than it
+    assert kept.fitness == walker.fitness and (kept.population[0] == walker.population[0]).all()

@@ -17,7 +17,7 @@ from eea.config import Config
 from eea.cycle.added_genes import refined
 from eea.cycle.additions import augmented, missing_after
 from eea.cycle.champion import champion, spread, worth_retesting
-from eea.cycle.change import check_change, fitted
+from eea.cycle.change import check_change, fitted, recovery_seeds
 from eea.cycle.diagnosis import after_change, damaged_exploration, state_diagnosis
 from eea.cycle.estimation import (
     estimate,
@@ -155,7 +155,10 @@ def run_cycle(
         source = choose_source(state.sources, hedged)
         report = reporter(p, "exploration", config.exploration.generations)
         if source == "estimate":
-            explored = explore_pass(where[0], engine, p, *where[1:], report, plain=trusted)
+            start_from = recovery_seeds(state, diagnosis is not None)
+            explored = explore_pass(
+                where[0], engine, p, *where[1:], report, plain=trusted, seeds=start_from
+            )
         else:  # the hedge: the unchanged model or the prior, as the trials chose
             explored = explore_source(problem, engine, p, source, report)
         controller = explored.controller

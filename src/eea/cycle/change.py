@@ -165,6 +165,27 @@ def recovering(state: CycleState) -> bool:
     return len(state.recordings) - state.found_at < RECOVERY_TRIALS
 
 
+def recovery_seeds(state: CycleState, changed: bool) -> np.ndarray | None:
+    """The controllers a pass's exploration starts from after a change: the champion.
+
+    After a change the champion is the farthest trial after it (`check_change`): a
+    controller that walks on the changed robot. Seeding the exploration with it refines
+    that gait in the diagnosed simulator instead of evolving one from nothing; elitism
+    keeps it unless the search finds one that walks farther there (docs/spec.md §15).
+
+    Args:
+        state: the cycle before the pass.
+        changed: whether a change has been found (the pass has a diagnosis).
+
+    Returns:
+        (1, weights) the champion where a change was found and there is a champion;
+        None otherwise (the exploration starts from random controllers, as the paper's).
+    """
+    if not changed or state.champion is None:
+        return None
+    return np.asarray(state.champion, dtype=np.float64)[None]
+
+
 def check_change(config: Config, state: CycleState, target: Target, tried: int) -> ChangeCheck:
     """Retry the champion (else the latest earlier trial's controller) where the check is on.
 

@@ -32,6 +32,7 @@ def explore(
     members: Members | None = None,
     size: int | None = None,
     how: str | None = None,
+    seeds: np.ndarray | None = None,
 ) -> SearchResult:
     """Evolve a controller that walks far in one simulator or an ensemble (SPEC §5).
 
@@ -50,6 +51,9 @@ def explore(
         members: gives the ensemble for each generation; None: ``simulator`` alone.
         size: the members' number K (None: ``[exploration] ensemble``).
         how: how the K distances become one fitness (None: ``[exploration] aggregate``).
+        seeds: (s, weights) controllers that replace the first s random genomes of the
+            initial population (after a change: the champion, docs/spec.md §15); None:
+            all random.
 
     Returns:
         The best controller genome (weights,) and its fitness (m): its forward distance in the
@@ -57,7 +61,9 @@ def explore(
     """
     config, robot = problem.config, problem.robot
     exp = config.exploration
-    ga = GeneticAlgorithm(config.ga, robot.shape.weights, exp.population, exp.generations, rng)
+    ga = GeneticAlgorithm(
+        config.ga, robot.shape.weights, exp.population, exp.generations, rng, seeds=seeds
+    )
     draw = members if members is not None else (lambda: simulator)
     k = (exp.ensemble if size is None else size) if members is not None else 1
     how = exp.aggregate if how is None else how
@@ -148,6 +154,7 @@ def explore_pass(
     spreads: np.ndarray | None,
     report: Callable[[int, float], None] = lambda g, f: None,
     plain: bool = False,
+    seeds: np.ndarray | None = None,
 ) -> PassExploration:
     """Pass ``p``'s exploration from what the estimation knew after pass ``p - 1``.
 
@@ -168,6 +175,8 @@ def explore_pass(
         plain: explore in ``simulator`` alone whatever ``[exploration] ensemble`` says
             (the estimate is trusted: ``trust_misfit``); the prediction is then the
             controller's distance there.
+        seeds: (s, weights) controllers the search starts from beside random ones
+            (`explore`); None: all random.
     """
     config, robot, space, spec = problem.config, problem.robot, problem.space, problem.ensemble
     seed = config.run.seed
@@ -184,7 +193,7 @@ def explore_pass(
             spec, simulator, candidates, pass_rng(seed, p, ENSEMBLE), knowledge
         )
     rng = pass_rng(seed, p, EXPLORATION)
-    search = explore(problem, engine, simulator, rng, report, members)
+    search = explore(problem, engine, simulator, rng, report, members, seeds=seeds)
     controller = search.population[0]
     twin = engine.rollout(robot, simulator, controller[None], config.exploration.steps)
     if members is None:
