@@ -30,6 +30,9 @@ LABELS = {
     "retest": "change check",
     "recover": "change check, exploring in the diagnosed damage (0.27)",
     "recovery": "the same, recovering 3 trials without retests (0.30)",
+    "seeded": "the same, explorations after the change seeded with the champion (0.31)",
+    "go1": "change check, exploring in the diagnosed damage, recovering without retests (0.30)",
+    "go1_seeded": "the same, explorations after the change seeded with the champion (0.31)",
 }
 
 
