@@ -287,12 +287,13 @@ def test_after_a_change_each_exploration_starts_from_the_champion(tmp_path, monk
     assert all(seeded[p] is None for p in range(1, found + 1))  # random, as the paper's
     problem = Problem.build(load_config(tmp_path / "seeded_c.toml"))
     engine, robot = make_engine("auto", 1), problem.robot
+    steps = problem.config.exploration.steps
     for p in range(found + 1, len(rows) + 1):  # the champion before the pass, alone
         champ = load_pass(out, int(rows[p - 2]["best_pass"]))["controller"]
         assert seeded[p].shape == (1, robot.shape.weights) and (seeded[p][0] == champ).all()
         arrays = load_pass(out, p)
         assert "simulator_fields" in arrays  # explored in the diagnosed robot: a dead knee
-        there = engine.rollout(robot, pass_simulator(arrays, problem.space), champ[None], 60)
+        there = engine.rollout(robot, pass_simulator(arrays, problem.space), champ[None], steps)
         walks = float(forward_distance(there.com[0], robot.forward))
         assert int(there.fell[0]) >= 0 or rows[p - 1]["sim_distance"] >= walks  # kept or beaten
     assert recovery_seeds(CycleState(), changed=True) is None  # no champion: nothing to seed
