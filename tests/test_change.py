@@ -296,7 +296,39 @@ def test_after_a_change_each_exploration_starts_from_the_champion(tmp_path, monk
         there = engine.rollout(robot, pass_simulator(arrays, problem.space), champ[None], steps)
         walks = float(forward_distance(there.com[0], robot.forward))
         assert int(there.fell[0]) >= 0 or rows[p - 1]["sim_distance"] >= walks  # kept or beaten
-    assert recovery_seeds(CycleState(), changed=True) is None  # no champion: nothing to seed
+    assert recovery_seeds(CycleState(), seeded=True) is None  # no champion: nothing to seed
+
+
+def test_start_champion_seeds_every_exploration_after_the_first_and_random_seeds_none(
+    tmp_path, monkeypatch
+):
+    seeded: dict[str, dict[int, np.ndarray | None]] = {"random": {}, "champion": {}}
+    real = algorithm.explore_pass
+    start = ["random"]
+
+    def spy(*args, seeds=None, **kwargs):
+        seeded[start[0]][args[2]] = seeds  # (problem, engine, p, ...)
+        return real(*args, seeds=seeds, **kwargs)
+
+    monkeypatch.setattr(algorithm, "explore_pass", spy)
+    _run(tmp_path, "random", CONFIG)
+    start[0] = "champion"
+    config = CONFIG.replace("[exploration]\n", '[exploration]\nstart = "champion"\n')
+    out, _ = _run(tmp_path, "champion", config)
+    assert sorted(seeded["random"]) == sorted(seeded["champion"]) == list(range(1, 6))
+    assert all(s is None for s in seeded["random"].values())  # the paper's: random genomes
+    assert seeded["champion"][1] is None  # no trial yet: no champion
+    rows = read_passes(out)
+    problem = Problem.build(load_config(tmp_path / "champion_c.toml"))
+    engine, robot = make_engine("auto", 1), problem.robot
+    steps = problem.config.exploration.steps
+    for p in range(2, len(rows) + 1):  # the champion before the pass, kept unless beaten
+        champ = load_pass(out, int(rows[p - 2]["best_pass"]))["controller"]
+        assert (seeded["champion"][p][0] == champ).all()
+        there = engine.rollout(robot, pass_simulator(load_pass(out, p), problem.space),
+                               champ[None], steps)  # fmt: skip
+        walks = float(forward_distance(there.com[0], robot.forward))
+        assert int(there.fell[0]) >= 0 or rows[p - 1]["sim_distance"] >= walks - 1e-9
 
 
 def test_an_exploration_seeded_with_a_walking_controller_keeps_it_unless_it_finds_better(

@@ -79,8 +79,9 @@ def _job(args: tuple) -> str:
     return str(run)
 
 
-TRUST = ("trust_misfit", "hedge")
-"""The [exploration] fields no baseline uses: a variant of these may keep BASE's baselines."""
+TRUST = ("trust_misfit", "hedge", "start")
+"""The [exploration] fields no baseline uses (the baselines explore from random genomes in
+simulators of their own): a variant of these may keep BASE's baselines."""
 CHECKS = ("misfit_check", "find_missing")
 """The [estimation] fields no baseline uses (what the cycle does after its estimation)."""
 

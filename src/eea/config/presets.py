@@ -28,6 +28,7 @@ PAPER: dict[str, dict[str, Any]] = {
         "ensemble": 1,
         "ensemble_source": "noise",
         "trust_misfit": 0.0,
+        "start": "random",
     },
     "estimation": {
         "optimizer": "ga",

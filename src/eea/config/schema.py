@@ -16,6 +16,7 @@ from eea.config.sections import (
     AGGREGATES,
     CHANGE_CHECKS,
     DRIVES,
+    EXPLORATION_STARTS,
     FIND_MISSING,
     GUIDES,
     HEDGES,
@@ -77,6 +78,7 @@ _CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
         "ensemble_source": SOURCES,
         "aggregate": AGGREGATES,
         "hedge": HEDGES,
+        "start": EXPLORATION_STARTS,
     },
     "estimation": {
         "optimizer": OPTIMIZERS,

@@ -30,6 +30,8 @@ FIND_MISSING = ("off", "library")
 """The values of ``[estimation] find_missing`` (`eea.cycle.additions`)."""
 HEDGES = ("off", "sources")
 """The values of ``[exploration] hedge`` (`eea.cycle.hedge`)."""
+EXPLORATION_STARTS = ("random", "champion")
+"""The values of ``[exploration] start`` (`eea.cycle.change.recovery_seeds`)."""
 AGGREGATES = ("mean", "cvar")
 """``[exploration] aggregate``: how K distances become one fitness (`eea.cycle.ensemble`)."""
 
@@ -95,6 +97,11 @@ class ExplorationSettings:
             a confirmed misfit explores in the estimate, over the prior (domain
             randomisation) or in the unchanged model, whichever the earlier trials of
             each walked farthest on average, an untried one first (`eea.cycle.hedge`).
+        start: what a pass's exploration in the estimate starts from: ``random``
+            genomes (the paper) or ``champion``: from pass 2, a population holding the
+            champion (the farthest trial on the target so far) in place of one random
+            genome, so the search goes on from the best gait found (after a change it
+            starts so either way; `eea.cycle.change.recovery_seeds`).
     """
 
     population: int = 100
@@ -109,6 +116,7 @@ class ExplorationSettings:
     aggregate: str = "mean"
     cvar_fraction: float = 0.5
     hedge: str = "off"
+    start: str = "random"
 
 
 @dataclass(frozen=True)

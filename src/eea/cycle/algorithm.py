@@ -155,7 +155,8 @@ def run_cycle(
         source = choose_source(state.sources, hedged)
         report = reporter(p, "exploration", config.exploration.generations)
         if source == "estimate":
-            start_from = recovery_seeds(state, diagnosis is not None)
+            seeded = diagnosis is not None or config.exploration.start == "champion"
+            start_from = recovery_seeds(state, seeded)
             explored = explore_pass(
                 where[0], engine, p, *where[1:], report, plain=trusted, seeds=start_from
             )

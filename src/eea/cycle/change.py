@@ -165,23 +165,26 @@ def recovering(state: CycleState) -> bool:
     return len(state.recordings) - state.found_at < RECOVERY_TRIALS
 
 
-def recovery_seeds(state: CycleState, changed: bool) -> np.ndarray | None:
-    """The controllers a pass's exploration starts from after a change: the champion.
+def recovery_seeds(state: CycleState, seeded: bool) -> np.ndarray | None:
+    """The controllers a pass's exploration starts from beside random ones: the champion.
 
     After a change the champion is the farthest trial after it (`check_change`): a
     controller that walks on the changed robot. Seeding the exploration with it refines
     that gait in the diagnosed simulator instead of evolving one from nothing; elitism
     keeps it unless the search finds one that walks farther there (docs/spec.md §15).
+    With ``[exploration] start = "champion"`` every pass after the first starts so.
 
     Args:
         state: the cycle before the pass.
-        changed: whether a change has been found (the pass has a diagnosis).
+        seeded: whether this pass starts from the champion (a change was found and the
+            pass has a diagnosis, or ``[exploration] start = "champion"``).
 
     Returns:
-        (1, weights) the champion where a change was found and there is a champion;
-        None otherwise (the exploration starts from random controllers, as the paper's).
+        (1, weights) the champion where the pass is seeded and there is a champion (no
+        trial yet, or every trial a fall: none); None otherwise (the exploration starts
+        from random controllers, as the paper's).
     """
-    if not changed or state.champion is None:
+    if not seeded or state.champion is None:
         return None
     return np.asarray(state.champion, dtype=np.float64)[None]
 
