@@ -45,7 +45,9 @@ from the model as it is, with the whole budget (`eea.search.sparse.sparse_search
 plain search's trap on the bounds leaves every plain search a few tenths of a kilogram off
 on every body, alike, so they would agree; inside a multistart pass the candidate's fifth
 of the budget frees one unknown, and a truth with a second one, or one near the top of
-its range, failed alike in every restart: docs/results/measurements §10), then the plain
+its range, failed alike in every restart: docs/results/measurements §10; its first stage
+tries pairs of unknowns too, since a stand-in fits better than either of two true ones
+alone), then the plain
 multistart search (two sparse searches start from the same model and end alike too)."""
 SUSPECT_STATUSES = ("misfit",)
 """The `estimate_status` values the check looks into."""

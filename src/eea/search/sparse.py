@@ -31,7 +31,11 @@ continuous genes one at a time (forward selection, `forward_select`):
    freed genes (every continuous gene, where none was freed).
 
 The misfit check's first restart (`sparse_search`) is this candidate alone, from the model
-with its own lags, with a pass's whole budget.
+with its own lags, with a pass's whole budget, and its first stage tries **pairs** of genes
+as well (`pair_trials`: `PAIR_GRID` values each, evaluations on top of the budget): with two
+or three large differences a single gene moved from the model says little (a torso mass
+alone fits best where two leg masses are the truth), and freeing one at a time frees the
+wrong one (docs/results/measurements §10).
 
 A gene never freed keeps the model's value exactly, so a truth that is mostly the model is
 found as such; where the truth differs everywhere, the other candidates win.
@@ -57,6 +61,35 @@ SWEEPS = 3
 """Lag sweeps at most, while one moves a lag (coupled lags need more than one)."""
 STEP = 0.15
 """CMA-ES's initial step size on the freed genes (gene units; each range is 2 wide)."""
+PAIR_GRID = 5
+"""Values the pair stage tries for each gene of a pair (ends included), the model's own
+value left out (a pair with one gene at it is a single gene, which the stage tries on
+`GRID` values)."""
+
+
+def pair_trials(space: EstimationSpace, here: np.ndarray) -> np.ndarray:
+    """Every pair of continuous genes moved together from ``here``.
+
+    Args:
+        space: the parameters.
+        here: (n,) the genome the pairs move from (its continuous genes at the model's).
+
+    Returns:
+        (k, n) for each pair (i < j) of continuous genes, each of its values on
+        `PAIR_GRID` (less the model's) for i times each for j; k is
+        pairs x values_i x values_j.
+    """
+    cont = np.flatnonzero(~space.is_lag)
+    grid = np.linspace(-1.0, 1.0, PAIR_GRID)
+    values = [grid[~np.isclose(grid, space.unchanged[j])] for j in cont]
+    rows = []
+    for a in range(len(cont)):
+        for b in range(a + 1, len(cont)):
+            va, vb = np.meshgrid(values[a], values[b], indexing="ij")
+            block = np.repeat(here[None], va.size, axis=0)
+            block[:, cont[a]], block[:, cont[b]] = va.ravel(), vb.ravel()
+            rows.append(block)
+    return np.concatenate(rows) if rows else np.empty((0, len(here)))
 
 
 def sparse_start(space: EstimationSpace, pool: np.ndarray, lags: np.ndarray) -> np.ndarray:
@@ -95,28 +128,32 @@ def sparse_search(
     The misfit check's restart for a truth that is mostly the model (`eea.cycle.misfit`):
     inside a multistart pass the candidate has `SPARSE_SHARE` of the budget, which three
     lag sweeps and one stage nearly spend (a second unknown is never freed); alone it
-    frees one unknown after another until none pays.
+    frees one unknown after another until none pays, the first stage trying pairs too.
 
     Args:
         evaluate: (k, n) genomes -> fitness, unstable flags and optionally a guide.
         space: the parameters.
-        budget: evaluations to spend (exactly, where it allows the moves).
+        budget: evaluations to spend (exactly, where it allows the moves), besides the
+            pair stage's (`pair_trials`).
         keep: genomes to return at least.
         rng: the generator (its CMA-ES seeds).
 
     Returns:
         ``(genomes, fitness, evaluations, unstable)``: the best genomes evaluated, best
-        first (the estimate first), (keep', n); their fitness; evaluations spent; how many
-        were unstable.
+        first (the estimate first), (keep', n); their fitness; evaluations spent (the
+        pair stage's included); how many were unstable.
     """
-    run = PassSearch(evaluate, space.unchanged.copy(), budget, reach_bounds=True)
-    forward_select(run, space, int(rng.integers(0, 2**31 - 1)))
+    pairs = len(pair_trials(space, space.unchanged))
+    run = PassSearch(evaluate, space.unchanged.copy(), budget + pairs, reach_bounds=True)
+    forward_select(run, space, int(rng.integers(0, 2**31 - 1)), pairs=pairs > 0)
     genomes, fitness = np.concatenate(run.genomes), np.concatenate(run.fitness)
     best = rank(fitness)[:keep]
     return genomes[best], fitness[best], run.spent, run.unstable
 
 
-def forward_select(run: PassSearch, space: EstimationSpace, seed: int) -> list[int]:
+def forward_select(
+    run: PassSearch, space: EstimationSpace, seed: int, pairs: bool = False
+) -> list[int]:
     """Free the continuous genes of ``run``'s estimate one at a time, within its budget.
 
     The genes already off the model's values count as freed: they are refined first.
@@ -125,6 +162,8 @@ def forward_select(run: PassSearch, space: EstimationSpace, seed: int) -> list[i
         run: the candidate's search (`sparsest`).
         space: the parameters.
         seed: the seed of its CMA-ES runs (stage k uses ``seed + k``).
+        pairs: where no gene is freed yet, the first stage tries every pair of genes too
+            (`pair_trials`) and frees the two of the best guide where a pair has it.
 
     Returns:
         The freed genes, those it started with first.
@@ -154,6 +193,11 @@ def forward_select(run: PassSearch, space: EstimationSpace, seed: int) -> list[i
         values = np.linspace(-1.0, 1.0, n)
         for k, j in enumerate(held):
             trial[k * n : (k + 1) * n, j] = values
+        if pairs and not freed:  # pairs too, once
+            pairs = False
+            both = pair_trials(space, here)
+            if run.left >= len(trial) + len(both):
+                trial = np.concatenate([trial, both])
         since = len(run.guides)
         guides = run.score(trial)
         best = int(np.argmax(guides))
@@ -163,7 +207,10 @@ def forward_select(run: PassSearch, space: EstimationSpace, seed: int) -> list[i
             level += 1
             continue
         level = 0
-        freed.append(held[best // n])
+        if best < len(held) * n:
+            freed.append(held[best // n])
+        else:
+            freed += [int(j) for j in cont if trial[best, j] != here[j]]
         run.cma(
             np.array(freed),
             STEP,
