@@ -42,7 +42,9 @@ def curves(check: dict) -> dict[str, dict[int, list[float]]]:
     A run's champion at t trials is the one its last pass within t trials reported (runs
     whose passes spend different numbers of trials, as after a change without retests,
     share every trial count). A controller that fell on the damaged robot walks 0
-    (`damage_check.py`); before any champion (every trial fell) a pass counts nothing.
+    (`damage_check.py`), and so does a run with no champion after the change (every trial
+    after it fell), as `damage_table.py` counts it; before the change a pass with no
+    champion yet (every trial fell) counts nothing.
     """
     out: dict[str, dict[int, list[float]]] = defaultdict(lambda: defaultdict(list))
     for key, run in check.items():
@@ -50,11 +52,10 @@ def curves(check: dict) -> dict[str, dict[int, list[float]]]:
         passes = run["passes"]
         for t in range(passes[0]["trials"], passes[-1]["trials"] + 1):
             p = [q for q in passes if q["trials"] <= t][-1]
-            walk = (
-                p["champion_damaged_walk"]
-                if p["trials"] > run["after_trial"]
-                else p["best_target_distance"]
-            )
+            after = p["trials"] > run["after_trial"]
+            walk = p["champion_damaged_walk"] if after else p["best_target_distance"]
+            if after and walk != walk:
+                walk = 0.0
             if walk == walk:
                 out[group][t].append(walk)
     return out
