@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__version__ = "0.31.0"
+__version__ = "0.32.0"
 
 LIBRARIES = ("numpy", "scipy", "mujoco", "cmaes")
 """The libraries whose version a run's numbers depend on (to the last digit)."""
