@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 
 def eea(
@@ -178,3 +180,12 @@ def toy_space(masses: int = 3, lags: int = 2, max_lag: float = 20.0):
     params += tuple(Parameter("sensor_lag", f"s{i}", 0.0, max_lag, str(i)) for i in range(lags))
     fields = tuple(p.field for p in params[:masses])
     return EstimationSpace(params, tuple(f"s{i}" for i in range(lags)), np.zeros(masses), fields)
+
+
+def experiment(script: str):
+    """examples/experiments/SCRIPT.py as a module (the experiments are scripts, not a package)."""
+    path = Path(__file__).resolve().parents[1] / "examples" / "experiments" / f"{script}.py"
+    spec = importlib.util.spec_from_file_location(f"{script}_experiment", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module

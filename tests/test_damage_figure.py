@@ -2,21 +2,9 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def _figure():
-    """examples/experiments/damage_figure.py as a module."""
-    path = ROOT / "examples" / "experiments" / "damage_figure.py"
-    spec = importlib.util.spec_from_file_location("damage_figure", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from tests.helpers import experiment
 
 
 def _pass(trials: int, walk: float, best: float) -> dict:
@@ -45,7 +33,7 @@ def test_a_run_with_no_champion_after_the_change_walks_nothing_and_stays_in_the_
             ],
         },
     }
-    curves = _figure().curves(check)["g"]
+    curves = experiment("damage_figure").curves(check)["g"]
     assert curves[1] == [2.0]  # before the change a run with no champion yet counts nothing
     assert curves[2] == [2.0]
     for t in (3, 4, 5, 6):  # after it, no champion walks 0: both runs at every count

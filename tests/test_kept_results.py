@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import shutil
 import sys
@@ -18,18 +17,10 @@ from eea.runs.store import read_passes
 from eea.study.kept_results import KEPT, MANIFEST, keep, kept, robot_digest
 from eea.study.one_run import ensure_baselines
 from eea.study.random_targets import draw_targets, record_run
+from tests.helpers import experiment
 from tests.test_equal_trials import TINY
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _benchmark(script: str = "equal_trials"):
-    """examples/experiments/SCRIPT.py as a module."""
-    path = ROOT / "examples" / "experiments" / f"{script}.py"
-    spec = importlib.util.spec_from_file_location(f"{script}_benchmark", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def _finished_run(tmp_path: Path, config) -> Path:
@@ -80,7 +71,7 @@ def test_a_robot_file_is_known_by_its_bytes_not_its_path(tmp_path):
 
 
 def test_the_benchmark_takes_a_kept_run_instead_of_running_it_and_keeps_an_extended_one(tmp_path):
-    bench = _benchmark()
+    bench = experiment("equal_trials")
     (tmp_path / "tiny.toml").write_text(config_toml(from_dict(TINY)))
     problem = Problem.build(from_dict(TINY))
     spec = draw_targets(problem, 1, 2026)[0]
@@ -102,7 +93,7 @@ def test_the_benchmark_takes_a_kept_run_instead_of_running_it_and_keeps_an_exten
 
 
 def test_the_benchmark_runs_a_named_target_alone_and_refuses_no_target(tmp_path, monkeypatch):
-    bench = _benchmark()
+    bench = experiment("equal_trials")
     monkeypatch.setitem(sys.modules, bench.__name__, bench)  # its jobs go to a process pool
     (tmp_path / "tiny.toml").write_text(config_toml(from_dict(TINY)))
     summary = tmp_path / "named.json"
@@ -120,7 +111,7 @@ def test_the_benchmark_runs_a_named_target_alone_and_refuses_no_target(tmp_path,
 
 
 def test_a_kept_variant_run_is_the_benchmark_run_of_its_configuration(tmp_path, monkeypatch):
-    bench, variant = _benchmark(), _benchmark("equal_trials_variant")
+    bench, variant = experiment("equal_trials"), experiment("equal_trials_variant")
     other = from_dict(TINY).replace("exploration", population=10)  # another EEA
     (tmp_path / "tiny.toml").write_text(config_toml(from_dict(TINY)))
     (tmp_path / "other.toml").write_text(config_toml(other))
